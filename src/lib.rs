@@ -1,0 +1,18 @@
+//! # mcverify
+//!
+//! Proves Monte Carlo sampling code right and measures how well it converges.
+//!
+//! Layers, bottom to top (dependencies point down only):
+//! - [`math`], [`rng`], [`support`]: numeric helpers, the one owner of randomness, support geometry;
+//! - [`warp`], [`sampler`]: pure maps from the unit square and sample generators;
+//! - [`stats`]: chi-square goodness of fit and other statistics; takes closures, not warps;
+//! - [`study`]: turns an experiment spec into a result struct;
+//! - [`report`]: writes result structs as JSON and plots.
+#![warn(missing_docs)]
+
+pub mod math;
+pub mod report;
+pub mod rng;
+pub mod sampler;
+pub mod support;
+pub mod warp;

@@ -1,0 +1,204 @@
+//! Small numeric helpers shared by every module: safe square roots, an orthonormal frame built from a
+//! normal, spherical-coordinate conversions, and a vectorisable `sin`/`cos` pair.
+//!
+//! Everything here is pure and deterministic: the same input gives the same bits on every machine
+//! (no fused multiply-adds are introduced, no fast-math), which is what makes reports byte-stable.
+
+use glam::{DVec2, DVec3};
+pub use std::f64::consts::{FRAC_1_PI, FRAC_PI_2, FRAC_PI_4, PI, TAU};
+
+/// 1 / (2 pi).
+pub const INV_2PI: f64 = 0.5 * FRAC_1_PI;
+/// 1 / (4 pi).
+pub const INV_4PI: f64 = 0.25 * FRAC_1_PI;
+
+/// `sqrt(max(x, 0))`: square root that treats tiny negative round-off as zero instead of returning NaN.
+#[inline]
+pub fn safe_sqrt(x: f64) -> f64 {
+    x.max(0.0).sqrt()
+}
+
+/// `acos` with its argument clamped to [-1, 1].
+#[inline]
+pub fn safe_acos(x: f64) -> f64 {
+    x.clamp(-1.0, 1.0).acos()
+}
+
+/// `asin` with its argument clamped to [-1, 1].
+#[inline]
+pub fn safe_asin(x: f64) -> f64 {
+    x.clamp(-1.0, 1.0).asin()
+}
+
+/// `sin` and `cos` of `x`, accurate to about 1 ulp for |x| <= 64 pi, written without branches or table
+/// look-ups so that a loop calling it can be vectorised (libm's `sin`/`cos` cannot).
+///
+/// Method: Cody-Waite reduction by pi/2 with a three-part constant, then the minimax polynomials of
+/// fdlibm's `__kernel_sin`/`__kernel_cos` on [-pi/4, pi/4], and a quadrant swap done with selects.
+/// Reference: Muller, *Elementary Functions*, 3rd ed., ch. 11 (range reduction).
+#[inline(always)]
+pub fn sin_cos(x: f64) -> (f64, f64) {
+    // pi/2 split so that k * PIO2_1 and k * PIO2_2 are exact for |k| < 2^20.
+    const PIO2_1: f64 = 1.570_796_326_734_125_6; // first 33 bits of pi/2
+    const PIO2_2: f64 = 6.077_100_506_303_966e-11; // next 33 bits
+    const PIO2_3: f64 = 2.022_266_248_795_950_6e-21; // the rest
+    const INV_PIO2: f64 = std::f64::consts::FRAC_2_PI;
+    let k = (x * INV_PIO2).round();
+    let r = ((x - k * PIO2_1) - k * PIO2_2) - k * PIO2_3;
+    let z = r * r;
+    // fdlibm __kernel_sin coefficients (minimax on [-pi/4, pi/4]).
+    const S1: f64 = -1.666_666_666_666_663_24e-1;
+    const S2: f64 = 8.333_333_333_322_489_46e-3;
+    const S3: f64 = -1.984_126_982_985_794_89e-4;
+    const S4: f64 = 2.755_731_370_707_006_83e-6;
+    const S5: f64 = -2.505_076_025_340_686_32e-8;
+    const S6: f64 = 1.589_690_995_211_550_01e-10;
+    // fdlibm __kernel_cos coefficients.
+    const C1: f64 = 4.166_666_666_666_660_19e-2;
+    const C2: f64 = -1.388_888_888_887_410_96e-3;
+    const C3: f64 = 2.480_158_728_947_672_94e-5;
+    const C4: f64 = -2.755_731_435_139_066_33e-7;
+    const C5: f64 = 2.087_572_321_298_174_79e-9;
+    const C6: f64 = -1.135_964_755_778_819_48e-11;
+    let ps = S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)));
+    let s = r + r * z * (S1 + z * ps);
+    let pc = z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))));
+    // 1 - z/2 + z^2 pc, evaluated as fdlibm does to keep the last bit.
+    let hz = 0.5 * z;
+    let w = 1.0 - hz;
+    let c = w + (((1.0 - w) - hz) + z * pc);
+    // Quadrant: k mod 4 (k may be negative; the wrapping cast keeps the two low bits right).
+    let q = (k as i64) & 3;
+    let (sin_v, cos_v) = match q {
+        0 => (s, c),
+        1 => (c, -s),
+        2 => (-s, -c),
+        _ => (-c, s),
+    };
+    (sin_v, cos_v)
+}
+
+/// `atan2(y, x)` in (-pi, pi], with absolute error below 1.1e-5 rad (Abramowitz & Stegun 4.4.49); branch-free so that loops
+/// vectorise. Used only to *guess* a histogram bin, which is then confirmed exactly (see
+/// `stats::domain`), never to compute a reported value.
+#[inline(always)]
+pub fn atan2_approx(y: f64, x: f64) -> f64 {
+    let ax = x.abs();
+    let ay = y.abs();
+    let mx = ax.max(ay);
+    let mn = ax.min(ay);
+    let t = if mx > 0.0 { mn / mx } else { 0.0 };
+    // Abramowitz & Stegun 4.4.49: odd polynomial for atan on [0, 1], |error| <= 1e-5.
+    let t2 = t * t;
+    let p = t
+        * (0.999_866_0
+            + t2 * (-0.330_299_5 + t2 * (0.180_141 + t2 * (-0.085_133 + t2 * 0.020_835_1))));
+    let a = if ay > ax { FRAC_PI_2 - p } else { p };
+    let a = if x < 0.0 { PI - a } else { a };
+    if y < 0.0 { -a } else { a }
+}
+
+/// Direction from spherical coordinates: `(sin_theta cos phi, sin_theta sin phi, cos_theta)`.
+#[inline(always)]
+pub fn spherical_direction(sin_theta: f64, cos_theta: f64, phi: f64) -> DVec3 {
+    let (sp, cp) = sin_cos(phi);
+    DVec3::new(sin_theta * cp, sin_theta * sp, cos_theta)
+}
+
+/// Azimuth of `w` about +z, in [0, 2 pi).
+#[inline]
+pub fn spherical_phi(w: DVec3) -> f64 {
+    let p = w.y.atan2(w.x);
+    if p < 0.0 { p + TAU } else { p }
+}
+
+/// Polar angle of the unit vector `w` from +z, in [0, pi].
+#[inline]
+pub fn spherical_theta(w: DVec3) -> f64 {
+    safe_acos(w.z)
+}
+
+/// An orthonormal frame (`s`, `t`, `n`): `n` is the given unit normal.
+///
+/// Built with the branchless construction of Duff et al., "Building an Orthonormal Basis, Revisited",
+/// JCGT 6(1), 2017: no branch, and no singularity at n.z = -1 thanks to the sign trick.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Frame {
+    /// First tangent.
+    pub s: DVec3,
+    /// Second tangent (`n x s`).
+    pub t: DVec3,
+    /// Normal.
+    pub n: DVec3,
+}
+
+impl Frame {
+    /// Frame whose third axis is the unit vector `n`.
+    #[inline]
+    pub fn from_z(n: DVec3) -> Frame {
+        let sign = 1.0f64.copysign(n.z);
+        let a = -1.0 / (sign + n.z);
+        let b = n.x * n.y * a;
+        let s = DVec3::new(1.0 + sign * n.x * n.x * a, sign * b, -sign * n.x);
+        let t = DVec3::new(b, sign + n.y * n.y * a, -n.y);
+        Frame { s, t, n }
+    }
+
+    /// Express the world vector `v` in this frame.
+    #[inline]
+    pub fn to_local(&self, v: DVec3) -> DVec3 {
+        DVec3::new(v.dot(self.s), v.dot(self.t), v.dot(self.n))
+    }
+
+    /// Map the local vector `v` back to world space.
+    #[inline]
+    pub fn to_world(&self, v: DVec3) -> DVec3 {
+        self.s * v.x + self.t * v.y + self.n * v.z
+    }
+}
+
+/// Signed area of the triangle (a, b, c) times two (positive when counter-clockwise).
+#[inline]
+pub fn cross2(a: DVec2, b: DVec2) -> f64 {
+    a.x * b.y - a.y * b.x
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sin_cos_matches_libm() {
+        let mut worst = 0.0f64;
+        for i in -20000..=20000 {
+            let x = i as f64 * 1e-3 * PI;
+            let (s, c) = sin_cos(x);
+            worst = worst.max((s - x.sin()).abs()).max((c - x.cos()).abs());
+        }
+        assert!(worst < 4e-16, "worst abs error {worst}");
+    }
+
+    #[test]
+    fn atan2_approx_is_close() {
+        let mut worst = 0.0f64;
+        for i in 0..10000 {
+            let a = i as f64 / 10000.0 * TAU - PI;
+            let (s, c) = (a.sin() * 3.0, a.cos() * 3.0);
+            let d = (atan2_approx(s, c) - s.atan2(c)).abs();
+            let d = d.min((d - TAU).abs());
+            worst = worst.max(d);
+        }
+        assert!(worst < 1.1e-5, "worst {worst}");
+    }
+
+    #[test]
+    fn frame_is_orthonormal() {
+        for n in [DVec3::Z, -DVec3::Z, DVec3::new(0.3, -0.4, 0.5).normalize(), DVec3::X] {
+            let f = Frame::from_z(n);
+            assert!((f.s.dot(f.t)).abs() < 1e-14 && (f.s.dot(f.n)).abs() < 1e-14);
+            assert!((f.s.length() - 1.0).abs() < 1e-14 && (f.t.length() - 1.0).abs() < 1e-14);
+            let v = DVec3::new(0.1, 0.2, 0.3);
+            assert!((f.to_world(f.to_local(v)) - v).length() < 1e-14);
+        }
+    }
+}
