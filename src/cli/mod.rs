@@ -1,0 +1,38 @@
+//! Subcommands. Each file parses its arguments, calls the library and prints; the library does
+//! the work and never prints or exits.
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// How a successful command ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Status {
+    /// Everything passed (exit 0).
+    Pass,
+    /// A gate failed (exit 1).
+    GateFailed,
+}
+
+#[derive(Parser)]
+#[command(name = "mcverify", version, about = "Proves Monte Carlo sampling code right and measures how well it converges")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {}
+
+/// Parse the command line, run, and map the outcome to an exit code (errors print and exit 2).
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result: anyhow::Result<Status> = match cli.command {};
+    match result {
+        Ok(Status::Pass) => ExitCode::SUCCESS,
+        Ok(Status::GateFailed) => ExitCode::from(1),
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}
