@@ -73,3 +73,37 @@ pub trait Warp: Send + Sync {
         }
     }
 }
+
+mod disk;
+mod sphere;
+mod square;
+mod triangle;
+
+pub use disk::*;
+pub use sphere::*;
+pub use square::*;
+pub use triangle::*;
+
+/// Invalid warp parameters.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum WarpError {
+    /// A parameter is outside its valid range.
+    #[error("{warp}: parameter `{param}` = {value} is invalid: must be {expected}")]
+    Param {
+        /// Warp id.
+        warp: &'static str,
+        /// Parameter name.
+        param: &'static str,
+        /// The value given.
+        value: String,
+        /// What is allowed.
+        expected: &'static str,
+    },
+}
+
+impl WarpError {
+    /// Shorthand for [`WarpError::Param`].
+    pub fn param(warp: &'static str, param: &'static str, value: impl std::fmt::Display, expected: &'static str) -> WarpError {
+        WarpError::Param { warp, param, value: value.to_string(), expected }
+    }
+}
