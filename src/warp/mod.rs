@@ -75,11 +75,19 @@ pub trait Warp: Send + Sync {
 }
 
 mod disk;
+mod distribution;
+mod light;
+mod line;
+mod microfacet;
 mod sphere;
 mod square;
 mod triangle;
 
 pub use disk::*;
+pub use distribution::*;
+pub use light::*;
+pub use line::*;
+pub use microfacet::*;
 pub use sphere::*;
 pub use square::*;
 pub use triangle::*;
