@@ -14,5 +14,7 @@ pub mod math;
 pub mod report;
 pub mod rng;
 pub mod sampler;
+pub mod stats;
+pub mod study;
 pub mod support;
 pub mod warp;

@@ -68,6 +68,14 @@ pub fn u64_to_unit(x: u64) -> f64 {
     (x >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
 }
 
+/// Map 64 random bits to a double uniform on [0, 1) with 52 random bits, by bit construction
+/// (`1.m - 1`): branch-free and free of integer-to-float conversion, so loops using it vectorise
+/// even without AVX-512.
+#[inline(always)]
+pub fn u64_to_unit52(x: u64) -> f64 {
+    f64::from_bits(0x3FF0_0000_0000_0000 | (x >> 12)) - 1.0
+}
+
 /// Map 32 random bits to a double uniform on [0, 1) (multiples of 2^-32).
 #[inline(always)]
 pub fn u32_to_unit(x: u32) -> f64 {

@@ -2,6 +2,8 @@
 //! the work and never prints or exits.
 
 use clap::{Parser, Subcommand};
+
+mod chi2;
 use std::process::ExitCode;
 
 /// How a successful command ended.
@@ -21,12 +23,17 @@ struct Cli {
 }
 
 #[derive(Subcommand)]
-enum Command {}
+enum Command {
+    /// Chi-square test of every registered warp against its claimed PDF, and of planted bugs (the gate).
+    Chi2(chi2::Args),
+}
 
 /// Parse the command line, run, and map the outcome to an exit code (errors print and exit 2).
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
-    let result: anyhow::Result<Status> = match cli.command {};
+    let result: anyhow::Result<Status> = match cli.command {
+        Command::Chi2(a) => chi2::main(a),
+    };
     match result {
         Ok(Status::Pass) => ExitCode::SUCCESS,
         Ok(Status::GateFailed) => ExitCode::from(1),

@@ -215,3 +215,19 @@ impl Warp for PiecewiseConstant1D {
         Support::Line((0..n).map(|i| [i as f64 / n as f64, (i + 1) as f64 / n as f64]).collect())
     }
 }
+
+/// A deterministic environment-map-like weight grid (`nu x nv`, row-major, row = v): a sky gradient,
+/// a bright sun and a black ground below v = 7/8. Asymmetric in u and v on purpose, so that
+/// transposition bugs show. Used by the test suite.
+pub fn environment_weights(nu: usize, nv: usize) -> Vec<f64> {
+    let mut w = Vec::with_capacity(nu * nv);
+    for iv in 0..nv {
+        for iu in 0..nu {
+            let (x, y) = ((iu as f64 + 0.5) / nu as f64, (iv as f64 + 0.5) / nv as f64);
+            let sky = 0.05 + 0.5 * (std::f64::consts::PI * y).sin() * (1.0 + 0.5 * (std::f64::consts::TAU * x).cos());
+            let sun = 8.0 * (-((x - 0.7).powi(2) + (y - 0.3).powi(2)) / 0.005).exp();
+            w.push(if y > 0.875 { 0.0 } else { sky + sun });
+        }
+    }
+    w
+}

@@ -72,24 +72,49 @@ fn orthonormalise(v: DVec3, n: DVec3) -> DVec3 {
 /// the sub-area via the spherical law of cosines), then `u2` picks a point on arc b c' so that
 /// `1 - cos` of its distance from b is uniform, which makes the density uniform along the
 /// sub-triangle's edge sweep. Reference: J. Arvo, "Stratified Sampling of Spherical Triangles",
-/// SIGGRAPH 1995; PBRT 4th ed. §A.5.6.
+/// SIGGRAPH 1995; PBRT 4th ed. §A.5.6. This free function redoes the per-triangle set-up on every
+/// call; [`SphericalTriangle`] does it once.
 pub fn square_to_spherical_triangle(u: DVec2, a: DVec3, b: DVec3, c: DVec3) -> DVec3 {
-    let alpha = vertex_angle(a, b, c);
-    let beta = vertex_angle(b, c, a);
-    let gamma = vertex_angle(c, a, b);
-    let area = alpha + beta + gamma - PI;
-    let area_hat = u.x * area;
-    let (s, t) = (area_hat - alpha).sin_cos();
-    let (sin_a, cos_a) = alpha.sin_cos();
-    let cos_c = a.dot(b);
-    let uu = t - cos_a;
-    let vv = s + sin_a * cos_c;
-    let den = (vv * s + uu * t) * sin_a;
-    let q = if den == 0.0 { 1.0 } else { (((vv * t - uu * s) * cos_a - vv) / den).clamp(-1.0, 1.0) };
-    let c_hat = a * q + orthonormalise(c, a) * safe_sqrt(1.0 - q * q);
-    let z = 1.0 - u.y * (1.0 - c_hat.dot(b));
-    let p = b * z + orthonormalise(c_hat, b) * safe_sqrt(1.0 - z * z);
-    p.normalize()
+    ArvoSetup::new(a, b, c).sample(u)
+}
+
+/// The per-triangle constants of Arvo's method.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct ArvoSetup {
+    a: DVec3,
+    b: DVec3,
+    /// c with its a-component removed, normalised.
+    c_perp: DVec3,
+    alpha: f64,
+    sin_alpha: f64,
+    cos_alpha: f64,
+    /// cos of the arc length a-b.
+    cos_c: f64,
+    /// alpha + beta + gamma - pi.
+    area: f64,
+}
+
+impl ArvoSetup {
+    fn new(a: DVec3, b: DVec3, c: DVec3) -> ArvoSetup {
+        let alpha = vertex_angle(a, b, c);
+        let beta = vertex_angle(b, c, a);
+        let gamma = vertex_angle(c, a, b);
+        let (sin_alpha, cos_alpha) = alpha.sin_cos();
+        ArvoSetup { a, b, c_perp: orthonormalise(c, a), alpha, sin_alpha, cos_alpha, cos_c: a.dot(b), area: alpha + beta + gamma - PI }
+    }
+
+    #[inline]
+    fn sample(&self, u: DVec2) -> DVec3 {
+        let (s, t) = crate::math::sin_cos(u.x * self.area - self.alpha);
+        let uu = t - self.cos_alpha;
+        let vv = s + self.sin_alpha * self.cos_c;
+        let den = (vv * s + uu * t) * self.sin_alpha;
+        let q = if den == 0.0 { 1.0 } else { (((vv * t - uu * s) * self.cos_alpha - vv) / den).clamp(-1.0, 1.0) };
+        let c_hat = self.a * q + self.c_perp * safe_sqrt(1.0 - q * q);
+        let z = 1.0 - u.y * (1.0 - c_hat.dot(self.b));
+        let p = self.b * z + orthonormalise(c_hat, self.b) * safe_sqrt(1.0 - z * z);
+        p.normalize()
+    }
 }
 
 /// Inverse of [`square_to_spherical_triangle`]: `c'` is where the great circle through b and w meets
@@ -267,6 +292,7 @@ pub struct SphericalTriangle {
     pub omega: f64,
     /// Inward great-circle normals of the edges.
     pub normals: [DVec3; 3],
+    setup: ArvoSetup,
 }
 
 impl SphericalTriangle {
@@ -278,7 +304,7 @@ impl SphericalTriangle {
             return Err(WarpError::param("spherical_triangle", "vertices", format!("{d:?}"), "a spherical triangle of solid angle > 1e-9"));
         }
         let n = spherical_polygon_normals(&d);
-        Ok(SphericalTriangle { d, omega, normals: [n[0], n[1], n[2]] })
+        Ok(SphericalTriangle { d, omega, normals: [n[0], n[1], n[2]], setup: ArvoSetup::new(d[0], d[1], d[2]) })
     }
 
     /// The spherical triangle a triangle light subtends from its shading point.
@@ -297,7 +323,7 @@ impl Warp for SphericalTriangle {
         format!("spherical_triangle(a={:.4}, b={:.4}, c={:.4})", self.d[0], self.d[1], self.d[2])
     }
     fn sample(&self, u: DVec2) -> DVec3 {
-        square_to_spherical_triangle(u, self.d[0], self.d[1], self.d[2])
+        self.setup.sample(u)
     }
     fn pdf(&self, w: DVec3) -> f64 {
         if self.inside(w) { 1.0 / self.omega } else { 0.0 }
@@ -308,4 +334,10 @@ impl Warp for SphericalTriangle {
     fn support(&self) -> Support {
         Support::Sphere(vec![SphericalPiece::Polygon { normals: self.normals.to_vec() }])
     }
+}
+
+/// The triangle light used by the test suite: seen from the origin, off to the side (its spherical
+/// triangle contains neither pole), at distances 1.1-1.8.
+pub fn example_triangle_light() -> TriangleLight {
+    TriangleLight { x: DVec3::ZERO, v: [DVec3::new(1.0, 0.2, 0.4), DVec3::new(0.6, 1.0, 0.5), DVec3::new(1.1, 0.8, 1.2)] }
 }

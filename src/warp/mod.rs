@@ -79,6 +79,7 @@ mod distribution;
 mod light;
 mod line;
 mod microfacet;
+pub mod planted;
 mod sphere;
 mod square;
 mod triangle;

@@ -1,0 +1,101 @@
+//! `mcverify chi2`: the chi-square gate over the registered warps and planted bugs.
+
+use super::Status;
+use mcverify::report;
+use mcverify::study::chi2::{Spec, SuiteResult, run};
+use std::path::PathBuf;
+use std::time::{Instant, SystemTime};
+
+/// Arguments of `mcverify chi2`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Warp id, name or glob to test (repeatable; default: every registered warp and planted bug).
+    #[arg(long = "warp", value_name = "ID")]
+    warps: Vec<String>,
+    /// Samples per test.
+    #[arg(long, default_value_t = 1_000_000)]
+    samples: u64,
+    /// Master seed.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Family-wise false-alarm rate (Sidak-corrected per test).
+    #[arg(long, default_value_t = 0.01)]
+    alpha: f64,
+    /// Leave out the planted bugs.
+    #[arg(long)]
+    no_planted: bool,
+    /// Output directory for result.json, run.json and plots.
+    #[arg(long, default_value = "reports/chi2")]
+    out: PathBuf,
+    /// Skip the plots.
+    #[arg(long)]
+    no_plots: bool,
+    /// Print the run as JSON on stdout instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
+fn fmt_opt(v: Option<f64>, prec: usize) -> String {
+    v.map_or("-".into(), |x| if x != 0.0 && x.abs() < 1e-3 { format!("{x:.2e}") } else { format!("{x:.prec$}") })
+}
+
+/// Print the suite as a table.
+pub fn print_table(r: &SuiteResult) {
+    println!("{:<58} {:>8} {:>10} {:>6} {:>10}  verdict", "case", "planted", "chi2", "dof", "p");
+    for c in &r.cases {
+        let o = &c.outcome;
+        let name: String = if o.name.chars().count() > 58 { o.name.chars().take(55).chain("...".chars()).collect() } else { o.name.clone() };
+        let verdict = match (c.pass, o.accepted) {
+            (true, true) => "pass (accepted)",
+            (true, false) => "pass (rejected)",
+            (false, true) => "FAIL (planted bug accepted)",
+            (false, false) => "FAIL (rejected)",
+        };
+        println!(
+            "{:<58} {:>8} {:>10} {:>6} {:>10}  {verdict}",
+            name,
+            if c.planted { "yes" } else { "" },
+            fmt_opt(o.statistic, 1),
+            o.dof.map_or("-".into(), |d| d.to_string()),
+            fmt_opt(o.p_value, 4)
+        );
+        if !c.pass || (c.planted && o.p_value.is_none_or(|p| p >= o.alpha)) {
+            println!("    {}", o.reason);
+        }
+    }
+    println!(
+        "{} cases ({} planted), alpha = {} family-wise, {:.3e} per test: {}",
+        r.cases.len(),
+        r.cases.iter().filter(|c| c.planted).count(),
+        r.alpha,
+        r.alpha_per_test,
+        if r.passed { "PASS".to_string() } else { format!("FAIL ({} cases)", r.failures.len()) }
+    );
+}
+
+/// Run the gate.
+pub fn main(args: Args) -> anyhow::Result<Status> {
+    let started = SystemTime::now();
+    let t0 = Instant::now();
+    let spec = Spec {
+        samples: args.samples,
+        seed: args.seed,
+        alpha: args.alpha,
+        warps: if args.warps.is_empty() { vec!["*".into()] } else { args.warps.clone() },
+        planted: !args.no_planted,
+        resolution: None,
+    };
+    let result = run(&spec)?;
+    let t_run = t0.elapsed().as_secs_f64();
+    report::chi2::write(&args.out, &spec, &result, !args.no_plots)?;
+    let mut info = report::RunInfo::collect(started, t0.elapsed().as_secs_f64());
+    info.timings.insert("tests".into(), t_run);
+    report::write_json(&args.out.join("run.json"), &info)?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&result)?);
+    } else {
+        print_table(&result);
+        println!("wrote {}", args.out.join("result.json").display());
+    }
+    Ok(if result.passed { Status::Pass } else { Status::GateFailed })
+}

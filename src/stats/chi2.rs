@@ -1,0 +1,649 @@
+//! Pearson's chi-square goodness-of-fit test of a sampler against the density it claims.
+//!
+//! Procedure (after Mitsuba 3's `mitsuba.chi2`, with exact cell probabilities):
+//! 1. draw N samples in fixed chunks of 2^16, each chunk from its own keyed stream, and count them
+//!    in the cells of a [`Grid`] (integer counts, so the histogram is the same for any thread count);
+//! 2. fail at once, with the reason, if a sample is NaN/infinite or leaves the domain, if the claimed
+//!    density is NaN, negative or zero at a sampled point, or if an inverse misses its round trip;
+//! 3. expected count per cell = N x the integral of the density over the cell
+//!    ([`super::domain::cell_integrals`], exact at support boundaries); fail if the density returns
+//!    NaN/negative values, integrates to something other than 1, or if samples land in cells where it
+//!    integrates to 0;
+//! 4. pool cells with expected count < 5 (ascending order, as Mitsuba does), compute
+//!    `X^2 = sum (O - E)^2 / E` with `dof = cells - 1`, and the p-value `P(chi^2_dof >= X^2)` with
+//!    statrs' survival function (accurate far into the tail, unlike `1 - cdf`);
+//! 5. accept iff every check passed and `p >= alpha`. Under the null hypothesis, p is uniform, so a
+//!    correct sampler is rejected with probability alpha: the test's false-alarm rate.
+
+use super::domain::{DensityFault, Domain, DomainError, DomainPoint, Grid, Invalid, SLOW, cell_integrals};
+use crate::rng::{self, Counter};
+use crate::support::Support;
+use crate::warp::Warp;
+use glam::DVec2;
+use rand_pcg::Pcg64Mcg;
+use rayon::prelude::*;
+use serde::Serialize;
+use statrs::distribution::{ChiSquared, ContinuousCDF};
+
+/// Samples per chunk; fixed, never derived from the thread count.
+pub const CHUNK: u64 = 1 << 16;
+const BATCH: usize = 256;
+
+/// Settings of one test.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Config {
+    /// Number of samples N.
+    pub samples: u64,
+    /// Master seed; the test's stream is keyed by (seed, test name).
+    pub seed: u64,
+    /// Cells `[nx, ny]` (sphere: `[phi, z]`); `None` picks [`default_resolution`].
+    pub resolution: Option<[u32; 2]>,
+    /// Significance level of this one test (its false-alarm rate).
+    pub alpha: f64,
+    /// Cells whose expected count is below this are pooled.
+    pub min_expected: f64,
+    /// How many of the first samples have their density checked (NaN, negative, zero).
+    pub pdf_checks: u64,
+    /// How many of the first samples have their inverse round trip checked.
+    pub inverse_checks: u64,
+    /// Largest allowed `|u - inverse(sample(u))|` (max norm).
+    pub inverse_tolerance: f64,
+    /// Largest allowed `|integral of pdf - 1|`.
+    pub integral_tolerance: f64,
+    /// How many of the first points to keep for scatter plots.
+    pub keep_points: usize,
+}
+
+impl Default for Config {
+    fn default() -> Self {
+        Config {
+            samples: 1_000_000,
+            seed: 0,
+            resolution: None,
+            alpha: 0.01,
+            min_expected: 5.0,
+            pdf_checks: 10_000,
+            inverse_checks: 10_000,
+            inverse_tolerance: 1e-6,
+            integral_tolerance: 1e-3,
+            keep_points: 2000,
+        }
+    }
+}
+
+/// Default resolution: 64 cells on a line, 50 x 50 in the plane, 101 (phi) x 50 (z) on the sphere.
+pub fn default_resolution(domain: &Domain) -> [u32; 2] {
+    match domain {
+        Domain::Line { .. } => [64, 1],
+        Domain::Plane { .. } => [50, 50],
+        Domain::Sphere => [101, 50],
+    }
+}
+
+/// Observed and expected counts per cell (for plots; not serialised).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Histogram {
+    /// Cells along x (phi on the sphere).
+    pub nx: u32,
+    /// Cells along y (z on the sphere).
+    pub ny: u32,
+    /// Observed counts, row-major.
+    pub observed: Vec<u64>,
+    /// Expected counts, row-major.
+    pub expected: Vec<f64>,
+}
+
+/// The result of one test.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Outcome {
+    /// Warp name with parameters.
+    pub name: String,
+    /// Histogram domain.
+    pub domain: Domain,
+    /// Number of samples drawn.
+    pub samples: u64,
+    /// Cells `[nx, ny]`.
+    pub resolution: [u32; 2],
+    /// Pearson's statistic, when it could be computed.
+    pub statistic: Option<f64>,
+    /// Degrees of freedom (pooled cells - 1).
+    pub dof: Option<u32>,
+    /// P-value `P(chi^2_dof >= statistic)`.
+    pub p_value: Option<f64>,
+    /// Significance level the p-value was compared to.
+    pub alpha: f64,
+    /// Whether the test accepted the claimed density.
+    pub accepted: bool,
+    /// Why it was accepted or rejected (the first failed check).
+    pub reason: String,
+    /// Integral of the claimed density over the domain.
+    pub pdf_integral: Option<f64>,
+    /// Cells that entered the statistic after pooling.
+    pub cells_used: u32,
+    /// Cells merged into pools because their expected count was small.
+    pub cells_pooled: u32,
+    /// Largest inverse round-trip error seen, if the warp has an inverse.
+    pub max_inverse_error: Option<f64>,
+    /// Counts, for plots.
+    #[serde(skip)]
+    pub histogram: Option<Histogram>,
+    /// First points in parameter coordinates, for scatter plots.
+    #[serde(skip)]
+    pub points: Vec<DVec2>,
+}
+
+/// Where samples come from: either a deterministic map of uniform points, or a sampler that
+/// consumes a stream (rejection sampling).
+pub trait Source<P>: Sync {
+    /// Produce the `n` samples of chunk `chunk` in batches, calling `sink(first_index, batch)`.
+    fn chunk(&self, chunk: u64, n: usize, sink: &mut impl FnMut(u64, &[P]));
+    /// The uniform input of sample `i`, for maps.
+    fn input(&self, i: u64) -> Option<DVec2>;
+}
+
+/// A map `u -> P` of uniform points; sample `i` uses `u_i = (U(2i), U(2i+1))` of a counter-based
+/// stream, so it does not depend on chunking at all.
+pub struct MapSource<F> {
+    counter: Counter,
+    map: F,
+}
+
+impl<F> MapSource<F> {
+    /// The map `f`, fed by the stream with key `key`.
+    pub fn new(key: u64, map: F) -> Self {
+        MapSource { counter: Counter { key }, map }
+    }
+}
+
+impl<P: DomainPoint, F: Fn(DVec2) -> P + Sync> Source<P> for MapSource<F> {
+    #[inline(always)]
+    fn chunk(&self, chunk: u64, n: usize, sink: &mut impl FnMut(u64, &[P])) {
+        let mut buf = [P::default(); BATCH];
+        let base = chunk * CHUNK;
+        let mut done = 0usize;
+        while done < n {
+            let m = BATCH.min(n - done);
+            let first = base + done as u64;
+            for (i, out) in buf[..m].iter_mut().enumerate() {
+                let k = first + i as u64;
+                let u = DVec2::new(rng::u64_to_unit52(self.counter.u64_at(2 * k)), rng::u64_to_unit52(self.counter.u64_at(2 * k + 1)));
+                *out = (self.map)(u);
+            }
+            sink(first, &buf[..m]);
+            done += m;
+        }
+    }
+    fn input(&self, i: u64) -> Option<DVec2> {
+        Some(DVec2::new(rng::u64_to_unit52(self.counter.u64_at(2 * i)), rng::u64_to_unit52(self.counter.u64_at(2 * i + 1))))
+    }
+}
+
+/// A sampler consuming a stream: chunk `c` reads the PCG stream keyed by `(key, c)`.
+pub struct StreamSource<F> {
+    key: u64,
+    sample: F,
+}
+
+impl<F> StreamSource<F> {
+    /// The sampler `f`, fed by streams derived from `key`.
+    pub fn new(key: u64, sample: F) -> Self {
+        StreamSource { key, sample }
+    }
+}
+
+impl<P: DomainPoint, F: Fn(&mut Pcg64Mcg) -> P + Sync> Source<P> for StreamSource<F> {
+    fn chunk(&self, chunk: u64, n: usize, sink: &mut impl FnMut(u64, &[P])) {
+        let mut rng = rng::stream_from_key(rng::derive(self.key, chunk));
+        let mut buf = [P::default(); BATCH];
+        let base = chunk * CHUNK;
+        let mut done = 0usize;
+        while done < n {
+            let m = BATCH.min(n - done);
+            for out in buf[..m].iter_mut() {
+                *out = (self.sample)(&mut rng);
+            }
+            sink(base + done as u64, &buf[..m]);
+            done += m;
+        }
+    }
+    fn input(&self, _i: u64) -> Option<DVec2> {
+        None
+    }
+}
+
+type Bad<P> = Option<(u64, Invalid, P)>;
+
+fn earliest<P>(a: Bad<P>, b: Bad<P>) -> Bad<P> {
+    match (a, b) {
+        (Some(x), Some(y)) => Some(if y.0 < x.0 { y } else { x }),
+        (x, None) => x,
+        (None, y) => y,
+    }
+}
+
+/// Sample one chunk and add it to `hist`; returns the chunk's first invalid sample.
+#[inline(always)]
+fn process_chunk<P: DomainPoint, S: Source<P>>(src: &S, grid: &Grid, chunk: u64, n: usize, hist: &mut [u64]) -> Bad<P> {
+    let mut bad: Bad<P> = None;
+    let mut bins = [0u32; BATCH];
+    src.chunk(chunk, n, &mut |first, pts: &[P]| {
+        for (b, p) in bins.iter_mut().zip(pts) {
+            *b = p.bin_fast(grid);
+        }
+        for (i, (&b, p)) in bins.iter().zip(pts).enumerate() {
+            let cell = if b == SLOW {
+                match p.bin_exact(grid) {
+                    Ok(c) => c,
+                    Err(e) => {
+                        if bad.is_none() {
+                            bad = Some((first + i as u64, e, *p));
+                        }
+                        continue;
+                    }
+                }
+            } else {
+                b
+            };
+            hist[cell as usize] += 1;
+        }
+    });
+    bad
+}
+
+/// Runtime dispatch to copies of [`process_chunk`] compiled for wider vector units. The copies
+/// compute bit-identical results (IEEE operations lane by lane, and Rust never contracts a*b+c into
+/// an FMA on its own); they only run faster.
+#[allow(unsafe_code)]
+mod dispatch {
+    use super::*;
+
+    #[inline]
+    pub(super) fn process<P: DomainPoint, S: Source<P>>(src: &S, grid: &Grid, chunk: u64, n: usize, hist: &mut [u64]) -> Bad<P> {
+        #[cfg(target_arch = "x86_64")]
+        {
+            use std::arch::is_x86_feature_detected as has;
+            if has!("avx512f") && has!("avx512dq") && has!("avx512vl") && has!("avx2") && has!("fma") {
+                // SAFETY: `avx512` is only compiled with target features, all of which were just
+                // detected on this CPU, so it executes no unsupported instruction.
+                return unsafe { avx512(src, grid, chunk, n, hist) };
+            }
+            if has!("avx2") && has!("fma") {
+                // SAFETY: as above, for AVX2 and FMA.
+                return unsafe { avx2(src, grid, chunk, n, hist) };
+            }
+        }
+        process_chunk(src, grid, chunk, n, hist)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma,bmi1,bmi2")]
+    fn avx2<P: DomainPoint, S: Source<P>>(src: &S, grid: &Grid, chunk: u64, n: usize, hist: &mut [u64]) -> Bad<P> {
+        process_chunk(src, grid, chunk, n, hist)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,fma,bmi1,bmi2")]
+    fn avx512<P: DomainPoint, S: Source<P>>(src: &S, grid: &Grid, chunk: u64, n: usize, hist: &mut [u64]) -> Bad<P> {
+        process_chunk(src, grid, chunk, n, hist)
+    }
+}
+
+/// Histogram of `samples` draws from `src` on `grid`, and the first invalid sample if any.
+pub fn histogram<P: DomainPoint, S: Source<P>>(src: &S, grid: &Grid, samples: u64) -> (Vec<u64>, Bad<P>) {
+    let cells = grid.cells();
+    let chunks = samples.div_ceil(CHUNK);
+    (0..chunks)
+        .into_par_iter()
+        .fold(
+            || (vec![0u64; cells], None),
+            |(mut h, bad), c| {
+                let n = (samples - c * CHUNK).min(CHUNK) as usize;
+                let b = dispatch::process(src, grid, c, n, &mut h);
+                (h, earliest(bad, b))
+            },
+        )
+        .reduce(
+            || (vec![0u64; cells], None),
+            |(mut a, ba), (b, bb)| {
+                for (x, y) in a.iter_mut().zip(&b) {
+                    *x += y;
+                }
+                (a, earliest(ba, bb))
+            },
+        )
+}
+
+/// The first `n` samples (with their uniform inputs, for maps), computed sequentially.
+fn first_samples<P: DomainPoint, S: Source<P>>(src: &S, n: u64) -> Vec<(Option<DVec2>, P)> {
+    let mut out = Vec::with_capacity(n as usize);
+    let mut chunk = 0;
+    while (out.len() as u64) < n {
+        let take = (n - out.len() as u64).min(CHUNK) as usize;
+        src.chunk(chunk, take, &mut |first, pts: &[P]| {
+            for (i, p) in pts.iter().enumerate() {
+                out.push((src.input(first + i as u64), *p));
+            }
+        });
+        chunk += 1;
+    }
+    out
+}
+
+/// Memo of cell integrals per (domain, resolution): the expected counts of a test do not depend on
+/// the seed, so studies that repeat a test over many seeds integrate once.
+#[derive(Debug, Default)]
+pub struct IntegralCache {
+    map: std::sync::Mutex<Vec<(Domain, [u32; 2], std::sync::Arc<Result<Vec<f64>, DensityFault>>)>>,
+}
+
+impl IntegralCache {
+    fn get_or_compute(&self, grid: &Grid, f: impl FnOnce() -> Result<Result<Vec<f64>, DensityFault>, DomainError>) -> Result<std::sync::Arc<Result<Vec<f64>, DensityFault>>, DomainError> {
+        let key = (grid.domain, [grid.nx, grid.ny]);
+        if let Some(hit) = self.map.lock().expect("cache lock").iter().find(|(d, r, _)| (*d, *r) == key).map(|e| e.2.clone()) {
+            return Ok(hit);
+        }
+        let v = std::sync::Arc::new(f()?);
+        self.map.lock().expect("cache lock").push((key.0, key.1, v.clone()));
+        Ok(v)
+    }
+}
+
+/// Result of pooling and summing.
+struct Pearson {
+    statistic: f64,
+    cells: u32,
+    pooled: u32,
+}
+
+/// Pearson's statistic with Mitsuba's pooling: cells sorted by expected count (ties by index) are
+/// accumulated into a pool until it reaches `min_expected`; a final small pool joins the last term.
+fn pearson(observed: &[u64], expected: &[f64], min_expected: f64) -> Pearson {
+    let mut idx: Vec<usize> = (0..expected.len()).filter(|&i| expected[i] > 0.0).collect();
+    idx.sort_by(|&a, &b| expected[a].total_cmp(&expected[b]).then(a.cmp(&b)));
+    let mut terms: Vec<(f64, f64)> = Vec::new();
+    let (mut po, mut pe, mut pooled, mut in_pool) = (0.0, 0.0, 0u32, 0u32);
+    for &i in &idx {
+        let (o, e) = (observed[i] as f64, expected[i]);
+        if e < min_expected || in_pool > 0 {
+            po += o;
+            pe += e;
+            in_pool += 1;
+            if pe >= min_expected {
+                terms.push((po, pe));
+                if in_pool > 1 {
+                    pooled += in_pool;
+                }
+                (po, pe, in_pool) = (0.0, 0.0, 0);
+            }
+        } else {
+            terms.push((o, e));
+        }
+    }
+    if in_pool > 0 {
+        if let Some(last) = terms.last_mut() {
+            last.0 += po;
+            last.1 += pe;
+        } else {
+            terms.push((po, pe));
+        }
+        pooled += in_pool;
+    }
+    let statistic = terms.iter().map(|&(o, e)| (o - e) * (o - e) / e).sum();
+    Pearson { statistic, cells: terms.len() as u32, pooled }
+}
+
+/// Upper-tail probability of the chi-square distribution: `P(chi^2_dof >= x)`.
+pub fn chi2_sf(x: f64, dof: u32) -> f64 {
+    if dof == 0 {
+        return 1.0;
+    }
+    ChiSquared::new(dof as f64).map(|d| d.sf(x)).unwrap_or(f64::NAN)
+}
+
+/// The Sidak-corrected per-test level giving a family-wise false-alarm rate `alpha` over `tests`
+/// independent tests: `1 - (1 - alpha)^(1/tests)`.
+pub fn sidak(alpha: f64, tests: usize) -> f64 {
+    1.0 - (1.0 - alpha).powf(1.0 / tests.max(1) as f64)
+}
+
+fn fmt_point(c: impl std::fmt::Debug) -> String {
+    format!("{c:?}")
+}
+
+/// Test `samples` drawn by `src` against the density `pdf` on `domain`, whose support is described
+/// by `support`; `inverse` (for maps) is checked on the first samples. See the module docs.
+#[allow(clippy::too_many_arguments)]
+pub fn run<P, S, D, I>(name: &str, domain: Domain, support: &Support, src: &S, pdf: D, inverse: Option<I>, cfg: &Config) -> Result<Outcome, DomainError>
+where
+    P: DomainPoint,
+    S: Source<P>,
+    D: Fn(P) -> f64 + Sync,
+    I: Fn(P) -> Option<DVec2>,
+{
+    run_cached(name, domain, support, src, pdf, inverse, cfg, None)
+}
+
+/// [`run`] with an optional [`IntegralCache`] shared by repeated tests of the same density.
+#[allow(clippy::too_many_arguments)]
+pub fn run_cached<P, S, D, I>(
+    name: &str,
+    domain: Domain,
+    support: &Support,
+    src: &S,
+    pdf: D,
+    inverse: Option<I>,
+    cfg: &Config,
+    cache: Option<&IntegralCache>,
+) -> Result<Outcome, DomainError>
+where
+    P: DomainPoint,
+    S: Source<P>,
+    D: Fn(P) -> f64 + Sync,
+    I: Fn(P) -> Option<DVec2>,
+{
+    let res = cfg.resolution.unwrap_or_else(|| default_resolution(&domain));
+    let grid = Grid::new(domain, res)?;
+    let res = [grid.nx, grid.ny];
+    let mut out = Outcome {
+        name: name.to_string(),
+        domain,
+        samples: cfg.samples,
+        resolution: res,
+        statistic: None,
+        dof: None,
+        p_value: None,
+        alpha: cfg.alpha,
+        accepted: false,
+        reason: String::new(),
+        pdf_integral: None,
+        cells_used: 0,
+        cells_pooled: 0,
+        max_inverse_error: None,
+        histogram: None,
+        points: Vec::new(),
+    };
+    let mut fail: Option<String> = None;
+    let note = |msg: String, fail: &mut Option<String>| {
+        if fail.is_none() {
+            *fail = Some(msg);
+        }
+    };
+
+    // 1. Histogram, and validity of every sample.
+    let (observed, bad) = histogram(src, &grid, cfg.samples);
+    if let Some((i, why, p)) = bad {
+        let msg = match why {
+            Invalid::NonFinite => format!("sample {i} is not finite: {}", fmt_point(p)),
+            Invalid::Outside => format!("sample {i} lies outside the {} domain: {}", P::DOMAIN, fmt_point(p)),
+            Invalid::NotUnit(len) => format!("sample {i} is not a unit vector (length {len}): {}", fmt_point(p)),
+        };
+        out.reason = msg;
+        return Ok(out);
+    }
+
+    // 2. Density and inverse at the first samples.
+    let n_first = cfg.pdf_checks.max(cfg.inverse_checks).max(cfg.keep_points as u64).min(cfg.samples);
+    let first = first_samples(src, n_first);
+    out.points = first.iter().take(cfg.keep_points).map(|(_, p)| p.to_param()).collect();
+    for (i, (_, p)) in first.iter().enumerate().take(cfg.pdf_checks as usize) {
+        let v = pdf(*p);
+        if v.is_nan() || v < 0.0 {
+            note(format!("the pdf is {v} at sample {i} = {}", fmt_point(p)), &mut fail);
+            break;
+        }
+        if v == 0.0 {
+            note(format!("the pdf is 0 at sample {i} = {}: the warp produces points its density calls impossible", fmt_point(p)), &mut fail);
+            break;
+        }
+    }
+    if let Some(inv) = &inverse {
+        // `None` from the inverse means "no inverse here": such samples are skipped.
+        let mut worst: Option<f64> = None;
+        for (i, (u, p)) in first.iter().enumerate().take(cfg.inverse_checks as usize) {
+            let (Some(u), Some(back)) = (u, inv(*p)) else { continue };
+            let err = if P::DOMAIN == "line" { (back.x - u.x).abs() } else { (back - *u).abs().max_element() };
+            let err = if err.is_nan() { f64::INFINITY } else { err };
+            if err > cfg.inverse_tolerance && worst.is_none_or(|w| w <= cfg.inverse_tolerance) {
+                note(format!("the inverse misses its round trip by {err:.3e} at sample {i}: u = {}, inverse(sample(u)) = {}", fmt_point(u), fmt_point(back)), &mut fail);
+            }
+            worst = Some(worst.map_or(err, |w| w.max(err)));
+        }
+        out.max_inverse_error = worst;
+    }
+
+    // 3. Expected counts.
+    let compute = || cell_integrals(&grid, support, |c| pdf(P::from_param(c)));
+    let integrals = match cache {
+        Some(c) => c.get_or_compute(&grid, compute)?,
+        None => std::sync::Arc::new(compute()?),
+    };
+    let integrals = match integrals.as_ref() {
+        Ok(v) => v,
+        Err(DensityFault { at, value }) => {
+            let (at, value) = (*at, *value);
+            note(format!("the pdf is {value} at {} (found while integrating it)", fmt_point(P::from_param(at))), &mut fail);
+            out.reason = fail.unwrap_or_default();
+            return Ok(out);
+        }
+    };
+    let total: f64 = integrals.iter().sum();
+    out.pdf_integral = Some(total);
+    if (total - 1.0).abs() > cfg.integral_tolerance {
+        note(format!("the pdf integrates to {total:.6} over the domain, not 1"), &mut fail);
+    }
+    let n = cfg.samples as f64;
+    let expected: Vec<f64> = integrals.iter().map(|v| v * n).collect();
+    let (mut stray, mut stray_cells, mut first_stray) = (0u64, 0u32, None);
+    for (i, (&o, &e)) in observed.iter().zip(&expected).enumerate() {
+        if e == 0.0 && o > 0 {
+            stray += o;
+            stray_cells += 1;
+            first_stray.get_or_insert(i);
+        }
+    }
+    if let Some(i) = first_stray {
+        note(
+            format!("{stray} samples fell in {stray_cells} cells where the pdf integrates to 0 (first: cell ({}, {}))", i as u32 % grid.nx, i as u32 / grid.nx),
+            &mut fail,
+        );
+    }
+
+    // 4. Pearson's statistic and its p-value.
+    let pr = pearson(&observed, &expected, cfg.min_expected);
+    let dof = pr.cells.saturating_sub(1);
+    let p = chi2_sf(pr.statistic, dof);
+    out.statistic = Some(pr.statistic);
+    out.dof = Some(dof);
+    out.p_value = Some(p);
+    out.cells_used = pr.cells;
+    out.cells_pooled = pr.pooled;
+    out.histogram = Some(Histogram { nx: grid.nx, ny: grid.ny, observed, expected });
+    if stray == 0 && !(p >= cfg.alpha) {
+        note(format!("p = {p:.3e} < alpha = {:.3e}: the samples do not follow the claimed pdf (chi^2 = {:.1}, dof = {dof})", cfg.alpha, pr.statistic), &mut fail);
+    }
+    match fail {
+        Some(msg) => out.reason = msg,
+        None => {
+            out.accepted = true;
+            out.reason = format!("p = {p:.3e} >= alpha = {:.3e}", cfg.alpha);
+        }
+    }
+    Ok(out)
+}
+
+/// Histogram domain for a warp: its bounding box in the plane or on the line, the sphere for
+/// directions.
+pub fn warp_domain<W: Warp>(w: &W) -> Domain
+where
+    W::Point: DomainPoint,
+{
+    let (lo, hi) = w.bounds();
+    match <W::Point as DomainPoint>::DOMAIN {
+        "line" => Domain::Line { min: lo.x, max: hi.x },
+        "plane" => Domain::Plane { min: lo, max: hi },
+        _ => Domain::Sphere,
+    }
+}
+
+/// Test a [`Warp`]: its samples of uniform points against its `pdf`, with its support, bounds and
+/// inverse. The stream is keyed by `(cfg.seed, warp name)`.
+///
+/// ```
+/// use mcverify::stats::chi2::{test_warp, Config};
+/// let out = test_warp(&mcverify::warp::CosineHemisphere, &Config { samples: 100_000, ..Config::default() }).unwrap();
+/// assert!(out.accepted, "{}", out.reason);
+/// ```
+pub fn test_warp<W: Warp>(w: &W, cfg: &Config) -> Result<Outcome, DomainError>
+where
+    W::Point: DomainPoint,
+{
+    test_warp_cached(w, cfg, None)
+}
+
+/// [`test_warp`] with an optional [`IntegralCache`].
+pub fn test_warp_cached<W: Warp>(w: &W, cfg: &Config, cache: Option<&IntegralCache>) -> Result<Outcome, DomainError>
+where
+    W::Point: DomainPoint,
+{
+    let name = w.name();
+    let key = case_key(cfg.seed, &name);
+    let src = MapSource::new(key, |u| w.sample(u));
+    run_cached(&name, warp_domain(w), &w.support(), &src, |p| w.pdf(p), Some(|p| w.inverse(p)), cfg, cache)
+}
+
+/// Stream key of the test named `name` under `seed`.
+pub fn case_key(seed: u64, name: &str) -> u64 {
+    rng::derive(rng::key(seed, "chi2", 0), rng::hash_str(name))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pooling_keeps_every_count() {
+        let o = [1u64, 0, 2, 10, 20, 3];
+        let e = [1.0, 0.5, 2.5, 10.0, 20.0, 2.0];
+        let p = pearson(&o, &e, 5.0);
+        // Pool {0.5, 1, 2, 2.5} reaches 6 >= 5; then 10 and 20 stand alone.
+        assert_eq!(p.cells, 3);
+        assert_eq!(p.pooled, 4);
+        let want = (6.0f64 - 6.0).powi(2) / 6.0 + 0.0 + 0.0;
+        assert!((p.statistic - want).abs() < 1e-12);
+    }
+
+    #[test]
+    fn survival_function_is_accurate_in_the_tail() {
+        // P(chi^2_2 >= x) = exp(-x / 2) exactly.
+        for x in [0.5, 10.0, 200.0, 1200.0] {
+            let p = chi2_sf(x, 2);
+            assert!(((p - (-x / 2.0f64).exp()) / (-x / 2.0f64).exp()).abs() < 1e-9, "x = {x}: {p}");
+        }
+    }
+
+    #[test]
+    fn sidak_is_exact_for_independent_tests() {
+        let a = sidak(0.01, 50);
+        assert!(((1.0 - a).powi(50) - 0.99).abs() < 1e-14);
+    }
+}
