@@ -18,3 +18,8 @@ pub mod stats;
 pub mod study;
 pub mod support;
 pub mod warp;
+
+/// The README's examples, compiled and run as doctests.
+#[doc = include_str!("../README.md")]
+#[cfg(doctest)]
+pub struct ReadmeDoctests;

@@ -40,26 +40,26 @@ pub fn safe_asin(x: f64) -> f64 {
 pub fn sin_cos(x: f64) -> (f64, f64) {
     // pi/2 split so that k * PIO2_1 and k * PIO2_2 are exact for |k| < 2^20.
     const PIO2_1: f64 = 1.570_796_326_734_125_6; // first 33 bits of pi/2
-    const PIO2_2: f64 = 6.077_100_506_303_966e-11; // next 33 bits
-    const PIO2_3: f64 = 2.022_266_248_795_950_6e-21; // the rest
+    const PIO2_2: f64 = 6.077100506303966e-11; // next 33 bits
+    const PIO2_3: f64 = 2.0222662487959506e-21; // the rest
     const INV_PIO2: f64 = std::f64::consts::FRAC_2_PI;
     let k = (x * INV_PIO2).round();
     let r = ((x - k * PIO2_1) - k * PIO2_2) - k * PIO2_3;
     let z = r * r;
     // fdlibm __kernel_sin coefficients (minimax on [-pi/4, pi/4]).
-    const S1: f64 = -1.666_666_666_666_663_24e-1;
-    const S2: f64 = 8.333_333_333_322_489_46e-3;
-    const S3: f64 = -1.984_126_982_985_794_89e-4;
-    const S4: f64 = 2.755_731_370_707_006_83e-6;
-    const S5: f64 = -2.505_076_025_340_686_32e-8;
-    const S6: f64 = 1.589_690_995_211_550_01e-10;
+    const S1: f64 = -0.16666666666666632;
+    const S2: f64 = 0.00833333333332249;
+    const S3: f64 = -0.0001984126982985795;
+    const S4: f64 = 2.7557313707070068e-06;
+    const S5: f64 = -2.5050760253406863e-08;
+    const S6: f64 = 1.58969099521155e-10;
     // fdlibm __kernel_cos coefficients.
-    const C1: f64 = 4.166_666_666_666_660_19e-2;
-    const C2: f64 = -1.388_888_888_887_410_96e-3;
-    const C3: f64 = 2.480_158_728_947_672_94e-5;
-    const C4: f64 = -2.755_731_435_139_066_33e-7;
-    const C5: f64 = 2.087_572_321_298_174_79e-9;
-    const C6: f64 = -1.135_964_755_778_819_48e-11;
+    const C1: f64 = 0.0416666666666666;
+    const C2: f64 = -0.001388888888887411;
+    const C3: f64 = 2.480158728947673e-05;
+    const C4: f64 = -2.7557314351390663e-07;
+    const C5: f64 = 2.087572321298175e-09;
+    const C6: f64 = -1.1359647557788195e-11;
     let ps = S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)));
     let s = r + r * z * (S1 + z * ps);
     let pc = z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))));
@@ -193,7 +193,12 @@ mod tests {
 
     #[test]
     fn frame_is_orthonormal() {
-        for n in [DVec3::Z, -DVec3::Z, DVec3::new(0.3, -0.4, 0.5).normalize(), DVec3::X] {
+        for n in [
+            DVec3::Z,
+            -DVec3::Z,
+            DVec3::new(0.3, -0.4, 0.5).normalize(),
+            DVec3::X,
+        ] {
             let f = Frame::from_z(n);
             assert!((f.s.dot(f.t)).abs() < 1e-14 && (f.s.dot(f.n)).abs() < 1e-14);
             assert!((f.s.length() - 1.0).abs() < 1e-14 && (f.t.length() - 1.0).abs() < 1e-14);

@@ -94,13 +94,18 @@ pub struct Counter {
 impl Counter {
     /// Counter stream for `(seed, experiment, index)`.
     pub const fn new(seed: u64, experiment: &str, index: u64) -> Counter {
-        Counter { key: key(seed, experiment, index) }
+        Counter {
+            key: key(seed, experiment, index),
+        }
     }
 
     /// The `i`-th 64-bit value.
     #[inline(always)]
     pub fn u64_at(&self, i: u64) -> u64 {
-        mix64(self.key.wrapping_add(i.wrapping_add(1).wrapping_mul(GOLDEN_GAMMA)))
+        mix64(
+            self.key
+                .wrapping_add(i.wrapping_add(1).wrapping_mul(GOLDEN_GAMMA)),
+        )
     }
 
     /// The `i`-th uniform double on [0, 1).
@@ -147,7 +152,10 @@ mod tests {
         }
         let m = s / n as f64;
         let v = s2 / n as f64 - m * m;
-        assert!((m - 0.5).abs() < 5.0 * (1.0 / 12.0f64 / n as f64).sqrt(), "mean {m}");
+        assert!(
+            (m - 0.5).abs() < 5.0 * (1.0 / 12.0f64 / n as f64).sqrt(),
+            "mean {m}"
+        );
         assert!((v - 1.0 / 12.0).abs() < 1e-3, "var {v}");
     }
 

@@ -89,11 +89,17 @@ impl Support {
     }
     /// The spherical cap z >= cos_max about +z.
     pub fn cap(cos_max: f64) -> Support {
-        Support::Sphere(vec![SphericalPiece::Band { z0: cos_max, z1: 1.0 }])
+        Support::Sphere(vec![SphericalPiece::Band {
+            z0: cos_max,
+            z1: 1.0,
+        }])
     }
     /// The unit disk centred at the origin.
     pub fn unit_disk() -> Support {
-        Support::Plane(vec![PlanarPiece::Disk { center: DVec2::ZERO, radius: 1.0 }])
+        Support::Plane(vec![PlanarPiece::Disk {
+            center: DVec2::ZERO,
+            radius: 1.0,
+        }])
     }
     /// The rectangle [min, max].
     pub fn rect(min: DVec2, max: DVec2) -> Support {
@@ -139,7 +145,9 @@ impl PlanarPiece {
                 let (a, b) = (v[i], v[(i + 1) % v.len()]);
                 crate::math::cross2(b - a, p - a) >= 0.0
             }),
-            PlanarPiece::Disk { center, radius } => (p - *center).length_squared() <= radius * radius,
+            PlanarPiece::Disk { center, radius } => {
+                (p - *center).length_squared() <= radius * radius
+            }
         }
     }
 
@@ -147,8 +155,15 @@ impl PlanarPiece {
     pub fn bounds(&self) -> (DVec2, DVec2) {
         match self {
             PlanarPiece::Rect { min, max } | PlanarPiece::Grid { min, max, .. } => (*min, *max),
-            PlanarPiece::Polygon(v) => v.iter().fold((DVec2::INFINITY, DVec2::NEG_INFINITY), |(lo, hi), &p| (lo.min(p), hi.max(p))),
-            PlanarPiece::Disk { center, radius } => (*center - DVec2::splat(*radius), *center + DVec2::splat(*radius)),
+            PlanarPiece::Polygon(v) => v
+                .iter()
+                .fold((DVec2::INFINITY, DVec2::NEG_INFINITY), |(lo, hi), &p| {
+                    (lo.min(p), hi.max(p))
+                }),
+            PlanarPiece::Disk { center, radius } => (
+                *center - DVec2::splat(*radius),
+                *center + DVec2::splat(*radius),
+            ),
         }
     }
 }

@@ -10,13 +10,26 @@ use mcverify::study::chi2::{FalseAlarmSpec, Spec, run, run_false_alarm, select};
 /// probability < 1 % per seed, and the seed is fixed.
 #[test]
 fn the_gate_passes_at_default_settings() {
-    let r = run(&Spec { seed: 1, ..Spec::default() }).unwrap();
-    let failures: Vec<String> = r.cases.iter().filter(|c| !c.pass).map(|c| format!("{}: {}", c.outcome.name, c.outcome.reason)).collect();
+    let r = run(&Spec {
+        seed: 1,
+        ..Spec::default()
+    })
+    .unwrap();
+    let failures: Vec<String> = r
+        .cases
+        .iter()
+        .filter(|c| !c.pass)
+        .map(|c| format!("{}: {}", c.outcome.name, c.outcome.reason))
+        .collect();
     assert!(r.passed && failures.is_empty(), "{failures:#?}");
     assert!(r.cases.iter().filter(|c| c.planted).count() >= 10);
     for c in r.cases.iter().filter(|c| !c.planted) {
         let i = c.outcome.pdf_integral.unwrap();
-        assert!((i - 1.0).abs() < 1e-9, "{}: pdf integral {i}", c.outcome.name);
+        assert!(
+            (i - 1.0).abs() < 1e-9,
+            "{}: pdf integral {i}",
+            c.outcome.name
+        );
         if let Some(e) = c.outcome.max_inverse_error {
             assert!(e < 1e-6, "{}: inverse error {e}", c.outcome.name);
         }
@@ -33,10 +46,18 @@ fn planted_bugs_are_rejected_at_100_seeds() {
     let mut misses = Vec::new();
     for case in &planted {
         for seed in 0..100 {
-            let cfg = Config { seed, alpha, keep_points: 0, ..Config::default() };
+            let cfg = Config {
+                seed,
+                alpha,
+                keep_points: 0,
+                ..Config::default()
+            };
             let o = case.run(&cfg).unwrap();
             if o.accepted {
-                misses.push(format!("{} accepted at seed {seed}: {}", case.name, o.reason));
+                misses.push(format!(
+                    "{} accepted at seed {seed}: {}",
+                    case.name, o.reason
+                ));
             }
         }
     }
@@ -66,7 +87,15 @@ fn exact_integration_holds_at_1e8_samples() {
     let alpha = sidak(0.01, cases.len());
     let mut bad = Vec::new();
     for c in &cases {
-        let o = c.run(&Config { samples: 100_000_000, seed: 11, alpha, keep_points: 0, ..Config::default() }).unwrap();
+        let o = c
+            .run(&Config {
+                samples: 100_000_000,
+                seed: 11,
+                alpha,
+                keep_points: 0,
+                ..Config::default()
+            })
+            .unwrap();
         if !o.accepted {
             bad.push(format!("{}: {}", o.name, o.reason));
         }
@@ -85,26 +114,57 @@ fn false_alarm_rate_matches_alpha() {
         seed: 1000,
         seeds: 200,
         alpha: 0.01,
-        warps: ["uniform_disk_concentric", "uniform_triangle", "cosine_hemisphere", "uniform_cone", "ggx(alpha=0.5)", "light_triangle_area", "piecewise_constant_2d(16x8)", "tent_1d"]
-            .iter()
-            .map(|s| s.to_string())
-            .collect(),
+        warps: [
+            "uniform_disk_concentric",
+            "uniform_triangle",
+            "cosine_hemisphere",
+            "uniform_cone",
+            "ggx(alpha=0.5)",
+            "light_triangle_area",
+            "piecewise_constant_2d(16x8)",
+            "tent_1d",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect(),
     };
     let r = run_false_alarm(&spec).unwrap();
     assert!(r.tests >= 200 * 8);
-    assert!(r.consistent, "rate {} ({} / {}), 99% interval {:?}", r.rate, r.rejections, r.tests, r.interval_99);
-    assert!(r.ks_distance < r.ks_critical_99, "KS {} >= {}", r.ks_distance, r.ks_critical_99);
+    assert!(
+        r.consistent,
+        "rate {} ({} / {}), 99% interval {:?}",
+        r.rate, r.rejections, r.tests, r.interval_99
+    );
+    assert!(
+        r.ks_distance < r.ks_critical_99,
+        "KS {} >= {}",
+        r.ks_distance,
+        r.ks_critical_99
+    );
     for c in &r.cases {
-        assert!(c.other_failures.is_empty(), "{}: {:?}", c.name, c.other_failures);
+        assert!(
+            c.other_failures.is_empty(),
+            "{}: {:?}",
+            c.name,
+            c.other_failures
+        );
     }
 }
 
 /// The same spec and seed give byte-identical JSON with 1 and with 3 worker threads.
 #[test]
 fn results_do_not_depend_on_the_thread_count() {
-    let spec = Spec { samples: 300_000, seed: 5, warps: vec!["*disk*".into(), "ggx*".into(), "planted_cone*".into()], ..Spec::default() };
+    let spec = Spec {
+        samples: 300_000,
+        seed: 5,
+        warps: vec!["*disk*".into(), "ggx*".into(), "planted_cone*".into()],
+        ..Spec::default()
+    };
     let json = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
         pool.install(|| serde_json::to_string(&run(&spec).unwrap()).unwrap())
     };
     let (a, b) = (json(1), json(3));

@@ -18,7 +18,11 @@ impl Warp for MyCosine {
         DVec3::new(r * phi.cos(), r * phi.sin(), (1.0 - u.x).sqrt())
     }
     fn pdf(&self, w: DVec3) -> f64 {
-        if w.z >= 0.0 { w.z / std::f64::consts::PI } else { 0.0 }
+        if w.z >= 0.0 {
+            w.z / std::f64::consts::PI
+        } else {
+            0.0
+        }
     }
     fn support(&self) -> Support {
         Support::hemisphere()
@@ -37,14 +41,21 @@ impl Warp for MyBuggyCosine {
         MyCosine.sample(u)
     }
     fn pdf(&self, w: DVec3) -> f64 {
-        if w.z >= 0.0 { 0.5 / std::f64::consts::PI } else { 0.0 }
+        if w.z >= 0.0 {
+            0.5 / std::f64::consts::PI
+        } else {
+            0.0
+        }
     }
 }
 
 #[test]
 fn a_user_warp_is_accepted_and_a_buggy_one_rejected() {
     // One test each at alpha = 1 %: the fixed seed makes the outcome deterministic.
-    let cfg = Config { seed: 3, ..Config::default() };
+    let cfg = Config {
+        seed: 3,
+        ..Config::default()
+    };
     let good = test_warp(&MyCosine, &cfg).unwrap();
     assert!(good.accepted, "{}", good.reason);
     let bad = test_warp(&MyBuggyCosine, &cfg).unwrap();

@@ -3,8 +3,8 @@
 
 use glam::{DVec2, DVec3};
 use mcverify::rng::Counter;
-use mcverify::stats::domain::{DomainPoint, Grid, cell_integrals};
 use mcverify::stats::chi2::{default_resolution, warp_domain};
+use mcverify::stats::domain::{DomainPoint, Grid, cell_integrals};
 use mcverify::support::Support;
 use mcverify::warp::*;
 
@@ -21,7 +21,11 @@ fn worst_round_trip<W: Warp>(w: &W) -> f64 {
         .map(|u| {
             let back = w.inverse(w.sample(u)).expect("warp has an inverse");
             let d = back - u;
-            if <W::Point as WarpPoint>::MEASURE == Measure::Length { d.x.abs() } else { d.abs().max_element() }
+            if <W::Point as WarpPoint>::MEASURE == Measure::Length {
+                d.x.abs()
+            } else {
+                d.abs().max_element()
+            }
         })
         .fold(0.0, f64::max)
 }
@@ -29,32 +33,89 @@ fn worst_round_trip<W: Warp>(w: &W) -> f64 {
 #[test]
 fn inverses_round_trip() {
     let light = example_triangle_light();
-    let quad = ParallelogramLight::new(DVec3::ZERO, DVec3::new(0.5, -0.4, 0.8), DVec3::new(0.0, 0.9, 0.1), DVec3::new(0.6, 0.0, 0.3)).unwrap();
+    let quad = ParallelogramLight::new(
+        DVec3::ZERO,
+        DVec3::new(0.5, -0.4, 0.8),
+        DVec3::new(0.0, 0.9, 0.1),
+        DVec3::new(0.6, 0.0, 0.3),
+    )
+    .unwrap();
     let env = environment_weights(16, 8);
     let checks: Vec<(String, f64)> = vec![
         ("uniform_square".into(), worst_round_trip(&UniformSquare)),
         ("tent".into(), worst_round_trip(&Tent)),
-        ("bilinear".into(), worst_round_trip(&Bilinear::new([0.2, 5.0, 1.0, 0.5]).unwrap())),
+        (
+            "bilinear".into(),
+            worst_round_trip(&Bilinear::new([0.2, 5.0, 1.0, 0.5]).unwrap()),
+        ),
         ("naive_disk_polar".into(), worst_round_trip(&NaiveDiskPolar)),
-        ("uniform_disk_polar".into(), worst_round_trip(&UniformDiskPolar)),
-        ("uniform_disk_concentric".into(), worst_round_trip(&UniformDiskConcentric)),
-        ("uniform_triangle".into(), worst_round_trip(&UniformTriangle::new(DVec2::ZERO, DVec2::new(1.0, 0.2), DVec2::new(0.3, 0.9)).unwrap())),
-        ("piecewise_constant_2d".into(), worst_round_trip(&PiecewiseConstant2D::new(&env, 16, 8).unwrap())),
+        (
+            "uniform_disk_polar".into(),
+            worst_round_trip(&UniformDiskPolar),
+        ),
+        (
+            "uniform_disk_concentric".into(),
+            worst_round_trip(&UniformDiskConcentric),
+        ),
+        (
+            "uniform_triangle".into(),
+            worst_round_trip(
+                &UniformTriangle::new(DVec2::ZERO, DVec2::new(1.0, 0.2), DVec2::new(0.3, 0.9))
+                    .unwrap(),
+            ),
+        ),
+        (
+            "piecewise_constant_2d".into(),
+            worst_round_trip(&PiecewiseConstant2D::new(&env, 16, 8).unwrap()),
+        ),
         ("uniform_sphere".into(), worst_round_trip(&UniformSphere)),
-        ("uniform_hemisphere".into(), worst_round_trip(&UniformHemisphere)),
-        ("cosine_hemisphere".into(), worst_round_trip(&CosineHemisphere)),
-        ("cosine_hemisphere_inversion".into(), worst_round_trip(&CosineHemisphereInversion)),
-        ("uniform_cone".into(), worst_round_trip(&UniformCone::new(0.3).unwrap())),
-        ("von_mises_fisher".into(), worst_round_trip(&VonMisesFisher::new(10.0).unwrap())),
-        ("beckmann".into(), worst_round_trip(&Beckmann::new(0.2, 0.6).unwrap())),
+        (
+            "uniform_hemisphere".into(),
+            worst_round_trip(&UniformHemisphere),
+        ),
+        (
+            "cosine_hemisphere".into(),
+            worst_round_trip(&CosineHemisphere),
+        ),
+        (
+            "cosine_hemisphere_inversion".into(),
+            worst_round_trip(&CosineHemisphereInversion),
+        ),
+        (
+            "uniform_cone".into(),
+            worst_round_trip(&UniformCone::new(0.3).unwrap()),
+        ),
+        (
+            "von_mises_fisher".into(),
+            worst_round_trip(&VonMisesFisher::new(10.0).unwrap()),
+        ),
+        (
+            "beckmann".into(),
+            worst_round_trip(&Beckmann::new(0.2, 0.6).unwrap()),
+        ),
         ("ggx".into(), worst_round_trip(&Ggx::new(0.2, 0.6).unwrap())),
         ("light_triangle_area".into(), worst_round_trip(&light)),
         ("light_parallelogram_area".into(), worst_round_trip(&quad)),
-        ("spherical_triangle".into(), worst_round_trip(&SphericalTriangle::from_light(&light).unwrap())),
-        ("linear_1d".into(), worst_round_trip(&Linear1D::new(1.0, 3.0).unwrap())),
-        ("tent_1d".into(), worst_round_trip(&Tent1D::new(0.7).unwrap())),
-        ("exponential_1d".into(), worst_round_trip(&Exponential1D::new(3.0, 2.0).unwrap())),
-        ("piecewise_constant_1d".into(), worst_round_trip(&PiecewiseConstant1D::new(&[1.0, 0.0, 3.0, 0.5]).unwrap())),
+        (
+            "spherical_triangle".into(),
+            worst_round_trip(&SphericalTriangle::from_light(&light).unwrap()),
+        ),
+        (
+            "linear_1d".into(),
+            worst_round_trip(&Linear1D::new(1.0, 3.0).unwrap()),
+        ),
+        (
+            "tent_1d".into(),
+            worst_round_trip(&Tent1D::new(0.7).unwrap()),
+        ),
+        (
+            "exponential_1d".into(),
+            worst_round_trip(&Exponential1D::new(3.0, 2.0).unwrap()),
+        ),
+        (
+            "piecewise_constant_1d".into(),
+            worst_round_trip(&PiecewiseConstant1D::new(&[1.0, 0.0, 3.0, 0.5]).unwrap()),
+        ),
     ];
     let bad: Vec<_> = checks.iter().filter(|(_, e)| !(*e < 1e-9)).collect();
     assert!(bad.is_empty(), "round trips off by more than 1e-9: {bad:?}");
@@ -69,7 +130,11 @@ where
     let domain = warp_domain(w);
     let grid = Grid::new(domain, default_resolution(&domain)).unwrap();
     let support = w.support();
-    let total: f64 = cell_integrals(&grid, &support, |c| w.pdf(W::Point::from_param(c))).unwrap().map_err(|f| format!("{f:?}"))?.iter().sum();
+    let total: f64 = cell_integrals(&grid, &support, |c| w.pdf(W::Point::from_param(c)))
+        .unwrap()
+        .map_err(|f| format!("{f:?}"))?
+        .iter()
+        .sum();
     if (total - 1.0).abs() > 1e-9 {
         return Err(format!("{}: integrates to {total}", w.name()));
     }
@@ -84,7 +149,11 @@ where
             Support::Sphere(_) => support.contains_dir(DVec3::from_param(c)),
         };
         if !inside && w.pdf(p) != 0.0 {
-            return Err(format!("{}: pdf {} != 0 off the support at {p:?}", w.name(), w.pdf(p)));
+            return Err(format!(
+                "{}: pdf {} != 0 off the support at {p:?}",
+                w.name(),
+                w.pdf(p)
+            ));
         }
     }
     Ok(())
@@ -93,7 +162,13 @@ where
 #[test]
 fn densities_integrate_to_one_and_vanish_off_support() {
     let light = example_triangle_light();
-    let quad = ParallelogramLight::new(DVec3::ZERO, DVec3::new(0.5, -0.4, 0.8), DVec3::new(0.0, 0.9, 0.1), DVec3::new(0.6, 0.0, 0.3)).unwrap();
+    let quad = ParallelogramLight::new(
+        DVec3::ZERO,
+        DVec3::new(0.5, -0.4, 0.8),
+        DVec3::new(0.0, 0.9, 0.1),
+        DVec3::new(0.6, 0.0, 0.3),
+    )
+    .unwrap();
     let env = environment_weights(16, 8);
     let results = [
         check_density(&UniformSquare),
@@ -102,7 +177,14 @@ fn densities_integrate_to_one_and_vanish_off_support() {
         check_density(&NaiveDiskPolar),
         check_density(&UniformDiskPolar),
         check_density(&UniformDiskConcentric),
-        check_density(&UniformTriangle::new(DVec2::new(-0.9, -0.8), DVec2::new(0.7, -0.3), DVec2::new(0.1, 0.95)).unwrap()),
+        check_density(
+            &UniformTriangle::new(
+                DVec2::new(-0.9, -0.8),
+                DVec2::new(0.7, -0.3),
+                DVec2::new(0.1, 0.95),
+            )
+            .unwrap(),
+        ),
         check_density(&PiecewiseConstant2D::new(&env, 16, 8).unwrap()),
         check_density(&UniformSphere),
         check_density(&UniformHemisphere),
@@ -129,7 +211,13 @@ fn densities_integrate_to_one_and_vanish_off_support() {
 #[test]
 fn outputs_are_valid_points_of_their_domains() {
     for u in uniforms(10_000, 3) {
-        for w in [square_to_uniform_sphere(u), square_to_uniform_hemisphere(u), square_to_cosine_hemisphere(u), square_to_ggx(u, 0.2, 0.6), square_to_beckmann(u, 0.3, 0.3)] {
+        for w in [
+            square_to_uniform_sphere(u),
+            square_to_uniform_hemisphere(u),
+            square_to_cosine_hemisphere(u),
+            square_to_ggx(u, 0.2, 0.6),
+            square_to_beckmann(u, 0.3, 0.3),
+        ] {
             assert!((w.length() - 1.0).abs() < 1e-12, "{w}");
         }
         assert!(square_to_uniform_disk_concentric(u).length() <= 1.0);
@@ -137,7 +225,11 @@ fn outputs_are_valid_points_of_their_domains() {
         assert!(b.min_element() >= 0.0 && (b.element_sum() - 1.0).abs() < 1e-15);
     }
     // Corners of the square map inside the domain too.
-    for u in [DVec2::ZERO, DVec2::new(0.0, 1.0 - f64::EPSILON), DVec2::splat(1.0 - f64::EPSILON)] {
+    for u in [
+        DVec2::ZERO,
+        DVec2::new(0.0, 1.0 - f64::EPSILON),
+        DVec2::splat(1.0 - f64::EPSILON),
+    ] {
         assert!(square_to_uniform_disk_concentric(u).is_finite());
         assert!(square_to_cosine_hemisphere(u).z >= 0.0);
         assert!(square_to_ggx(u, 0.3, 0.3).is_finite());
@@ -167,5 +259,10 @@ fn pinned_values() {
     assert_eq!(w, DVec3::Z);
     let t = square_to_tent(DVec2::new(0.5, 0.125));
     assert!((t - DVec2::new(0.0, -0.5)).length() < 1e-15);
-    assert!((square_to_von_mises_fisher_pdf(DVec3::Z, 1.0) - 1.0 / (std::f64::consts::TAU * (1.0 - (-2.0f64).exp()))).abs() < 1e-15);
+    assert!(
+        (square_to_von_mises_fisher_pdf(DVec3::Z, 1.0)
+            - 1.0 / (std::f64::consts::TAU * (1.0 - (-2.0f64).exp())))
+        .abs()
+            < 1e-15
+    );
 }

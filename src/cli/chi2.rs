@@ -36,15 +36,28 @@ pub struct Args {
 }
 
 fn fmt_opt(v: Option<f64>, prec: usize) -> String {
-    v.map_or("-".into(), |x| if x != 0.0 && x.abs() < 1e-3 { format!("{x:.2e}") } else { format!("{x:.prec$}") })
+    v.map_or("-".into(), |x| {
+        if x != 0.0 && x.abs() < 1e-3 {
+            format!("{x:.2e}")
+        } else {
+            format!("{x:.prec$}")
+        }
+    })
 }
 
 /// Print the suite as a table.
 pub fn print_table(r: &SuiteResult) {
-    println!("{:<58} {:>8} {:>10} {:>6} {:>10}  verdict", "case", "planted", "chi2", "dof", "p");
+    println!(
+        "{:<58} {:>8} {:>10} {:>6} {:>10}  verdict",
+        "case", "planted", "chi2", "dof", "p"
+    );
     for c in &r.cases {
         let o = &c.outcome;
-        let name: String = if o.name.chars().count() > 58 { o.name.chars().take(55).chain("...".chars()).collect() } else { o.name.clone() };
+        let name: String = if o.name.chars().count() > 58 {
+            o.name.chars().take(55).chain("...".chars()).collect()
+        } else {
+            o.name.clone()
+        };
         let verdict = match (c.pass, o.accepted) {
             (true, true) => "pass (accepted)",
             (true, false) => "pass (rejected)",
@@ -69,7 +82,11 @@ pub fn print_table(r: &SuiteResult) {
         r.cases.iter().filter(|c| c.planted).count(),
         r.alpha,
         r.alpha_per_test,
-        if r.passed { "PASS".to_string() } else { format!("FAIL ({} cases)", r.failures.len()) }
+        if r.passed {
+            "PASS".to_string()
+        } else {
+            format!("FAIL ({} cases)", r.failures.len())
+        }
     );
 }
 
@@ -81,7 +98,11 @@ pub fn main(args: Args) -> anyhow::Result<Status> {
         samples: args.samples,
         seed: args.seed,
         alpha: args.alpha,
-        warps: if args.warps.is_empty() { vec!["*".into()] } else { args.warps.clone() },
+        warps: if args.warps.is_empty() {
+            vec!["*".into()]
+        } else {
+            args.warps.clone()
+        },
         planted: !args.no_planted,
         resolution: None,
     };
@@ -97,5 +118,9 @@ pub fn main(args: Args) -> anyhow::Result<Status> {
         print_table(&result);
         println!("wrote {}", args.out.join("result.json").display());
     }
-    Ok(if result.passed { Status::Pass } else { Status::GateFailed })
+    Ok(if result.passed {
+        Status::Pass
+    } else {
+        Status::GateFailed
+    })
 }

@@ -4,6 +4,7 @@
 use clap::{Parser, Subcommand};
 
 mod chi2;
+mod run;
 use std::process::ExitCode;
 
 /// How a successful command ended.
@@ -16,7 +17,11 @@ pub enum Status {
 }
 
 #[derive(Parser)]
-#[command(name = "mcverify", version, about = "Proves Monte Carlo sampling code right and measures how well it converges")]
+#[command(
+    name = "mcverify",
+    version,
+    about = "Proves Monte Carlo sampling code right and measures how well it converges"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -26,6 +31,10 @@ struct Cli {
 enum Command {
     /// Chi-square test of every registered warp against its claimed PDF, and of planted bugs (the gate).
     Chi2(chi2::Args),
+    /// Run one experiment described by a TOML spec file.
+    Run(run::RunArgs),
+    /// The main job: run the default experiments and write reports/ with an index.html.
+    Report(run::ReportArgs),
 }
 
 /// Parse the command line, run, and map the outcome to an exit code (errors print and exit 2).
@@ -33,6 +42,8 @@ pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result: anyhow::Result<Status> = match cli.command {
         Command::Chi2(a) => chi2::main(a),
+        Command::Run(a) => run::run(a),
+        Command::Report(a) => run::report(a),
     };
     match result {
         Ok(Status::Pass) => ExitCode::SUCCESS,

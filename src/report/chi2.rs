@@ -19,28 +19,66 @@ pub fn draw_case(o: &Outcome) -> Option<Canvas> {
     let (nx, ny) = (h.nx as usize, h.ny as usize);
     // Each panel ~ 240 px wide, aspect of the grid (sphere: phi by z, 2:1).
     let pw: i64 = 240;
-    let ph: i64 = if o.domain == crate::stats::domain::Domain::Sphere { 120 } else if ny == 1 { 60 } else { 240 };
+    let ph: i64 = if o.domain == crate::stats::domain::Domain::Sphere {
+        120
+    } else if ny == 1 {
+        60
+    } else {
+        240
+    };
     let gap = 8;
-    let mut c = Canvas::new((4 * pw + 5 * gap) as u32, (ph + 2 * gap) as u32, [255, 255, 255]);
-    let scale = h.expected.iter().copied().fold(0.0f64, f64::max).max(h.observed.iter().copied().max().unwrap_or(0) as f64).max(1.0);
+    let mut c = Canvas::new(
+        (4 * pw + 5 * gap) as u32,
+        (ph + 2 * gap) as u32,
+        [255, 255, 255],
+    );
+    let scale = h
+        .expected
+        .iter()
+        .copied()
+        .fold(0.0f64, f64::max)
+        .max(h.observed.iter().copied().max().unwrap_or(0) as f64)
+        .max(1.0);
     let obs: Vec<f64> = h.observed.iter().map(|&v| v as f64 / scale).collect();
     let exp: Vec<f64> = h.expected.iter().map(|&v| v / scale).collect();
-    let diff: Vec<f64> = h.observed.iter().zip(&h.expected).map(|(&o, &e)| if e > 0.0 { (o as f64 - e) / e.sqrt() / 4.0 } else if o > 0 { 1.0 } else { 0.0 }).collect();
-    c.draw_grid(&obs, nx, gap, gap, pw, ph, viridis);
-    c.draw_grid(&exp, nx, 2 * gap + pw, gap, pw, ph, viridis);
-    c.draw_grid(&diff, nx, 3 * gap + 2 * pw, gap, pw, ph, diverging);
+    let diff: Vec<f64> = h
+        .observed
+        .iter()
+        .zip(&h.expected)
+        .map(|(&o, &e)| {
+            if e > 0.0 {
+                (o as f64 - e) / e.sqrt() / 4.0
+            } else if o > 0 {
+                1.0
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    c.draw_grid(&obs, nx, [gap, gap, pw, ph], viridis);
+    c.draw_grid(&exp, nx, [2 * gap + pw, gap, pw, ph], viridis);
+    c.draw_grid(&diff, nx, [3 * gap + 2 * pw, gap, pw, ph], diverging);
     // Scatter of the first points over the same parameter rectangle.
     let x0 = 4 * gap + 3 * pw;
     c.fill_rect(x0, gap, x0 + pw, gap + ph, [245, 245, 245]);
     let (lo, hi) = match o.domain {
-        crate::stats::domain::Domain::Line { min, max } => (glam::DVec2::new(min, 0.0), glam::DVec2::new(max, 1.0)),
+        crate::stats::domain::Domain::Line { min, max } => {
+            (glam::DVec2::new(min, 0.0), glam::DVec2::new(max, 1.0))
+        }
         crate::stats::domain::Domain::Plane { min, max } => (min, max),
-        crate::stats::domain::Domain::Sphere => (glam::DVec2::new(0.0, -1.0), glam::DVec2::new(crate::math::TAU, 1.0)),
+        crate::stats::domain::Domain::Sphere => (
+            glam::DVec2::new(0.0, -1.0),
+            glam::DVec2::new(crate::math::TAU, 1.0),
+        ),
     };
     for (k, p) in o.points.iter().enumerate() {
         let t = (*p - lo) / (hi - lo);
         // On a line, spread points vertically by index so density is visible.
-        let ty = if ny == 1 { (k as f64 + 0.5) / o.points.len().max(1) as f64 } else { t.y };
+        let ty = if ny == 1 {
+            (k as f64 + 0.5) / o.points.len().max(1) as f64
+        } else {
+            t.y
+        };
         let px = x0 + (t.x * (pw - 1) as f64).round() as i64;
         let py = gap + ((1.0 - ty) * (ph - 1) as f64).round() as i64;
         c.put(px, py, [20, 20, 120]);
@@ -49,12 +87,22 @@ pub fn draw_case(o: &Outcome) -> Option<Canvas> {
 }
 
 fn html_escape(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
 }
 
 /// Write `result.json`, the per-case plots (if `plots`) and `index.html` under `dir`.
-pub fn write(dir: &Path, spec: &Spec, result: &SuiteResult, plots: bool) -> Result<(), ReportError> {
-    write_json(&dir.join("result.json"), &Envelope::new("chi2", spec.seed, spec, result))?;
+pub fn write(
+    dir: &Path,
+    spec: &Spec,
+    result: &SuiteResult,
+    plots: bool,
+) -> Result<(), ReportError> {
+    write_json(
+        &dir.join("result.json"),
+        &Envelope::new("chi2", spec.seed, spec, result),
+    )?;
     if !plots {
         return Ok(());
     }
@@ -62,7 +110,10 @@ pub fn write(dir: &Path, spec: &Spec, result: &SuiteResult, plots: bool) -> Resu
     // Plots of an earlier run (other cases, other indices) must not linger next to this one.
     let plots = dir.join("plots");
     if plots.is_dir() {
-        std::fs::remove_dir_all(&plots).map_err(|source| ReportError::Io { path: plots.clone(), source })?;
+        std::fs::remove_dir_all(&plots).map_err(|source| ReportError::Io {
+            path: plots.clone(),
+            source,
+        })?;
     }
     result
         .cases

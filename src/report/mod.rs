@@ -11,6 +11,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 pub mod chi2;
+pub mod chi2_studies;
 pub mod plot;
 
 /// Errors while writing reports.
@@ -62,7 +63,14 @@ pub struct Envelope<'a, S: Serialize, R: Serialize> {
 impl<'a, S: Serialize, R: Serialize> Envelope<'a, S, R> {
     /// Envelope for `kind` with the current crate version.
     pub fn new(kind: &'a str, seed: u64, spec: &'a S, result: &'a R) -> Self {
-        Envelope { tool: "mcverify", version: env!("CARGO_PKG_VERSION"), kind, seed, spec, result }
+        Envelope {
+            tool: "mcverify",
+            version: env!("CARGO_PKG_VERSION"),
+            kind,
+            seed,
+            spec,
+            result,
+        }
     }
 }
 
@@ -120,7 +128,10 @@ fn git_revision() -> String {
 /// Format a time as `YYYY-MM-DDTHH:MM:SSZ` (UTC), using the civil-from-days algorithm of
 /// H. Hinnant, "chrono-Compatible Low-Level Date Algorithms".
 pub fn iso8601(t: std::time::SystemTime) -> String {
-    let secs = t.duration_since(std::time::UNIX_EPOCH).map(|d| d.as_secs() as i64).unwrap_or(0);
+    let secs = t
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs() as i64)
+        .unwrap_or(0);
     let (days, rem) = (secs.div_euclid(86400), secs.rem_euclid(86400));
     let z = days + 719_468;
     let era = z.div_euclid(146_097);
@@ -131,11 +142,19 @@ pub fn iso8601(t: std::time::SystemTime) -> String {
     let d = doy - (153 * mp + 2) / 5 + 1;
     let m = if mp < 10 { mp + 3 } else { mp - 9 };
     let y = yoe + era * 400 + i64::from(m <= 2);
-    format!("{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}Z", rem / 3600, rem % 3600 / 60, rem % 60)
+    format!(
+        "{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}Z",
+        rem / 3600,
+        rem % 3600 / 60,
+        rem % 60
+    )
 }
 
 fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> ReportError + '_ {
-    move |source| ReportError::Io { path: path.to_path_buf(), source }
+    move |source| ReportError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
 }
 
 /// Create `dir` (and parents).
@@ -163,13 +182,20 @@ pub fn write_text(path: &Path, text: &str) -> Result<(), ReportError> {
 
 /// Encode an 8-bit RGB image (`rgb.len() == 3 * width * height`) as PNG.
 pub fn write_png_rgb(path: &Path, width: u32, height: u32, rgb: &[u8]) -> Result<(), ReportError> {
-    assert_eq!(rgb.len(), 3 * width as usize * height as usize, "RGB buffer size");
+    assert_eq!(
+        rgb.len(),
+        3 * width as usize * height as usize,
+        "RGB buffer size"
+    );
     if let Some(parent) = path.parent() {
         ensure_dir(parent)?;
     }
     let file = std::fs::File::create(path).map_err(io_err(path))?;
     let mut w = std::io::BufWriter::new(file);
-    let png_err = |e: png::EncodingError| ReportError::Png { path: path.to_path_buf(), msg: e.to_string() };
+    let png_err = |e: png::EncodingError| ReportError::Png {
+        path: path.to_path_buf(),
+        msg: e.to_string(),
+    };
     {
         let mut enc = png::Encoder::new(&mut w, width, height);
         enc.set_color(png::ColorType::Rgb);

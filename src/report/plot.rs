@@ -98,7 +98,11 @@ fn tick_label(v: f64) -> String {
 
 impl LinePlot {
     /// A plot with default size 800 x 560.
-    pub fn new(title: impl Into<String>, x_label: impl Into<String>, y_label: impl Into<String>) -> Self {
+    pub fn new(
+        title: impl Into<String>,
+        x_label: impl Into<String>,
+        y_label: impl Into<String>,
+    ) -> Self {
         LinePlot {
             title: title.into(),
             x_label: x_label.into(),
@@ -111,7 +115,12 @@ impl LinePlot {
     }
 
     fn ranges(&self) -> ((f64, f64), (f64, f64)) {
-        let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+        let (mut x0, mut x1, mut y0, mut y1) = (
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        );
         for s in &self.series {
             for (i, &(x, y)) in s.points.iter().enumerate() {
                 let e = s.y_err.as_ref().map_or(0.0, |e| e[i]);
@@ -147,12 +156,19 @@ impl LinePlot {
         (pad(x0, x1, self.log_x), pad(y0, y1, self.log_y))
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, plotters::coord::Shift>) -> Result<(), String> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: DrawingArea<DB, plotters::coord::Shift>,
+    ) -> Result<(), String> {
         let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
         root.fill(&WHITE).map_err(e)?;
         let ((x0, x1), (y0, y1)) = self.ranges();
         let mut builder = ChartBuilder::on(&root);
-        builder.caption(&self.title, ("sans-serif", 20)).margin(12).x_label_area_size(44).y_label_area_size(72);
+        builder
+            .caption(&self.title, ("sans-serif", 20))
+            .margin(12)
+            .x_label_area_size(44)
+            .y_label_area_size(72);
         macro_rules! body {
             ($chart:expr) => {{
                 let mut chart = $chart;
@@ -172,7 +188,10 @@ impl LinePlot {
                         .iter()
                         .copied()
                         .filter(|&(x, y)| {
-                            x.is_finite() && y.is_finite() && (!self.log_x || x > 0.0) && (!self.log_y || y > 0.0)
+                            x.is_finite()
+                                && y.is_finite()
+                                && (!self.log_x || x > 0.0)
+                                && (!self.log_y || y > 0.0)
                         })
                         .collect();
                     let legend_color = color;
@@ -182,22 +201,41 @@ impl LinePlot {
                                 .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
                                 .map_err(e)?
                                 .label(&s.label)
-                                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], legend_color.stroke_width(2)));
-                            chart.draw_series(pts.iter().map(|&p| Circle::new(p, 3, color.filled()))).map_err(e)?;
+                                .legend(move |(x, y)| {
+                                    PathElement::new(
+                                        vec![(x, y), (x + 20, y)],
+                                        legend_color.stroke_width(2),
+                                    )
+                                });
+                            chart
+                                .draw_series(pts.iter().map(|&p| Circle::new(p, 3, color.filled())))
+                                .map_err(e)?;
                         }
                         SeriesStyle::Guide => {
                             chart
-                                .draw_series(DashedLineSeries::new(pts.clone(), 6, 4, color.stroke_width(1)))
+                                .draw_series(DashedLineSeries::new(
+                                    pts.clone(),
+                                    6,
+                                    4,
+                                    color.stroke_width(1),
+                                ))
                                 .map_err(e)?
                                 .label(&s.label)
-                                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], legend_color.stroke_width(1)));
+                                .legend(move |(x, y)| {
+                                    PathElement::new(
+                                        vec![(x, y), (x + 20, y)],
+                                        legend_color.stroke_width(1),
+                                    )
+                                });
                         }
                         SeriesStyle::Points => {
                             chart
                                 .draw_series(pts.iter().map(|&p| Circle::new(p, 3, color.filled())))
                                 .map_err(e)?
                                 .label(&s.label)
-                                .legend(move |(x, y)| Circle::new((x + 10, y), 3, legend_color.filled()));
+                                .legend(move |(x, y)| {
+                                    Circle::new((x + 10, y), 3, legend_color.filled())
+                                });
                         }
                     }
                     if let Some(errs) = &s.y_err {
@@ -206,9 +244,21 @@ impl LinePlot {
                             .iter()
                             .zip(errs)
                             .filter(|((x, y), err)| {
-                                x.is_finite() && y.is_finite() && err.is_finite() && (!self.log_y || *y - **err > 0.0)
+                                x.is_finite()
+                                    && y.is_finite()
+                                    && err.is_finite()
+                                    && (!self.log_y || *y - **err > 0.0)
                             })
-                            .map(|(&(x, y), &err)| ErrorBar::new_vertical(x, y - err, y, y + err, color.stroke_width(1), 6))
+                            .map(|(&(x, y), &err)| {
+                                ErrorBar::new_vertical(
+                                    x,
+                                    y - err,
+                                    y,
+                                    y + err,
+                                    color.stroke_width(1),
+                                    6,
+                                )
+                            })
                             .collect();
                         chart.draw_series(bars).map_err(e)?;
                     }
@@ -224,9 +274,21 @@ impl LinePlot {
             }};
         }
         match (self.log_x, self.log_y) {
-            (true, true) => body!(builder.build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale()).map_err(e)?),
-            (true, false) => body!(builder.build_cartesian_2d((x0..x1).log_scale(), y0..y1).map_err(e)?),
-            (false, true) => body!(builder.build_cartesian_2d(x0..x1, (y0..y1).log_scale()).map_err(e)?),
+            (true, true) => body!(
+                builder
+                    .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+                    .map_err(e)?
+            ),
+            (true, false) => body!(
+                builder
+                    .build_cartesian_2d((x0..x1).log_scale(), y0..y1)
+                    .map_err(e)?
+            ),
+            (false, true) => body!(
+                builder
+                    .build_cartesian_2d(x0..x1, (y0..y1).log_scale())
+                    .map_err(e)?
+            ),
             (false, false) => body!(builder.build_cartesian_2d(x0..x1, y0..y1).map_err(e)?),
         }
         root.present().map_err(|e| e.to_string())
@@ -239,7 +301,10 @@ impl LinePlot {
         let mut buf = vec![0u8; 3 * w as usize * h as usize];
         {
             let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
-            self.draw(root).map_err(|msg| ReportError::Plot { path: path.to_path_buf(), msg })?;
+            self.draw(root).map_err(|msg| ReportError::Plot {
+                path: path.to_path_buf(),
+                msg,
+            })?;
         }
         write_png_rgb(path, w, h, &buf)
     }
@@ -250,7 +315,10 @@ impl LinePlot {
         let mut s = String::new();
         {
             let root = SVGBackend::with_string(&mut s, self.size).into_drawing_area();
-            self.draw(root).map_err(|msg| ReportError::Plot { path: path.to_path_buf(), msg })?;
+            self.draw(root).map_err(|msg| ReportError::Plot {
+                path: path.to_path_buf(),
+                msg,
+            })?;
         }
         write_text(path, &s)
     }
@@ -270,7 +338,11 @@ pub fn viridis(t: f64) -> [u8; 3] {
         [170.0, 220.0, 50.0],
         [253.0, 231.0, 37.0],
     ];
-    let t = if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.0 };
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     let x = t * 8.0;
     let i = (x.floor() as usize).min(7);
     let f = x - i as f64;
@@ -283,14 +355,22 @@ pub fn viridis(t: f64) -> [u8; 3] {
 
 /// A diverging blue-white-red map for signed values: `t` in [-1, 1].
 pub fn diverging(t: f64) -> [u8; 3] {
-    let t = if t.is_finite() { t.clamp(-1.0, 1.0) } else { 0.0 };
+    let t = if t.is_finite() {
+        t.clamp(-1.0, 1.0)
+    } else {
+        0.0
+    };
     let (r, g, b) = if t < 0.0 {
         let a = -t;
         (1.0 - a * 0.8, 1.0 - a * 0.6, 1.0)
     } else {
         (1.0, 1.0 - t * 0.7, 1.0 - t * 0.8)
     };
-    [(r * 255.0).round() as u8, (g * 255.0).round() as u8, (b * 255.0).round() as u8]
+    [
+        (r * 255.0).round() as u8,
+        (g * 255.0).round() as u8,
+        (b * 255.0).round() as u8,
+    ]
 }
 
 /// An RGB raster canvas for heat maps and scatters that need no axes or text (fast: no fonts).
@@ -332,9 +412,16 @@ impl Canvas {
         }
     }
 
-    /// Draw `grid` (row-major, `nx` columns, row 0 at the bottom) scaled into the rectangle at
-    /// (`x0`, `y0`) of size `w` x `h`, mapping each value through `color`.
-    pub fn draw_grid(&mut self, grid: &[f64], nx: usize, x0: i64, y0: i64, w: i64, h: i64, color: impl Fn(f64) -> [u8; 3]) {
+    /// Draw `grid` (row-major, `nx` columns, row 0 at the bottom) scaled into the rectangle
+    /// `[x0, y0, w, h]`, mapping each value through `color`.
+    pub fn draw_grid(
+        &mut self,
+        grid: &[f64],
+        nx: usize,
+        rect: [i64; 4],
+        color: impl Fn(f64) -> [u8; 3],
+    ) {
+        let [x0, y0, w, h] = rect;
         let ny = grid.len() / nx.max(1);
         if nx == 0 || ny == 0 {
             return;

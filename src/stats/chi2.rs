@@ -15,7 +15,9 @@
 //! 5. accept iff every check passed and `p >= alpha`. Under the null hypothesis, p is uniform, so a
 //!    correct sampler is rejected with probability alpha: the test's false-alarm rate.
 
-use super::domain::{DensityFault, Domain, DomainError, DomainPoint, Grid, Invalid, SLOW, cell_integrals};
+use super::domain::{
+    DensityFault, Domain, DomainError, DomainPoint, Grid, Invalid, SLOW, cell_integrals,
+};
 use crate::rng::{self, Counter};
 use crate::support::Support;
 use crate::warp::Warp;
@@ -151,7 +153,10 @@ pub struct MapSource<F> {
 impl<F> MapSource<F> {
     /// The map `f`, fed by the stream with key `key`.
     pub fn new(key: u64, map: F) -> Self {
-        MapSource { counter: Counter { key }, map }
+        MapSource {
+            counter: Counter { key },
+            map,
+        }
     }
 }
 
@@ -166,7 +171,10 @@ impl<P: DomainPoint, F: Fn(DVec2) -> P + Sync> Source<P> for MapSource<F> {
             let first = base + done as u64;
             for (i, out) in buf[..m].iter_mut().enumerate() {
                 let k = first + i as u64;
-                let u = DVec2::new(rng::u64_to_unit52(self.counter.u64_at(2 * k)), rng::u64_to_unit52(self.counter.u64_at(2 * k + 1)));
+                let u = DVec2::new(
+                    rng::u64_to_unit52(self.counter.u64_at(2 * k)),
+                    rng::u64_to_unit52(self.counter.u64_at(2 * k + 1)),
+                );
                 *out = (self.map)(u);
             }
             sink(first, &buf[..m]);
@@ -174,7 +182,10 @@ impl<P: DomainPoint, F: Fn(DVec2) -> P + Sync> Source<P> for MapSource<F> {
         }
     }
     fn input(&self, i: u64) -> Option<DVec2> {
-        Some(DVec2::new(rng::u64_to_unit52(self.counter.u64_at(2 * i)), rng::u64_to_unit52(self.counter.u64_at(2 * i + 1))))
+        Some(DVec2::new(
+            rng::u64_to_unit52(self.counter.u64_at(2 * i)),
+            rng::u64_to_unit52(self.counter.u64_at(2 * i + 1)),
+        ))
     }
 }
 
@@ -223,7 +234,13 @@ fn earliest<P>(a: Bad<P>, b: Bad<P>) -> Bad<P> {
 
 /// Sample one chunk and add it to `hist`; returns the chunk's first invalid sample.
 #[inline(always)]
-fn process_chunk<P: DomainPoint, S: Source<P>>(src: &S, grid: &Grid, chunk: u64, n: usize, hist: &mut [u64]) -> Bad<P> {
+fn process_chunk<P: DomainPoint, S: Source<P>>(
+    src: &S,
+    grid: &Grid,
+    chunk: u64,
+    n: usize,
+    hist: &mut [u64],
+) -> Bad<P> {
     let mut bad: Bad<P> = None;
     let mut bins = [0u32; BATCH];
     src.chunk(chunk, n, &mut |first, pts: &[P]| {
@@ -258,11 +275,22 @@ mod dispatch {
     use super::*;
 
     #[inline]
-    pub(super) fn process<P: DomainPoint, S: Source<P>>(src: &S, grid: &Grid, chunk: u64, n: usize, hist: &mut [u64]) -> Bad<P> {
+    pub(super) fn process<P: DomainPoint, S: Source<P>>(
+        src: &S,
+        grid: &Grid,
+        chunk: u64,
+        n: usize,
+        hist: &mut [u64],
+    ) -> Bad<P> {
         #[cfg(target_arch = "x86_64")]
         {
             use std::arch::is_x86_feature_detected as has;
-            if has!("avx512f") && has!("avx512dq") && has!("avx512vl") && has!("avx2") && has!("fma") {
+            if has!("avx512f")
+                && has!("avx512dq")
+                && has!("avx512vl")
+                && has!("avx2")
+                && has!("fma")
+            {
                 // SAFETY: `avx512` is only compiled with target features, all of which were just
                 // detected on this CPU, so it executes no unsupported instruction.
                 return unsafe { avx512(src, grid, chunk, n, hist) };
@@ -277,19 +305,35 @@ mod dispatch {
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma,bmi1,bmi2")]
-    fn avx2<P: DomainPoint, S: Source<P>>(src: &S, grid: &Grid, chunk: u64, n: usize, hist: &mut [u64]) -> Bad<P> {
+    fn avx2<P: DomainPoint, S: Source<P>>(
+        src: &S,
+        grid: &Grid,
+        chunk: u64,
+        n: usize,
+        hist: &mut [u64],
+    ) -> Bad<P> {
         process_chunk(src, grid, chunk, n, hist)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,fma,bmi1,bmi2")]
-    fn avx512<P: DomainPoint, S: Source<P>>(src: &S, grid: &Grid, chunk: u64, n: usize, hist: &mut [u64]) -> Bad<P> {
+    fn avx512<P: DomainPoint, S: Source<P>>(
+        src: &S,
+        grid: &Grid,
+        chunk: u64,
+        n: usize,
+        hist: &mut [u64],
+    ) -> Bad<P> {
         process_chunk(src, grid, chunk, n, hist)
     }
 }
 
 /// Histogram of `samples` draws from `src` on `grid`, and the first invalid sample if any.
-pub fn histogram<P: DomainPoint, S: Source<P>>(src: &S, grid: &Grid, samples: u64) -> (Vec<u64>, Bad<P>) {
+pub fn histogram<P: DomainPoint, S: Source<P>>(
+    src: &S,
+    grid: &Grid,
+    samples: u64,
+) -> (Vec<u64>, Bad<P>) {
     let cells = grid.cells();
     let chunks = samples.div_ceil(CHUNK);
     (0..chunks)
@@ -333,17 +377,34 @@ fn first_samples<P: DomainPoint, S: Source<P>>(src: &S, n: u64) -> Vec<(Option<D
 /// the seed, so studies that repeat a test over many seeds integrate once.
 #[derive(Debug, Default)]
 pub struct IntegralCache {
-    map: std::sync::Mutex<Vec<(Domain, [u32; 2], std::sync::Arc<Result<Vec<f64>, DensityFault>>)>>,
+    map: std::sync::Mutex<Vec<(Domain, [u32; 2], Integrals)>>,
 }
 
+/// Shared cell integrals, or the density's fault.
+type Integrals = std::sync::Arc<Result<Vec<f64>, DensityFault>>;
+
 impl IntegralCache {
-    fn get_or_compute(&self, grid: &Grid, f: impl FnOnce() -> Result<Result<Vec<f64>, DensityFault>, DomainError>) -> Result<std::sync::Arc<Result<Vec<f64>, DensityFault>>, DomainError> {
+    fn get_or_compute(
+        &self,
+        grid: &Grid,
+        f: impl FnOnce() -> Result<Result<Vec<f64>, DensityFault>, DomainError>,
+    ) -> Result<Integrals, DomainError> {
         let key = (grid.domain, [grid.nx, grid.ny]);
-        if let Some(hit) = self.map.lock().expect("cache lock").iter().find(|(d, r, _)| (*d, *r) == key).map(|e| e.2.clone()) {
+        if let Some(hit) = self
+            .map
+            .lock()
+            .expect("cache lock")
+            .iter()
+            .find(|(d, r, _)| (*d, *r) == key)
+            .map(|e| e.2.clone())
+        {
             return Ok(hit);
         }
         let v = std::sync::Arc::new(f()?);
-        self.map.lock().expect("cache lock").push((key.0, key.1, v.clone()));
+        self.map
+            .lock()
+            .expect("cache lock")
+            .push((key.0, key.1, v.clone()));
         Ok(v)
     }
 }
@@ -389,7 +450,11 @@ fn pearson(observed: &[u64], expected: &[f64], min_expected: f64) -> Pearson {
         pooled += in_pool;
     }
     let statistic = terms.iter().map(|&(o, e)| (o - e) * (o - e) / e).sum();
-    Pearson { statistic, cells: terms.len() as u32, pooled }
+    Pearson {
+        statistic,
+        cells: terms.len() as u32,
+        pooled,
+    }
 }
 
 /// Upper-tail probability of the chi-square distribution: `P(chi^2_dof >= x)`.
@@ -397,7 +462,9 @@ pub fn chi2_sf(x: f64, dof: u32) -> f64 {
     if dof == 0 {
         return 1.0;
     }
-    ChiSquared::new(dof as f64).map(|d| d.sf(x)).unwrap_or(f64::NAN)
+    ChiSquared::new(dof as f64)
+        .map(|d| d.sf(x))
+        .unwrap_or(f64::NAN)
 }
 
 /// The Sidak-corrected per-test level giving a family-wise false-alarm rate `alpha` over `tests`
@@ -413,7 +480,15 @@ fn fmt_point(c: impl std::fmt::Debug) -> String {
 /// Test `samples` drawn by `src` against the density `pdf` on `domain`, whose support is described
 /// by `support`; `inverse` (for maps) is checked on the first samples. See the module docs.
 #[allow(clippy::too_many_arguments)]
-pub fn run<P, S, D, I>(name: &str, domain: Domain, support: &Support, src: &S, pdf: D, inverse: Option<I>, cfg: &Config) -> Result<Outcome, DomainError>
+pub fn run<P, S, D, I>(
+    name: &str,
+    domain: Domain,
+    support: &Support,
+    src: &S,
+    pdf: D,
+    inverse: Option<I>,
+    cfg: &Config,
+) -> Result<Outcome, DomainError>
 where
     P: DomainPoint,
     S: Source<P>,
@@ -441,7 +516,9 @@ where
     D: Fn(P) -> f64 + Sync,
     I: Fn(P) -> Option<DVec2>,
 {
-    let res = cfg.resolution.unwrap_or_else(|| default_resolution(&domain));
+    let res = cfg
+        .resolution
+        .unwrap_or_else(|| default_resolution(&domain));
     let grid = Grid::new(domain, res)?;
     let res = [grid.nx, grid.ny];
     let mut out = Outcome {
@@ -474,25 +551,49 @@ where
     if let Some((i, why, p)) = bad {
         let msg = match why {
             Invalid::NonFinite => format!("sample {i} is not finite: {}", fmt_point(p)),
-            Invalid::Outside => format!("sample {i} lies outside the {} domain: {}", P::DOMAIN, fmt_point(p)),
-            Invalid::NotUnit(len) => format!("sample {i} is not a unit vector (length {len}): {}", fmt_point(p)),
+            Invalid::Outside => format!(
+                "sample {i} lies outside the {} domain: {}",
+                P::DOMAIN,
+                fmt_point(p)
+            ),
+            Invalid::NotUnit(len) => format!(
+                "sample {i} is not a unit vector (length {len}): {}",
+                fmt_point(p)
+            ),
         };
         out.reason = msg;
         return Ok(out);
     }
 
     // 2. Density and inverse at the first samples.
-    let n_first = cfg.pdf_checks.max(cfg.inverse_checks).max(cfg.keep_points as u64).min(cfg.samples);
+    let n_first = cfg
+        .pdf_checks
+        .max(cfg.inverse_checks)
+        .max(cfg.keep_points as u64)
+        .min(cfg.samples);
     let first = first_samples(src, n_first);
-    out.points = first.iter().take(cfg.keep_points).map(|(_, p)| p.to_param()).collect();
+    out.points = first
+        .iter()
+        .take(cfg.keep_points)
+        .map(|(_, p)| p.to_param())
+        .collect();
     for (i, (_, p)) in first.iter().enumerate().take(cfg.pdf_checks as usize) {
         let v = pdf(*p);
         if v.is_nan() || v < 0.0 {
-            note(format!("the pdf is {v} at sample {i} = {}", fmt_point(p)), &mut fail);
+            note(
+                format!("the pdf is {v} at sample {i} = {}", fmt_point(p)),
+                &mut fail,
+            );
             break;
         }
         if v == 0.0 {
-            note(format!("the pdf is 0 at sample {i} = {}: the warp produces points its density calls impossible", fmt_point(p)), &mut fail);
+            note(
+                format!(
+                    "the pdf is 0 at sample {i} = {}: the warp produces points its density calls impossible",
+                    fmt_point(p)
+                ),
+                &mut fail,
+            );
             break;
         }
     }
@@ -500,11 +601,24 @@ where
         // `None` from the inverse means "no inverse here": such samples are skipped.
         let mut worst: Option<f64> = None;
         for (i, (u, p)) in first.iter().enumerate().take(cfg.inverse_checks as usize) {
-            let (Some(u), Some(back)) = (u, inv(*p)) else { continue };
-            let err = if P::DOMAIN == "line" { (back.x - u.x).abs() } else { (back - *u).abs().max_element() };
+            let (Some(u), Some(back)) = (u, inv(*p)) else {
+                continue;
+            };
+            let err = if P::DOMAIN == "line" {
+                (back.x - u.x).abs()
+            } else {
+                (back - *u).abs().max_element()
+            };
             let err = if err.is_nan() { f64::INFINITY } else { err };
             if err > cfg.inverse_tolerance && worst.is_none_or(|w| w <= cfg.inverse_tolerance) {
-                note(format!("the inverse misses its round trip by {err:.3e} at sample {i}: u = {}, inverse(sample(u)) = {}", fmt_point(u), fmt_point(back)), &mut fail);
+                note(
+                    format!(
+                        "the inverse misses its round trip by {err:.3e} at sample {i}: u = {}, inverse(sample(u)) = {}",
+                        fmt_point(u),
+                        fmt_point(back)
+                    ),
+                    &mut fail,
+                );
             }
             worst = Some(worst.map_or(err, |w| w.max(err)));
         }
@@ -521,7 +635,13 @@ where
         Ok(v) => v,
         Err(DensityFault { at, value }) => {
             let (at, value) = (*at, *value);
-            note(format!("the pdf is {value} at {} (found while integrating it)", fmt_point(P::from_param(at))), &mut fail);
+            note(
+                format!(
+                    "the pdf is {value} at {} (found while integrating it)",
+                    fmt_point(P::from_param(at))
+                ),
+                &mut fail,
+            );
             out.reason = fail.unwrap_or_default();
             return Ok(out);
         }
@@ -529,7 +649,10 @@ where
     let total: f64 = integrals.iter().sum();
     out.pdf_integral = Some(total);
     if (total - 1.0).abs() > cfg.integral_tolerance {
-        note(format!("the pdf integrates to {total:.6} over the domain, not 1"), &mut fail);
+        note(
+            format!("the pdf integrates to {total:.6} over the domain, not 1"),
+            &mut fail,
+        );
     }
     let n = cfg.samples as f64;
     let expected: Vec<f64> = integrals.iter().map(|v| v * n).collect();
@@ -543,7 +666,11 @@ where
     }
     if let Some(i) = first_stray {
         note(
-            format!("{stray} samples fell in {stray_cells} cells where the pdf integrates to 0 (first: cell ({}, {}))", i as u32 % grid.nx, i as u32 / grid.nx),
+            format!(
+                "{stray} samples fell in {stray_cells} cells where the pdf integrates to 0 (first: cell ({}, {}))",
+                i as u32 % grid.nx,
+                i as u32 / grid.nx
+            ),
             &mut fail,
         );
     }
@@ -557,9 +684,20 @@ where
     out.p_value = Some(p);
     out.cells_used = pr.cells;
     out.cells_pooled = pr.pooled;
-    out.histogram = Some(Histogram { nx: grid.nx, ny: grid.ny, observed, expected });
+    out.histogram = Some(Histogram {
+        nx: grid.nx,
+        ny: grid.ny,
+        observed,
+        expected,
+    });
     if stray == 0 && !(p >= cfg.alpha) {
-        note(format!("p = {p:.3e} < alpha = {:.3e}: the samples do not follow the claimed pdf (chi^2 = {:.1}, dof = {dof})", cfg.alpha, pr.statistic), &mut fail);
+        note(
+            format!(
+                "p = {p:.3e} < alpha = {:.3e}: the samples do not follow the claimed pdf (chi^2 = {:.1}, dof = {dof})",
+                cfg.alpha, pr.statistic
+            ),
+            &mut fail,
+        );
     }
     match fail {
         Some(msg) => out.reason = msg,
@@ -579,7 +717,10 @@ where
 {
     let (lo, hi) = w.bounds();
     match <W::Point as DomainPoint>::DOMAIN {
-        "line" => Domain::Line { min: lo.x, max: hi.x },
+        "line" => Domain::Line {
+            min: lo.x,
+            max: hi.x,
+        },
         "plane" => Domain::Plane { min: lo, max: hi },
         _ => Domain::Sphere,
     }
@@ -601,14 +742,27 @@ where
 }
 
 /// [`test_warp`] with an optional [`IntegralCache`].
-pub fn test_warp_cached<W: Warp>(w: &W, cfg: &Config, cache: Option<&IntegralCache>) -> Result<Outcome, DomainError>
+pub fn test_warp_cached<W: Warp>(
+    w: &W,
+    cfg: &Config,
+    cache: Option<&IntegralCache>,
+) -> Result<Outcome, DomainError>
 where
     W::Point: DomainPoint,
 {
     let name = w.name();
     let key = case_key(cfg.seed, &name);
     let src = MapSource::new(key, |u| w.sample(u));
-    run_cached(&name, warp_domain(w), &w.support(), &src, |p| w.pdf(p), Some(|p| w.inverse(p)), cfg, cache)
+    run_cached(
+        &name,
+        warp_domain(w),
+        &w.support(),
+        &src,
+        |p| w.pdf(p),
+        Some(|p| w.inverse(p)),
+        cfg,
+        cache,
+    )
 }
 
 /// Stream key of the test named `name` under `seed`.
@@ -637,7 +791,10 @@ mod tests {
         // P(chi^2_2 >= x) = exp(-x / 2) exactly.
         for x in [0.5, 10.0, 200.0, 1200.0] {
             let p = chi2_sf(x, 2);
-            assert!(((p - (-x / 2.0f64).exp()) / (-x / 2.0f64).exp()).abs() < 1e-9, "x = {x}: {p}");
+            assert!(
+                ((p - (-x / 2.0f64).exp()) / (-x / 2.0f64).exp()).abs() < 1e-9,
+                "x = {x}: {p}"
+            );
         }
     }
 

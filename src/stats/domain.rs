@@ -112,7 +112,15 @@ impl Grid {
         let inv_d = DVec2::new(nx as f64, ny as f64) / (hi - lo);
         // atan2_approx errs by < 1.2e-5 rad; keep a margin of 2x.
         let phi_eps = 2.4e-5 * inv_d.x;
-        Ok(Grid { domain, nx, ny, lo, hi, inv_d, phi_eps })
+        Ok(Grid {
+            domain,
+            nx,
+            ny,
+            lo,
+            hi,
+            inv_d,
+            phi_eps,
+        })
     }
 
     /// Number of cells.
@@ -125,8 +133,16 @@ impl Grid {
         let d = (self.hi - self.lo) / DVec2::new(self.nx as f64, self.ny as f64);
         let a = self.lo + d * DVec2::new(ix as f64, iy as f64);
         // The last cell ends exactly at the domain's end.
-        let bx = if ix + 1 == self.nx { self.hi.x } else { self.lo.x + d.x * (ix + 1) as f64 };
-        let by = if iy + 1 == self.ny { self.hi.y } else { self.lo.y + d.y * (iy + 1) as f64 };
+        let bx = if ix + 1 == self.nx {
+            self.hi.x
+        } else {
+            self.lo.x + d.x * (ix + 1) as f64
+        };
+        let by = if iy + 1 == self.ny {
+            self.hi.y
+        } else {
+            self.lo.y + d.y * (iy + 1) as f64
+        };
         (a, DVec2::new(bx, by))
     }
 
@@ -141,8 +157,16 @@ impl Grid {
         let ix = f.x as i64;
         let iy = f.y as i64;
         // Closed at the upper end: a point exactly on the far edge goes to the last cell.
-        let ix = if c.x == self.hi.x { self.nx as i64 - 1 } else { ix };
-        let iy = if c.y == self.hi.y { self.ny as i64 - 1 } else { iy };
+        let ix = if c.x == self.hi.x {
+            self.nx as i64 - 1
+        } else {
+            ix
+        };
+        let iy = if c.y == self.hi.y {
+            self.ny as i64 - 1
+        } else {
+            iy
+        };
         let inside = c.x >= self.lo.x && c.x <= self.hi.x && c.y >= self.lo.y && c.y <= self.hi.y;
         (ix, iy, inside)
     }
@@ -175,7 +199,11 @@ impl DomainPoint for f64 {
             return Err(Invalid::NonFinite);
         }
         let (ix, _, inside) = grid.index_fast(DVec2::new(self, 0.5));
-        if inside { Ok(ix.clamp(0, grid.nx as i64 - 1) as u32) } else { Err(Invalid::Outside) }
+        if inside {
+            Ok(ix.clamp(0, grid.nx as i64 - 1) as u32)
+        } else {
+            Err(Invalid::Outside)
+        }
     }
     fn to_param(self) -> DVec2 {
         DVec2::new(self, 0.5)
@@ -190,7 +218,11 @@ impl DomainPoint for DVec2 {
     #[inline(always)]
     fn bin_fast(self, grid: &Grid) -> u32 {
         let (ix, iy, inside) = grid.index_fast(self);
-        if inside { (iy * grid.nx as i64 + ix) as u32 } else { SLOW }
+        if inside {
+            (iy * grid.nx as i64 + ix) as u32
+        } else {
+            SLOW
+        }
     }
     fn bin_exact(self, grid: &Grid) -> Result<u32, Invalid> {
         if !self.is_finite() {
@@ -230,7 +262,11 @@ impl DomainPoint for DVec3 {
         let fz = (self.z + 1.0) * grid.inv_d.y;
         let iz = (fz as i64).min(grid.ny as i64 - 1);
         let ok = unit && !near_edge && self.z >= -1.0 && self.z <= 1.0 && ix < grid.nx as i64;
-        if ok { (iz * grid.nx as i64 + ix) as u32 } else { SLOW }
+        if ok {
+            (iz * grid.nx as i64 + ix) as u32
+        } else {
+            SLOW
+        }
     }
     fn bin_exact(self, grid: &Grid) -> Result<u32, Invalid> {
         if !self.is_finite() {
@@ -273,7 +309,11 @@ pub struct DensityFault {
 ///
 /// Errors: the support is of the wrong kind for the domain; or the density returned NaN, a
 /// negative or an infinite value at some quadrature point (the first such cell's fault is returned).
-pub fn cell_integrals<F>(grid: &Grid, support: &Support, density: F) -> Result<Result<Vec<f64>, DensityFault>, DomainError>
+pub fn cell_integrals<F>(
+    grid: &Grid,
+    support: &Support,
+    density: F,
+) -> Result<Result<Vec<f64>, DensityFault>, DomainError>
 where
     F: Fn(DVec2) -> f64 + Sync,
 {
@@ -332,23 +372,48 @@ where
     Ok(Ok(all))
 }
 
-fn integrate_cell(f: &mut impl FnMut(DVec2) -> f64, grid: &Grid, support: &Support, a: DVec2, b: DVec2, tol: Tolerance) -> f64 {
+fn integrate_cell(
+    f: &mut impl FnMut(DVec2) -> f64,
+    grid: &Grid,
+    support: &Support,
+    a: DVec2,
+    b: DVec2,
+    tol: Tolerance,
+) -> f64 {
     match (support, grid.domain) {
-        (Support::Whole, Domain::Line { .. }) => integrate_line(&mut |x| f(DVec2::new(x, 0.5)), a.x, b.x, tol),
+        (Support::Whole, Domain::Line { .. }) => {
+            integrate_line(&mut |x| f(DVec2::new(x, 0.5)), a.x, b.x, tol)
+        }
         (Support::Whole, _) => integrate_rect(f, a, b, tol),
         (Support::Line(iv), _) => iv
             .iter()
-            .map(|&[lo, hi]| integrate_line(&mut |x| f(DVec2::new(x, 0.5)), lo.max(a.x), hi.min(b.x), tol))
+            .map(|&[lo, hi]| {
+                integrate_line(
+                    &mut |x| f(DVec2::new(x, 0.5)),
+                    lo.max(a.x),
+                    hi.min(b.x),
+                    tol,
+                )
+            })
             .sum(),
         (Support::Plane(pieces), _) => pieces.iter().map(|p| planar_piece(f, p, a, b, tol)).sum(),
-        (Support::Sphere(pieces), _) => pieces.iter().map(|p| spherical_piece(f, p, a, b, tol)).sum(),
+        (Support::Sphere(pieces), _) => pieces
+            .iter()
+            .map(|p| spherical_piece(f, p, a, b, tol))
+            .sum(),
     }
 }
 
 // ---------------------------------------------------------------------------------------------
 // Planar pieces
 
-fn planar_piece(f: &mut impl FnMut(DVec2) -> f64, piece: &PlanarPiece, a: DVec2, b: DVec2, tol: Tolerance) -> f64 {
+fn planar_piece(
+    f: &mut impl FnMut(DVec2) -> f64,
+    piece: &PlanarPiece,
+    a: DVec2,
+    b: DVec2,
+    tol: Tolerance,
+) -> f64 {
     let (pmin, pmax) = piece.bounds();
     let lo = a.max(pmin);
     let hi = b.min(pmax);
@@ -363,7 +428,12 @@ fn planar_piece(f: &mut impl FnMut(DVec2) -> f64, piece: &PlanarPiece, a: DVec2,
             let mut sum = 0.0;
             for j in 0..ys.len() - 1 {
                 for i in 0..xs.len() - 1 {
-                    sum += integrate_rect(f, DVec2::new(xs[i], ys[j]), DVec2::new(xs[i + 1], ys[j + 1]), tol);
+                    sum += integrate_rect(
+                        f,
+                        DVec2::new(xs[i], ys[j]),
+                        DVec2::new(xs[i + 1], ys[j + 1]),
+                        tol,
+                    );
                 }
             }
             sum
@@ -380,7 +450,11 @@ fn grid_splits(lo: f64, hi: f64, min: f64, max: f64, n: u32) -> Vec<f64> {
     let first = ((lo - min) / d).floor() as i64 + 1;
     let mut k = first.max(1);
     while k < n as i64 {
-        let x = if k == n as i64 { max } else { min + d * k as f64 };
+        let x = if k == n as i64 {
+            max
+        } else {
+            min + d * k as f64
+        };
         if x >= hi {
             break;
         }
@@ -397,11 +471,22 @@ fn grid_splits(lo: f64, hi: f64, min: f64, max: f64, n: u32) -> Vec<f64> {
 fn clip_to_rect(poly: &[DVec2], a: DVec2, b: DVec2) -> Vec<DVec2> {
     let mut cur: Vec<DVec2> = poly.to_vec();
     // Each half-plane as (axis, bound, keep_greater).
-    for (axis, bound, greater) in [(0, a.x, true), (0, b.x, false), (1, a.y, true), (1, b.y, false)] {
+    for (axis, bound, greater) in [
+        (0, a.x, true),
+        (0, b.x, false),
+        (1, a.y, true),
+        (1, b.y, false),
+    ] {
         if cur.is_empty() {
             break;
         }
-        let inside = |p: DVec2| if greater { p[axis] >= bound } else { p[axis] <= bound };
+        let inside = |p: DVec2| {
+            if greater {
+                p[axis] >= bound
+            } else {
+                p[axis] <= bound
+            }
+        };
         let mut next = Vec::with_capacity(cur.len() + 2);
         for i in 0..cur.len() {
             let p = cur[i];
@@ -423,7 +508,13 @@ fn clip_to_rect(poly: &[DVec2], a: DVec2, b: DVec2) -> Vec<DVec2> {
 }
 
 /// Integral over (convex polygon) ∩ [a, b], by vertical trapezoids mapped to rectangles.
-fn polygon_in_rect(f: &mut impl FnMut(DVec2) -> f64, poly: &[DVec2], a: DVec2, b: DVec2, tol: Tolerance) -> f64 {
+fn polygon_in_rect(
+    f: &mut impl FnMut(DVec2) -> f64,
+    poly: &[DVec2],
+    a: DVec2,
+    b: DVec2,
+    tol: Tolerance,
+) -> f64 {
     let q = clip_to_rect(poly, a, b);
     if q.len() < 3 || polygon_area(&q) <= 0.0 {
         return 0.0;
@@ -448,13 +539,19 @@ fn polygon_in_rect(f: &mut impl FnMut(DVec2) -> f64, poly: &[DVec2], a: DVec2, b
                 upper = Some((r, p));
             }
         }
-        let (Some((l0, l1)), Some((u0, u1))) = (lower, upper) else { continue };
+        let (Some((l0, l1)), Some((u0, u1))) = (lower, upper) else {
+            continue;
+        };
         let at = |(p, r): (DVec2, DVec2), x: f64| p.y + (r.y - p.y) * (x - p.x) / (r.x - p.x);
         let mut g = |c: DVec2| {
             let lo = at((l0, l1), c.x);
             let hi = at((u0, u1), c.x);
             let h = hi - lo;
-            if h <= 0.0 { 0.0 } else { f(DVec2::new(c.x, lo + c.y * h)) * h }
+            if h <= 0.0 {
+                0.0
+            } else {
+                f(DVec2::new(c.x, lo + c.y * h)) * h
+            }
         };
         sum += integrate_rect(&mut g, DVec2::new(xl, 0.0), DVec2::new(xr, 1.0), tol);
     }
@@ -462,7 +559,10 @@ fn polygon_in_rect(f: &mut impl FnMut(DVec2) -> f64, poly: &[DVec2], a: DVec2, b
 }
 
 fn polygon_area(q: &[DVec2]) -> f64 {
-    (0..q.len()).map(|i| cross2(q[i], q[(i + 1) % q.len()])).sum::<f64>() * 0.5
+    (0..q.len())
+        .map(|i| cross2(q[i], q[(i + 1) % q.len()]))
+        .sum::<f64>()
+        * 0.5
 }
 
 /// Distances `[enter, exit]` along the ray `c + t d` through the rectangle [a, b] (slab method);
@@ -488,7 +588,14 @@ fn ray_box(c: DVec2, d: DVec2, a: DVec2, b: DVec2) -> (f64, f64) {
 /// Integral over disk(c, R) ∩ [a, b]. Cells inside the disk and away from its centre are smooth in
 /// Cartesian coordinates; the others are integrated in polar coordinates about the centre, cut at
 /// every angle where the radial limits change form.
-fn disk_in_rect(f: &mut impl FnMut(DVec2) -> f64, c: DVec2, radius: f64, a: DVec2, b: DVec2, tol: Tolerance) -> f64 {
+fn disk_in_rect(
+    f: &mut impl FnMut(DVec2) -> f64,
+    c: DVec2,
+    radius: f64,
+    a: DVec2,
+    b: DVec2,
+    tol: Tolerance,
+) -> f64 {
     let corners = [a, DVec2::new(b.x, a.y), b, DVec2::new(a.x, b.y)];
     let r2 = radius * radius;
     let centre_in = c.x >= a.x && c.x <= b.x && c.y >= a.y && c.y <= b.y;
@@ -502,7 +609,13 @@ fn disk_in_rect(f: &mut impl FnMut(DVec2) -> f64, c: DVec2, radius: f64, a: DVec
             return 0.0;
         }
     }
-    let mut angles = vec![-std::f64::consts::PI, -std::f64::consts::FRAC_PI_2, 0.0, std::f64::consts::FRAC_PI_2, std::f64::consts::PI];
+    let mut angles = vec![
+        -std::f64::consts::PI,
+        -std::f64::consts::FRAC_PI_2,
+        0.0,
+        std::f64::consts::FRAC_PI_2,
+        std::f64::consts::PI,
+    ];
     for p in corners {
         let d = p - c;
         if d != DVec2::ZERO {
@@ -510,7 +623,12 @@ fn disk_in_rect(f: &mut impl FnMut(DVec2) -> f64, c: DVec2, radius: f64, a: DVec
         }
     }
     // Where the circle crosses the rectangle's edges.
-    for (axis, v, lo, hi) in [(0, a.x, a.y, b.y), (0, b.x, a.y, b.y), (1, a.y, a.x, b.x), (1, b.y, a.x, b.x)] {
+    for (axis, v, lo, hi) in [
+        (0, a.x, a.y, b.y),
+        (0, b.x, a.y, b.y),
+        (1, a.y, a.x, b.x),
+        (1, b.y, a.x, b.x),
+    ] {
         let other = 1 - axis;
         let dv = v - c[axis];
         let h2 = r2 - dv * dv;
@@ -562,7 +680,13 @@ fn disk_in_rect(f: &mut impl FnMut(DVec2) -> f64, c: DVec2, radius: f64, a: DVec
 // ---------------------------------------------------------------------------------------------
 // Spherical pieces, in (phi, z) coordinates
 
-fn spherical_piece(f: &mut impl FnMut(DVec2) -> f64, piece: &SphericalPiece, a: DVec2, b: DVec2, tol: Tolerance) -> f64 {
+fn spherical_piece(
+    f: &mut impl FnMut(DVec2) -> f64,
+    piece: &SphericalPiece,
+    a: DVec2,
+    b: DVec2,
+    tol: Tolerance,
+) -> f64 {
     match piece {
         SphericalPiece::Band { z0, z1 } => {
             let (lo, hi) = (a.y.max(*z0), b.y.min(*z1));
@@ -580,7 +704,14 @@ fn spherical_piece(f: &mut impl FnMut(DVec2) -> f64, piece: &SphericalPiece, a: 
 }
 
 /// Integral over phi in [p0, p1], z in [lo, hi], through [`z_map`].
-fn z_band(f: &mut impl FnMut(DVec2) -> f64, p0: f64, p1: f64, lo: f64, hi: f64, tol: Tolerance) -> f64 {
+fn z_band(
+    f: &mut impl FnMut(DVec2) -> f64,
+    p0: f64,
+    p1: f64,
+    lo: f64,
+    hi: f64,
+    tol: Tolerance,
+) -> f64 {
     let mut g = |q: DVec2| {
         let (z, dz) = z_map(lo, hi, q.y);
         f(DVec2::new(q.x, z)) * dz
@@ -647,7 +778,13 @@ fn solve_azimuth(n: DVec3, target: f64, out: &mut Vec<f64>) {
 /// great circle crosses the cell's z-bounds, and where a circle is vertical (s = 0). Between cuts
 /// the meridian interval's ends are smooth functions of phi, and (phi, t) -> z = lo + t (hi - lo)
 /// maps a rectangle onto the region.
-fn spherical_polygon_in_cell(f: &mut impl FnMut(DVec2) -> f64, normals: &[DVec3], a: DVec2, b: DVec2, tol: Tolerance) -> f64 {
+fn spherical_polygon_in_cell(
+    f: &mut impl FnMut(DVec2) -> f64,
+    normals: &[DVec3],
+    a: DVec2,
+    b: DVec2,
+    tol: Tolerance,
+) -> f64 {
     let mut cuts = vec![a.x, b.x];
     for (i, n) in normals.iter().enumerate() {
         for c in [a.y, b.y] {
@@ -696,22 +833,45 @@ mod tests {
     use super::*;
 
     fn total(grid: &Grid, support: &Support, f: impl Fn(DVec2) -> f64 + Sync) -> f64 {
-        cell_integrals(grid, support, f).unwrap().unwrap().iter().sum()
+        cell_integrals(grid, support, f)
+            .unwrap()
+            .unwrap()
+            .iter()
+            .sum()
     }
 
     #[test]
     fn areas_of_supports_are_exact() {
-        let g = Grid::new(Domain::Plane { min: DVec2::splat(-1.0), max: DVec2::ONE }, [7, 9]).unwrap();
+        let g = Grid::new(
+            Domain::Plane {
+                min: DVec2::splat(-1.0),
+                max: DVec2::ONE,
+            },
+            [7, 9],
+        )
+        .unwrap();
         let disk = total(&g, &Support::unit_disk(), |_| 1.0);
-        assert!((disk - std::f64::consts::PI).abs() < 1e-12, "disk area {disk}");
-        let tri = Support::Plane(vec![PlanarPiece::Polygon(vec![DVec2::new(-0.9, -0.8), DVec2::new(0.7, -0.3), DVec2::new(0.1, 0.95)])]);
+        assert!(
+            (disk - std::f64::consts::PI).abs() < 1e-12,
+            "disk area {disk}"
+        );
+        let tri = Support::Plane(vec![PlanarPiece::Polygon(vec![
+            DVec2::new(-0.9, -0.8),
+            DVec2::new(0.7, -0.3),
+            DVec2::new(0.1, 0.95),
+        ])]);
         let exact = 0.5 * cross2(DVec2::new(1.6, 0.5), DVec2::new(1.0, 1.75));
         assert!((total(&g, &tri, |_| 1.0) - exact).abs() < 1e-13);
         // 1 / (2 pi r) integrates to 1 over the unit disk despite the singularity.
-        let naive = total(&g, &Support::unit_disk(), |p| 1.0 / (std::f64::consts::TAU * p.length()));
+        let naive = total(&g, &Support::unit_disk(), |p| {
+            1.0 / (std::f64::consts::TAU * p.length())
+        });
         assert!((naive - 1.0).abs() < 1e-10, "naive {naive}");
         // Off-centre disk cut by the domain edge: half of it inside.
-        let half = Support::Plane(vec![PlanarPiece::Disk { center: DVec2::new(1.0, 0.0), radius: 0.5 }]);
+        let half = Support::Plane(vec![PlanarPiece::Disk {
+            center: DVec2::new(1.0, 0.0),
+            radius: 0.5,
+        }]);
         assert!((total(&g, &half, |_| 1.0) - std::f64::consts::PI * 0.125).abs() < 1e-12);
     }
 
@@ -719,8 +879,17 @@ mod tests {
     fn per_cell_disk_areas_match_a_closed_form() {
         // Area of the unit disk in the quadrant cell [0, 1]^2 split 2 x 2: compare with the exact
         // integral of sqrt(1 - x^2) over each column, by symmetry.
-        let g = Grid::new(Domain::Plane { min: DVec2::ZERO, max: DVec2::ONE }, [2, 2]).unwrap();
-        let cells = cell_integrals(&g, &Support::unit_disk(), |_| 1.0).unwrap().unwrap();
+        let g = Grid::new(
+            Domain::Plane {
+                min: DVec2::ZERO,
+                max: DVec2::ONE,
+            },
+            [2, 2],
+        )
+        .unwrap();
+        let cells = cell_integrals(&g, &Support::unit_disk(), |_| 1.0)
+            .unwrap()
+            .unwrap();
         // F(x) = int_0^x sqrt(1 - t^2) dt = (x sqrt(1 - x^2) + asin x) / 2.
         let big_f = |x: f64| 0.5 * (x * (1.0 - x * x).sqrt() + x.asin());
         let xh = 0.5f64;
@@ -743,15 +912,23 @@ mod tests {
         let cap = total(&g, &Support::cap(0.3), |_| 1.0);
         assert!((cap - TAU * 0.7).abs() < 1e-12);
         // The octant x, y, z >= 0 as a spherical polygon: solid angle pi / 2.
-        let oct = Support::Sphere(vec![SphericalPiece::Polygon { normals: vec![DVec3::X, DVec3::Y, DVec3::Z] }]);
+        let oct = Support::Sphere(vec![SphericalPiece::Polygon {
+            normals: vec![DVec3::X, DVec3::Y, DVec3::Z],
+        }]);
         assert!((total(&g, &oct, |_| 1.0) - std::f64::consts::FRAC_PI_2).abs() < 1e-11);
         // A lune between the hemisphere z > 0 and a tilted hemisphere.
         let n = DVec3::new(0.6, 0.0, 0.8);
-        let lune = Support::Sphere(vec![SphericalPiece::Polygon { normals: vec![DVec3::Z, n] }]);
+        let lune = Support::Sphere(vec![SphericalPiece::Polygon {
+            normals: vec![DVec3::Z, n],
+        }]);
         let dihedral = std::f64::consts::PI - n.dot(DVec3::Z).acos();
         assert!((total(&g, &lune, |_| 1.0) - 2.0 * dihedral).abs() < 1e-10);
         // A spherical triangle away from the poles, against Van Oosterom-Strackee.
-        let (p, q, r) = (DVec3::new(1.0, 0.1, 0.2).normalize(), DVec3::new(0.2, 1.0, 0.3).normalize(), DVec3::new(0.5, 0.4, 1.0).normalize());
+        let (p, q, r) = (
+            DVec3::new(1.0, 0.1, 0.2).normalize(),
+            DVec3::new(0.2, 1.0, 0.3).normalize(),
+            DVec3::new(0.5, 0.4, 1.0).normalize(),
+        );
         let normals = crate::warp::spherical_polygon_normals(&[p, q, r]);
         let tri = Support::Sphere(vec![SphericalPiece::Polygon { normals }]);
         let exact = crate::warp::spherical_triangle_area(p, q, r);
@@ -771,9 +948,22 @@ mod tests {
             assert!(fast == SLOW || fast == exact, "{w:?}: {fast} vs {exact}");
         }
         assert_eq!(DVec3::new(f64::NAN, 0.0, 1.0).bin_fast(&g), SLOW);
-        assert_eq!(DVec3::new(0.0, 0.0, 1.1).bin_exact(&g), Err(Invalid::NotUnit(1.1)));
-        let p = Grid::new(Domain::Plane { min: DVec2::ZERO, max: DVec2::ONE }, [4, 4]).unwrap();
+        assert_eq!(
+            DVec3::new(0.0, 0.0, 1.1).bin_exact(&g),
+            Err(Invalid::NotUnit(1.1))
+        );
+        let p = Grid::new(
+            Domain::Plane {
+                min: DVec2::ZERO,
+                max: DVec2::ONE,
+            },
+            [4, 4],
+        )
+        .unwrap();
         assert_eq!(DVec2::new(1.0, 1.0).bin_exact(&p), Ok(15));
-        assert_eq!(DVec2::new(1.0 + 1e-12, 0.5).bin_exact(&p), Err(Invalid::Outside));
+        assert_eq!(
+            DVec2::new(1.0 + 1e-12, 0.5).bin_exact(&p),
+            Err(Invalid::Outside)
+        );
     }
 }

@@ -11,8 +11,18 @@ use glam::DVec2;
 /// summing to 1 over the full rule.
 const GL4_X: [f64; 2] = [0.069_431_844_202_973_71, 0.330_009_478_207_571_87];
 const GL4_W: [f64; 2] = [0.173_927_422_568_726_79, 0.326_072_577_431_273_2];
-const GL8_X: [f64; 4] = [0.019_855_071_751_231_912, 0.101_666_761_293_186_64, 0.237_233_795_041_835_5, 0.408_282_678_752_175_1];
-const GL8_W: [f64; 4] = [0.050_614_268_145_188_53, 0.111_190_517_226_687_21, 0.156_853_322_938_943_44, 0.181_341_891_689_180_83];
+const GL8_X: [f64; 4] = [
+    0.019_855_071_751_231_912,
+    0.101_666_761_293_186_64,
+    0.237_233_795_041_835_5,
+    0.408_282_678_752_175_1,
+];
+const GL8_W: [f64; 4] = [
+    0.050_614_268_145_188_53,
+    0.111_190_517_226_687_21,
+    0.156_853_322_938_943_44,
+    0.181_341_891_689_180_83,
+];
 
 fn nodes<const H: usize>(x: &[f64; H], w: &[f64; H]) -> ([f64; 8], [f64; 8], usize) {
     let mut nx = [0.0; 8];
@@ -28,7 +38,11 @@ fn nodes<const H: usize>(x: &[f64; H], w: &[f64; H]) -> ([f64; 8], [f64; 8], usi
 
 /// Tensor Gauss-Legendre rule with `n` = 4 or 8 points per axis on [a.x, b.x] x [a.y, b.y].
 fn tensor(f: &mut impl FnMut(DVec2) -> f64, a: DVec2, b: DVec2, eight: bool) -> f64 {
-    let (x, w, n) = if eight { nodes(&GL8_X, &GL8_W) } else { nodes(&GL4_X, &GL4_W) };
+    let (x, w, n) = if eight {
+        nodes(&GL8_X, &GL8_W)
+    } else {
+        nodes(&GL4_X, &GL4_W)
+    };
     let d = b - a;
     let mut sum = 0.0;
     for j in 0..n {
@@ -44,7 +58,11 @@ fn tensor(f: &mut impl FnMut(DVec2) -> f64, a: DVec2, b: DVec2, eight: bool) -> 
 
 /// Gauss-Legendre rule with `n` = 4 or 8 points on [a, b].
 fn line(f: &mut impl FnMut(f64) -> f64, a: f64, b: f64, eight: bool) -> f64 {
-    let (x, w, n) = if eight { nodes(&GL8_X, &GL8_W) } else { nodes(&GL4_X, &GL4_W) };
+    let (x, w, n) = if eight {
+        nodes(&GL8_X, &GL8_W)
+    } else {
+        nodes(&GL4_X, &GL4_W)
+    };
     let mut sum = 0.0;
     for i in 0..n {
         sum += w[i] * f(a + (b - a) * x[i]);
@@ -65,7 +83,11 @@ pub struct Tolerance {
 
 impl Default for Tolerance {
     fn default() -> Self {
-        Tolerance { rel: 1e-10, abs: 1e-15, max_depth: 10 }
+        Tolerance {
+            rel: 1e-10,
+            abs: 1e-15,
+            max_depth: 10,
+        }
     }
 }
 
@@ -77,7 +99,14 @@ pub fn integrate_rect(f: &mut impl FnMut(DVec2) -> f64, a: DVec2, b: DVec2, tol:
     rect_rec(f, a, b, tol.abs, tol, 0)
 }
 
-fn rect_rec(f: &mut impl FnMut(DVec2) -> f64, a: DVec2, b: DVec2, abs: f64, tol: Tolerance, depth: u32) -> f64 {
+fn rect_rec(
+    f: &mut impl FnMut(DVec2) -> f64,
+    a: DVec2,
+    b: DVec2,
+    abs: f64,
+    tol: Tolerance,
+    depth: u32,
+) -> f64 {
     let coarse = tensor(f, a, b, false);
     let fine = tensor(f, a, b, true);
     let err = (fine - coarse).abs();
@@ -87,8 +116,22 @@ fn rect_rec(f: &mut impl FnMut(DVec2) -> f64, a: DVec2, b: DVec2, abs: f64, tol:
     let m = 0.5 * (a + b);
     let q = abs * 0.25;
     rect_rec(f, a, m, q, tol, depth + 1)
-        + rect_rec(f, DVec2::new(m.x, a.y), DVec2::new(b.x, m.y), q, tol, depth + 1)
-        + rect_rec(f, DVec2::new(a.x, m.y), DVec2::new(m.x, b.y), q, tol, depth + 1)
+        + rect_rec(
+            f,
+            DVec2::new(m.x, a.y),
+            DVec2::new(b.x, m.y),
+            q,
+            tol,
+            depth + 1,
+        )
+        + rect_rec(
+            f,
+            DVec2::new(a.x, m.y),
+            DVec2::new(m.x, b.y),
+            q,
+            tol,
+            depth + 1,
+        )
         + rect_rec(f, m, b, q, tol, depth + 1)
 }
 
@@ -100,7 +143,14 @@ pub fn integrate_line(f: &mut impl FnMut(f64) -> f64, a: f64, b: f64, tol: Toler
     line_rec(f, a, b, tol.abs, tol, 0)
 }
 
-fn line_rec(f: &mut impl FnMut(f64) -> f64, a: f64, b: f64, abs: f64, tol: Tolerance, depth: u32) -> f64 {
+fn line_rec(
+    f: &mut impl FnMut(f64) -> f64,
+    a: f64,
+    b: f64,
+    abs: f64,
+    tol: Tolerance,
+    depth: u32,
+) -> f64 {
     let coarse = line(f, a, b, false);
     let fine = line(f, a, b, true);
     let err = (fine - coarse).abs();
@@ -131,7 +181,15 @@ mod tests {
         let e: f64 = 1e-3;
         let exact = e * (((1.0 - 0.3) / e).atan() - ((0.0 - 0.3) / e).atan());
         let mut f = |x: f64| 1.0 / (1.0 + ((x - 0.3) / e).powi(2));
-        let v = integrate_line(&mut f, 0.0, 1.0, Tolerance { max_depth: 30, ..Default::default() });
+        let v = integrate_line(
+            &mut f,
+            0.0,
+            1.0,
+            Tolerance {
+                max_depth: 30,
+                ..Default::default()
+            },
+        );
         assert!(((v - exact) / exact).abs() < 1e-9, "{v} vs {exact}");
     }
 }

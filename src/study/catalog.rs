@@ -2,7 +2,9 @@
 //! settings, and the planted bugs of [`crate::warp::planted`]. Each case erases its warp behind a
 //! closure that runs the generic test, so the hot loop stays monomorphised per warp.
 
-use crate::stats::chi2::{self, Config, IntegralCache, MapSource, Outcome, StreamSource, case_key, test_warp_cached};
+use crate::stats::chi2::{
+    self, Config, IntegralCache, MapSource, Outcome, StreamSource, case_key, test_warp_cached,
+};
 use crate::stats::domain::{Domain, DomainError, DomainPoint};
 use crate::support::Support;
 use crate::warp::{self, Warp, planted};
@@ -45,12 +47,31 @@ where
     W::Point: DomainPoint,
 {
     let name = w.name();
-    Case { id, name, planted: false, defect: None, resolution, run: Box::new(move |cfg, cache| test_warp_cached(&w, cfg, Some(cache))), cache: IntegralCache::default() }
+    Case {
+        id,
+        name,
+        planted: false,
+        defect: None,
+        resolution,
+        run: Box::new(move |cfg, cache| test_warp_cached(&w, cfg, Some(cache))),
+        cache: IntegralCache::default(),
+    }
 }
 
-fn planted_case<P: warp::WarpPoint + DomainPoint>(p: planted::Planted<P>, resolution: Option<[u32; 2]>) -> Case {
+fn planted_case<P: warp::WarpPoint + DomainPoint>(
+    p: planted::Planted<P>,
+    resolution: Option<[u32; 2]>,
+) -> Case {
     let (id, defect) = (p.id, p.defect);
-    Case { id, name: id.to_string(), planted: true, defect: Some(defect), resolution, run: Box::new(move |cfg, cache| test_warp_cached(&p, cfg, Some(cache))), cache: IntegralCache::default() }
+    Case {
+        id,
+        name: id.to_string(),
+        planted: true,
+        defect: Some(defect),
+        resolution,
+        run: Box::new(move |cfg, cache| test_warp_cached(&p, cfg, Some(cache))),
+        cache: IntegralCache::default(),
+    }
 }
 
 /// The rejection-sampled disk, which consumes a stream instead of a point of the square.
@@ -64,12 +85,27 @@ fn rejection_disk_case() -> Case {
         defect: None,
         resolution: None,
         run: Box::new(move |cfg, cache| {
-            let src = StreamSource::new(case_key(cfg.seed, &run_name), |rng: &mut rand_pcg::Pcg64Mcg| {
-                warp::sample_uniform_disk_rejection(|| crate::rng::u64_to_unit(rng.next_u64()))
-            });
-            let domain = Domain::Plane { min: DVec2::splat(-1.0), max: DVec2::ONE };
+            let src = StreamSource::new(
+                case_key(cfg.seed, &run_name),
+                |rng: &mut rand_pcg::Pcg64Mcg| {
+                    warp::sample_uniform_disk_rejection(|| crate::rng::u64_to_unit(rng.next_u64()))
+                },
+            );
+            let domain = Domain::Plane {
+                min: DVec2::splat(-1.0),
+                max: DVec2::ONE,
+            };
             let no_inverse = None::<fn(DVec2) -> Option<DVec2>>;
-            chi2::run_cached(&run_name, domain, &Support::unit_disk(), &src, warp::square_to_uniform_disk_pdf, no_inverse, cfg, Some(cache))
+            chi2::run_cached(
+                &run_name,
+                domain,
+                &Support::unit_disk(),
+                &src,
+                warp::square_to_uniform_disk_pdf,
+                no_inverse,
+                cfg,
+                Some(cache),
+            )
         }),
         cache: IntegralCache::default(),
     }
@@ -87,7 +123,10 @@ fn cosine_case() -> Case {
         defect: None,
         resolution: None,
         run: Box::new(move |cfg, cache| {
-            let src = MapSource::new(case_key(cfg.seed, &run_name), warp::square_to_cosine_hemisphere);
+            let src = MapSource::new(
+                case_key(cfg.seed, &run_name),
+                warp::square_to_cosine_hemisphere,
+            );
             chi2::run_cached(
                 &run_name,
                 Domain::Sphere,
@@ -114,9 +153,29 @@ pub const NARROW_LOBE: Option<[u32; 2]> = Some([4, 512]);
 /// Every correct warp of the library, at two or three parameter settings each.
 pub fn correct_cases() -> Vec<Case> {
     let light = warp::example_triangle_light();
-    let near_light = warp::TriangleLight::new(DVec3::ZERO, [DVec3::new(0.3, -0.2, 0.25), DVec3::new(-0.1, 0.5, 0.3), DVec3::new(0.6, 0.4, 0.2)]).expect("light");
-    let quad = warp::ParallelogramLight::new(DVec3::ZERO, DVec3::new(0.5, -0.4, 0.8), DVec3::new(0.0, 0.9, 0.1), DVec3::new(0.6, 0.0, 0.3)).expect("quad");
-    let grazing_quad = warp::ParallelogramLight::new(DVec3::new(0.0, 0.0, 0.05), DVec3::new(-1.0, 0.3, 0.0), DVec3::new(2.0, 0.0, 0.0), DVec3::new(0.0, 1.5, 0.0)).expect("quad");
+    let near_light = warp::TriangleLight::new(
+        DVec3::ZERO,
+        [
+            DVec3::new(0.3, -0.2, 0.25),
+            DVec3::new(-0.1, 0.5, 0.3),
+            DVec3::new(0.6, 0.4, 0.2),
+        ],
+    )
+    .expect("light");
+    let quad = warp::ParallelogramLight::new(
+        DVec3::ZERO,
+        DVec3::new(0.5, -0.4, 0.8),
+        DVec3::new(0.0, 0.9, 0.1),
+        DVec3::new(0.6, 0.0, 0.3),
+    )
+    .expect("quad");
+    let grazing_quad = warp::ParallelogramLight::new(
+        DVec3::new(0.0, 0.0, 0.05),
+        DVec3::new(-1.0, 0.3, 0.0),
+        DVec3::new(2.0, 0.0, 0.0),
+        DVec3::new(0.0, 1.5, 0.0),
+    )
+    .expect("quad");
     let env = warp::environment_weights(16, 8);
     let mut ragged = warp::environment_weights(5, 3);
     ragged[5..10].iter_mut().for_each(|w| *w = 0.0);
@@ -124,61 +183,171 @@ pub fn correct_cases() -> Vec<Case> {
     vec![
         warp_case("uniform_square", warp::UniformSquare, None),
         warp_case("tent", warp::Tent, None),
-        warp_case("bilinear", warp::Bilinear::new([1.0, 2.0, 3.0, 4.0]).expect("w"), None),
-        warp_case("bilinear", warp::Bilinear::new([0.0, 1.0, 1.0, 0.0]).expect("w"), None),
-        warp_case("bilinear", warp::Bilinear::new([0.2, 5.0, 1.0, 0.5]).expect("w"), None),
+        warp_case(
+            "bilinear",
+            warp::Bilinear::new([1.0, 2.0, 3.0, 4.0]).expect("w"),
+            None,
+        ),
+        warp_case(
+            "bilinear",
+            warp::Bilinear::new([0.0, 1.0, 1.0, 0.0]).expect("w"),
+            None,
+        ),
+        warp_case(
+            "bilinear",
+            warp::Bilinear::new([0.2, 5.0, 1.0, 0.5]).expect("w"),
+            None,
+        ),
         warp_case("naive_disk_polar", warp::NaiveDiskPolar, None),
         warp_case("uniform_disk_polar", warp::UniformDiskPolar, None),
         warp_case("uniform_disk_concentric", warp::UniformDiskConcentric, None),
         rejection_disk_case(),
-        warp_case("uniform_triangle", warp::UniformTriangle::new(DVec2::new(-0.9, -0.8), DVec2::new(0.7, -0.3), DVec2::new(0.1, 0.95)).expect("t"), None),
-        warp_case("uniform_triangle", warp::UniformTriangle::new(DVec2::new(0.0, 0.0), DVec2::new(1.0, 0.12), DVec2::new(0.33, 0.9)).expect("t"), None),
-        warp_case("piecewise_constant_2d", warp::PiecewiseConstant2D::new(&env, 16, 8).expect("env"), None),
-        warp_case("piecewise_constant_2d", warp::PiecewiseConstant2D::new(&ragged, 5, 3).expect("ragged"), Some([31, 29])),
+        warp_case(
+            "uniform_triangle",
+            warp::UniformTriangle::new(
+                DVec2::new(-0.9, -0.8),
+                DVec2::new(0.7, -0.3),
+                DVec2::new(0.1, 0.95),
+            )
+            .expect("t"),
+            None,
+        ),
+        warp_case(
+            "uniform_triangle",
+            warp::UniformTriangle::new(
+                DVec2::new(0.0, 0.0),
+                DVec2::new(1.0, 0.12),
+                DVec2::new(0.33, 0.9),
+            )
+            .expect("t"),
+            None,
+        ),
+        warp_case(
+            "piecewise_constant_2d",
+            warp::PiecewiseConstant2D::new(&env, 16, 8).expect("env"),
+            None,
+        ),
+        warp_case(
+            "piecewise_constant_2d",
+            warp::PiecewiseConstant2D::new(&ragged, 5, 3).expect("ragged"),
+            Some([31, 29]),
+        ),
         warp_case("uniform_sphere", warp::UniformSphere, None),
         warp_case("uniform_hemisphere", warp::UniformHemisphere, None),
         cosine_case(),
-        warp_case("cosine_hemisphere_inversion", warp::CosineHemisphereInversion, None),
-        warp_case("uniform_cone", warp::UniformCone::new(0.5).expect("cone"), None),
-        warp_case("uniform_cone", warp::UniformCone::new(0.95).expect("cone"), None),
-        warp_case("uniform_cone", warp::UniformCone::new(-0.3).expect("cone"), None),
-        warp_case("von_mises_fisher", warp::VonMisesFisher::new(1.0).expect("k"), LOBE),
-        warp_case("von_mises_fisher", warp::VonMisesFisher::new(10.0).expect("k"), LOBE),
-        warp_case("von_mises_fisher", warp::VonMisesFisher::new(100.0).expect("k"), NARROW_LOBE),
-        warp_case("beckmann", warp::Beckmann::new(0.1, 0.1).expect("a"), NARROW_LOBE),
+        warp_case(
+            "cosine_hemisphere_inversion",
+            warp::CosineHemisphereInversion,
+            None,
+        ),
+        warp_case(
+            "uniform_cone",
+            warp::UniformCone::new(0.5).expect("cone"),
+            None,
+        ),
+        warp_case(
+            "uniform_cone",
+            warp::UniformCone::new(0.95).expect("cone"),
+            None,
+        ),
+        warp_case(
+            "uniform_cone",
+            warp::UniformCone::new(-0.3).expect("cone"),
+            None,
+        ),
+        warp_case(
+            "von_mises_fisher",
+            warp::VonMisesFisher::new(1.0).expect("k"),
+            LOBE,
+        ),
+        warp_case(
+            "von_mises_fisher",
+            warp::VonMisesFisher::new(10.0).expect("k"),
+            LOBE,
+        ),
+        warp_case(
+            "von_mises_fisher",
+            warp::VonMisesFisher::new(100.0).expect("k"),
+            NARROW_LOBE,
+        ),
+        warp_case(
+            "beckmann",
+            warp::Beckmann::new(0.1, 0.1).expect("a"),
+            NARROW_LOBE,
+        ),
         warp_case("beckmann", warp::Beckmann::new(0.5, 0.5).expect("a"), LOBE),
         warp_case("beckmann", warp::Beckmann::new(0.2, 0.6).expect("a"), None),
         warp_case("ggx", warp::Ggx::new(0.1, 0.1).expect("a"), NARROW_LOBE),
         warp_case("ggx", warp::Ggx::new(0.3, 0.3).expect("a"), LOBE),
         warp_case("ggx", warp::Ggx::new(0.5, 0.5).expect("a"), LOBE),
         warp_case("ggx", warp::Ggx::new(0.2, 0.6).expect("a"), None),
-        warp_case("ggx_visible", warp::GgxVisible::new(DVec3::new(0.3, 0.2, s(0.36)), 0.5, 0.5).expect("v"), None),
-        warp_case("ggx_visible", warp::GgxVisible::new(DVec3::new(0.9, 0.0, s(0.9)), 0.2, 0.6).expect("v"), None),
-        warp_case("ggx_visible", warp::GgxVisible::new(DVec3::Z, 0.3, 0.3).expect("v"), None),
+        warp_case(
+            "ggx_visible",
+            warp::GgxVisible::new(DVec3::new(0.3, 0.2, s(0.36)), 0.5, 0.5).expect("v"),
+            None,
+        ),
+        warp_case(
+            "ggx_visible",
+            warp::GgxVisible::new(DVec3::new(0.9, 0.0, s(0.9)), 0.2, 0.6).expect("v"),
+            None,
+        ),
+        warp_case(
+            "ggx_visible",
+            warp::GgxVisible::new(DVec3::Z, 0.3, 0.3).expect("v"),
+            None,
+        ),
         warp_case("light_triangle_area", light, None),
         warp_case("light_triangle_area", near_light, None),
         warp_case("light_parallelogram_area", quad, None),
         warp_case("light_parallelogram_area", grazing_quad, None),
-        warp_case("spherical_triangle", warp::SphericalTriangle::from_light(&light).expect("st"), None),
-        warp_case("spherical_triangle", warp::SphericalTriangle::from_light(&near_light).expect("st"), None),
+        warp_case(
+            "spherical_triangle",
+            warp::SphericalTriangle::from_light(&light).expect("st"),
+            None,
+        ),
+        warp_case(
+            "spherical_triangle",
+            warp::SphericalTriangle::from_light(&near_light).expect("st"),
+            None,
+        ),
         warp_case("linear_1d", warp::Linear1D::new(1.0, 3.0).expect("l"), None),
         warp_case("linear_1d", warp::Linear1D::new(2.0, 0.0).expect("l"), None),
         warp_case("tent_1d", warp::Tent1D::new(0.7).expect("t"), None),
-        warp_case("exponential_1d", warp::Exponential1D::new(3.0, 2.0).expect("e"), None),
-        warp_case("piecewise_constant_1d", warp::PiecewiseConstant1D::new(&[1.0, 0.0, 3.0, 0.5, 2.0, 0.0, 4.0]).expect("p"), Some([50, 1])),
+        warp_case(
+            "exponential_1d",
+            warp::Exponential1D::new(3.0, 2.0).expect("e"),
+            None,
+        ),
+        warp_case(
+            "piecewise_constant_1d",
+            warp::PiecewiseConstant1D::new(&[1.0, 0.0, 3.0, 0.5, 2.0, 0.0, 4.0]).expect("p"),
+            Some([50, 1]),
+        ),
     ]
 }
 
 /// The planted bugs.
 pub fn planted_cases() -> Vec<Case> {
     let mut v: Vec<Case> = Vec::new();
-    v.extend(planted::planted_planar().into_iter().map(|p| planted_case(p, None)));
+    v.extend(
+        planted::planted_planar()
+            .into_iter()
+            .map(|p| planted_case(p, None)),
+    );
     v.extend(planted::planted_spherical().into_iter().map(|p| {
         // The lobe-parameter bugs are tested exactly like their correct twins.
-        let res = if p.id.starts_with("planted_ggx") || p.id.starts_with("planted_vmf") { LOBE } else { None };
+        let res = if p.id.starts_with("planted_ggx") || p.id.starts_with("planted_vmf") {
+            LOBE
+        } else {
+            None
+        };
         planted_case(p, res)
     }));
-    v.extend(planted::planted_line().into_iter().map(|p| planted_case(p, None)));
+    v.extend(
+        planted::planted_line()
+            .into_iter()
+            .map(|p| planted_case(p, None)),
+    );
     v
 }
 

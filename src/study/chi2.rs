@@ -2,8 +2,8 @@
 //! the false-alarm study (correct warps over many seeds at an uncorrected level) and the power study
 //! (planted bugs over a ladder of sample counts).
 
-use super::catalog::{self, Case};
 use super::SpecError;
+use super::catalog::{self, Case};
 use crate::stats::chi2::{Config, Outcome, sidak};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -47,7 +47,14 @@ pub struct Spec {
 
 impl Default for Spec {
     fn default() -> Self {
-        Spec { samples: default_samples(), seed: 0, alpha: default_alpha(), warps: all(), planted: true, resolution: None }
+        Spec {
+            samples: default_samples(),
+            seed: 0,
+            alpha: default_alpha(),
+            warps: all(),
+            planted: true,
+            resolution: None,
+        }
     }
 }
 
@@ -96,12 +103,24 @@ fn validate_common(samples: u64, alpha: f64) -> Result<(), SpecError> {
 
 /// The cases of the registry matching `patterns`, planted ones only if `planted`.
 pub fn select(patterns: &[String], planted: bool) -> Result<Vec<Case>, SpecError> {
-    let cases: Vec<Case> = catalog::suite().into_iter().filter(|c| (planted || !c.planted) && patterns.iter().any(|p| catalog::matches(p, c))).collect();
+    let cases: Vec<Case> = catalog::suite()
+        .into_iter()
+        .filter(|c| (planted || !c.planted) && patterns.iter().any(|p| catalog::matches(p, c)))
+        .collect();
     if cases.is_empty() {
-        let ids: std::collections::BTreeSet<&str> = catalog::suite().iter().map(|c| c.id).collect::<Vec<_>>().into_iter().collect();
+        let ids: std::collections::BTreeSet<&str> = catalog::suite()
+            .iter()
+            .map(|c| c.id)
+            .collect::<Vec<_>>()
+            .into_iter()
+            .collect();
         let known = ids.into_iter().collect::<Vec<_>>().join(", ");
-        return Err(SpecError::field("warps", format!("{patterns:?}"), "ids or globs matching at least one registered case")
-            .with_hint(format!("known ids: {known}")));
+        return Err(SpecError::field(
+            "warps",
+            format!("{patterns:?}"),
+            "ids or globs matching at least one registered case",
+        )
+        .with_hint(format!("known ids: {known}")));
     }
     Ok(cases)
 }
@@ -112,18 +131,44 @@ pub fn run(spec: &Spec) -> Result<SuiteResult, SpecError> {
     let cases = select(&spec.warps, spec.planted)?;
     let tests = cases.len();
     let alpha_per_test = sidak(spec.alpha, tests);
-    let cfg = Config { samples: spec.samples, seed: spec.seed, resolution: spec.resolution, alpha: alpha_per_test, ..Config::default() };
+    let cfg = Config {
+        samples: spec.samples,
+        seed: spec.seed,
+        resolution: spec.resolution,
+        alpha: alpha_per_test,
+        ..Config::default()
+    };
     let results: Vec<Result<CaseResult, SpecError>> = cases
         .par_iter()
         .map(|c| {
-            let outcome = c.run(&cfg).map_err(|e| SpecError::field("resolution", format!("{:?}", spec.resolution), "valid").with_hint(e.to_string()))?;
+            let outcome = c.run(&cfg).map_err(|e| {
+                SpecError::field("resolution", format!("{:?}", spec.resolution), "valid")
+                    .with_hint(e.to_string())
+            })?;
             let pass = outcome.accepted != c.planted;
-            Ok(CaseResult { id: c.id.to_string(), planted: c.planted, defect: c.defect.map(str::to_string), outcome, pass })
+            Ok(CaseResult {
+                id: c.id.to_string(),
+                planted: c.planted,
+                defect: c.defect.map(str::to_string),
+                outcome,
+                pass,
+            })
         })
         .collect();
     let cases = results.into_iter().collect::<Result<Vec<_>, _>>()?;
-    let failures: Vec<String> = cases.iter().filter(|c| !c.pass).map(|c| c.outcome.name.clone()).collect();
-    Ok(SuiteResult { alpha: spec.alpha, tests, alpha_per_test, passed: failures.is_empty(), failures, cases })
+    let failures: Vec<String> = cases
+        .iter()
+        .filter(|c| !c.pass)
+        .map(|c| c.outcome.name.clone())
+        .collect();
+    Ok(SuiteResult {
+        alpha: spec.alpha,
+        tests,
+        alpha_per_test,
+        passed: failures.is_empty(),
+        failures,
+        cases,
+    })
 }
 
 /// The false-alarm study's spec (`kind = "chi2_false_alarm"`): every matched correct warp at
@@ -188,8 +233,20 @@ pub struct FalseAlarmResult {
 /// Clopper-Pearson (exact binomial) interval for `k` successes in `n` trials at confidence `1 - a`.
 pub fn clopper_pearson(k: u32, n: u32, a: f64) -> [f64; 2] {
     use statrs::distribution::{Beta, ContinuousCDF};
-    let lo = if k == 0 { 0.0 } else { Beta::new(k as f64, (n - k + 1) as f64).map(|b| b.inverse_cdf(a / 2.0)).unwrap_or(0.0) };
-    let hi = if k == n { 1.0 } else { Beta::new((k + 1) as f64, (n - k) as f64).map(|b| b.inverse_cdf(1.0 - a / 2.0)).unwrap_or(1.0) };
+    let lo = if k == 0 {
+        0.0
+    } else {
+        Beta::new(k as f64, (n - k + 1) as f64)
+            .map(|b| b.inverse_cdf(a / 2.0))
+            .unwrap_or(0.0)
+    };
+    let hi = if k == n {
+        1.0
+    } else {
+        Beta::new((k + 1) as f64, (n - k) as f64)
+            .map(|b| b.inverse_cdf(1.0 - a / 2.0))
+            .unwrap_or(1.0)
+    };
     [lo, hi]
 }
 
@@ -198,7 +255,10 @@ pub fn ks_uniform(values: &[f64]) -> f64 {
     let mut v: Vec<f64> = values.to_vec();
     v.sort_by(f64::total_cmp);
     let n = v.len() as f64;
-    v.iter().enumerate().map(|(i, &x)| (x - i as f64 / n).max((i + 1) as f64 / n - x)).fold(0.0, f64::max)
+    v.iter()
+        .enumerate()
+        .map(|(i, &x)| (x - i as f64 / n).max((i + 1) as f64 / n - x))
+        .fold(0.0, f64::max)
 }
 
 /// Run the false-alarm study.
@@ -208,12 +268,22 @@ pub fn run_false_alarm(spec: &FalseAlarmSpec) -> Result<FalseAlarmResult, SpecEr
         return Err(SpecError::field("seeds", 0, ">= 1"));
     }
     let cases = select(&spec.warps, false)?;
-    let jobs: Vec<(usize, u64)> = (0..cases.len()).flat_map(|c| (0..spec.seeds as u64).map(move |s| (c, s))).collect();
+    let jobs: Vec<(usize, u64)> = (0..cases.len())
+        .flat_map(|c| (0..spec.seeds as u64).map(move |s| (c, s)))
+        .collect();
     let outcomes: Vec<Outcome> = jobs
         .par_iter()
         .map(|&(c, s)| {
-            let cfg = Config { samples: spec.samples, seed: spec.seed + s, alpha: spec.alpha, keep_points: 0, ..Config::default() };
-            cases[c].run(&cfg).expect("registered cases have valid domains")
+            let cfg = Config {
+                samples: spec.samples,
+                seed: spec.seed + s,
+                alpha: spec.alpha,
+                keep_points: 0,
+                ..Config::default()
+            };
+            cases[c]
+                .run(&cfg)
+                .expect("registered cases have valid domains")
         })
         .collect();
     let mut out = Vec::new();
@@ -222,7 +292,11 @@ pub fn run_false_alarm(spec: &FalseAlarmSpec) -> Result<FalseAlarmResult, SpecEr
         let o = &outcomes[c * spec.seeds as usize..(c + 1) * spec.seeds as usize];
         let p: Vec<f64> = o.iter().filter_map(|x| x.p_value).collect();
         all_p.extend(&p);
-        let other: Vec<String> = o.iter().filter(|x| !x.accepted && x.p_value.is_none_or(|p| p >= spec.alpha)).map(|x| x.reason.clone()).collect();
+        let other: Vec<String> = o
+            .iter()
+            .filter(|x| !x.accepted && x.p_value.is_none_or(|p| p >= spec.alpha))
+            .map(|x| x.reason.clone())
+            .collect();
         out.push(FalseAlarmCase {
             name: case.name.clone(),
             tests: spec.seeds,
@@ -312,7 +386,10 @@ pub fn run_power(spec: &PowerSpec) -> Result<PowerResult, SpecError> {
     if spec.seeds == 0 {
         return Err(SpecError::field("seeds", 0, ">= 1"));
     }
-    let cases: Vec<Case> = select(&spec.warps, true)?.into_iter().filter(|c| c.planted).collect();
+    let cases: Vec<Case> = select(&spec.warps, true)?
+        .into_iter()
+        .filter(|c| c.planted)
+        .collect();
     let mut out = Vec::new();
     for case in &cases {
         let mut points = Vec::new();
@@ -320,20 +397,49 @@ pub fn run_power(spec: &PowerSpec) -> Result<PowerResult, SpecError> {
             let mut p: Vec<f64> = (0..spec.seeds as u64)
                 .into_par_iter()
                 .map(|s| {
-                    let cfg = Config { samples: n, seed: spec.seed + s, alpha: spec.alpha, keep_points: 0, ..Config::default() };
+                    let cfg = Config {
+                        samples: n,
+                        seed: spec.seed + s,
+                        alpha: spec.alpha,
+                        keep_points: 0,
+                        ..Config::default()
+                    };
                     let o = case.run(&cfg).expect("registered cases have valid domains");
-                    if o.accepted { o.p_value.unwrap_or(1.0) } else { -o.p_value.unwrap_or(0.0) - 1.0 }
+                    if o.accepted {
+                        o.p_value.unwrap_or(1.0)
+                    } else {
+                        -o.p_value.unwrap_or(0.0) - 1.0
+                    }
                 })
                 .collect();
             let detections = p.iter().filter(|&&x| x < 0.0).count() as u32;
-            let mut raw: Vec<f64> = p.iter_mut().map(|x| if *x < 0.0 { -*x - 1.0 } else { *x }).collect();
+            let mut raw: Vec<f64> = p
+                .iter_mut()
+                .map(|x| if *x < 0.0 { -*x - 1.0 } else { *x })
+                .collect();
             raw.sort_by(f64::total_cmp);
-            points.push(PowerPoint { samples: n, detections, seeds: spec.seeds, median_p: raw[raw.len() / 2] });
+            points.push(PowerPoint {
+                samples: n,
+                detections,
+                seeds: spec.seeds,
+                median_p: raw[raw.len() / 2],
+            });
         }
-        let certain_at = points.iter().find(|p| p.detections == p.seeds).map(|p| p.samples);
-        out.push(PowerCase { name: case.name.clone(), defect: case.defect.unwrap_or("").to_string(), points, certain_at });
+        let certain_at = points
+            .iter()
+            .find(|p| p.detections == p.seeds)
+            .map(|p| p.samples);
+        out.push(PowerCase {
+            name: case.name.clone(),
+            defect: case.defect.unwrap_or("").to_string(),
+            points,
+            certain_at,
+        });
     }
-    Ok(PowerResult { alpha: spec.alpha, cases: out })
+    Ok(PowerResult {
+        alpha: spec.alpha,
+        cases: out,
+    })
 }
 
 #[cfg(test)]
@@ -343,7 +449,10 @@ mod tests {
     #[test]
     fn clopper_pearson_brackets_the_rate() {
         let [lo, hi] = clopper_pearson(20, 2000, 0.01);
-        assert!(lo < 0.01 && 0.01 < hi && lo > 0.004 && hi < 0.018, "{lo} {hi}");
+        assert!(
+            lo < 0.01 && 0.01 < hi && lo > 0.004 && hi < 0.018,
+            "{lo} {hi}"
+        );
         assert_eq!(clopper_pearson(0, 10, 0.01)[0], 0.0);
     }
 

@@ -48,14 +48,33 @@ pub enum SpecError {
 
 impl SpecError {
     /// Shorthand for [`SpecError::Field`].
-    pub fn field(field: &'static str, value: impl std::fmt::Display, expected: &'static str) -> SpecError {
-        SpecError::Field { field, value: value.to_string(), expected, hint: String::new() }
+    pub fn field(
+        field: &'static str,
+        value: impl std::fmt::Display,
+        expected: &'static str,
+    ) -> SpecError {
+        SpecError::Field {
+            field,
+            value: value.to_string(),
+            expected,
+            hint: String::new(),
+        }
     }
 
     /// Add a hint to a [`SpecError::Field`].
     pub fn with_hint(self, hint: impl std::fmt::Display) -> SpecError {
         match self {
-            SpecError::Field { field, value, expected, .. } => SpecError::Field { field, value, expected, hint: format!("; {hint}") },
+            SpecError::Field {
+                field,
+                value,
+                expected,
+                ..
+            } => SpecError::Field {
+                field,
+                value,
+                expected,
+                hint: format!("; {hint}"),
+            },
             e => e,
         }
     }
@@ -75,30 +94,60 @@ pub enum Experiment {
 /// Known experiment kinds.
 pub const KINDS: &[&str] = &["chi2", "chi2_false_alarm", "chi2_power"];
 
-fn parse_as<T: serde::de::DeserializeOwned>(path: &str, table: toml::Table) -> Result<T, SpecError> {
-    T::deserialize(toml::Value::Table(table)).map_err(|e| SpecError::Parse { path: path.into(), msg: e.to_string().trim().to_string() })
+fn parse_as<T: serde::de::DeserializeOwned>(
+    path: &str,
+    table: toml::Table,
+) -> Result<T, SpecError> {
+    T::deserialize(toml::Value::Table(table)).map_err(|e| SpecError::Parse {
+        path: path.into(),
+        msg: e.to_string().trim().to_string(),
+    })
 }
 
 /// Parse an experiment from TOML text (`path` is only used in messages).
 pub fn parse(path: &str, text: &str) -> Result<Experiment, SpecError> {
-    let mut table: toml::Table = text.parse().map_err(|e: toml::de::Error| SpecError::Parse { path: path.into(), msg: e.to_string().trim().to_string() })?;
+    let mut table: toml::Table = text
+        .parse()
+        .map_err(|e: toml::de::Error| SpecError::Parse {
+            path: path.into(),
+            msg: e.to_string().trim().to_string(),
+        })?;
     let kind = match table.remove("kind") {
         Some(toml::Value::String(k)) => k,
-        Some(v) => return Err(SpecError::Parse { path: path.into(), msg: format!("field `kind` must be a string, found {v}") }),
-        None => return Err(SpecError::Parse { path: path.into(), msg: format!("missing field `kind` (one of {})", KINDS.join(", ")) }),
+        Some(v) => {
+            return Err(SpecError::Parse {
+                path: path.into(),
+                msg: format!("field `kind` must be a string, found {v}"),
+            });
+        }
+        None => {
+            return Err(SpecError::Parse {
+                path: path.into(),
+                msg: format!("missing field `kind` (one of {})", KINDS.join(", ")),
+            });
+        }
     };
     match kind.as_str() {
         "chi2" => Ok(Experiment::Chi2(parse_as(path, table)?)),
         "chi2_false_alarm" => Ok(Experiment::Chi2FalseAlarm(parse_as(path, table)?)),
         "chi2_power" => Ok(Experiment::Chi2Power(parse_as(path, table)?)),
-        k => Err(SpecError::Parse { path: path.into(), msg: format!("unknown experiment kind `{k}` (known: {})", KINDS.join(", ")) }),
+        k => Err(SpecError::Parse {
+            path: path.into(),
+            msg: format!(
+                "unknown experiment kind `{k}` (known: {})",
+                KINDS.join(", ")
+            ),
+        }),
     }
 }
 
 /// Read and parse an experiment file.
 pub fn load(path: &Path) -> Result<Experiment, SpecError> {
     let p = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| SpecError::Read { path: p.clone(), msg: e.to_string() })?;
+    let text = std::fs::read_to_string(path).map_err(|e| SpecError::Read {
+        path: p.clone(),
+        msg: e.to_string(),
+    })?;
     parse(&p, &text)
 }
 
@@ -114,6 +163,8 @@ mod tests {
         assert!(e.to_string().contains("kind"), "{e}");
         let e = parse("x.toml", "kind = \"nope\"\n").unwrap_err();
         assert!(e.to_string().contains("nope"), "{e}");
-        assert!(matches!(parse("x.toml", "kind = \"chi2\"\nseed = 3\n").unwrap(), Experiment::Chi2(s) if s.seed == 3));
+        assert!(
+            matches!(parse("x.toml", "kind = \"chi2\"\nseed = 3\n").unwrap(), Experiment::Chi2(s) if s.seed == 3)
+        );
     }
 }

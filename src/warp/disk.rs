@@ -29,7 +29,10 @@ pub fn square_to_naive_disk_polar_pdf(p: DVec2) -> f64 {
 #[inline]
 pub fn naive_disk_polar_to_square(p: DVec2) -> DVec2 {
     let phi = p.y.atan2(p.x);
-    DVec2::new(p.length(), if phi < 0.0 { phi + TAU } else { phi } * INV_2PI)
+    DVec2::new(
+        p.length(),
+        if phi < 0.0 { phi + TAU } else { phi } * INV_2PI,
+    )
 }
 
 /// Uniform disk by the polar map with `r = sqrt(u1)` (id `uniform_disk_polar`).
@@ -47,7 +50,11 @@ pub fn square_to_uniform_disk_polar(u: DVec2) -> DVec2 {
 /// Density of the uniform disk: `1 / pi` inside, 0 outside.
 #[inline]
 pub fn square_to_uniform_disk_pdf(p: DVec2) -> f64 {
-    if p.length_squared() <= 1.0 { FRAC_1_PI } else { 0.0 }
+    if p.length_squared() <= 1.0 {
+        FRAC_1_PI
+    } else {
+        0.0
+    }
 }
 
 /// Density of [`square_to_uniform_disk_polar`] (= [`square_to_uniform_disk_pdf`]).
@@ -60,7 +67,10 @@ pub fn square_to_uniform_disk_polar_pdf(p: DVec2) -> f64 {
 #[inline]
 pub fn uniform_disk_polar_to_square(p: DVec2) -> DVec2 {
     let phi = p.y.atan2(p.x);
-    DVec2::new(p.length_squared(), if phi < 0.0 { phi + TAU } else { phi } * INV_2PI)
+    DVec2::new(
+        p.length_squared(),
+        if phi < 0.0 { phi + TAU } else { phi } * INV_2PI,
+    )
 }
 
 /// Shirley-Chiu concentric map (id `uniform_disk_concentric`): concentric squares of [-1, 1]^2 go
@@ -81,7 +91,11 @@ pub fn square_to_uniform_disk_concentric(u: DVec2) -> DVec2 {
     let r = if first { a } else { b };
     let num = if first { b } else { a };
     let q = if r == 0.0 { 0.0 } else { num / r };
-    let theta = if first { FRAC_PI_4 * q } else { FRAC_PI_2 - FRAC_PI_4 * q };
+    let theta = if first {
+        FRAC_PI_4 * q
+    } else {
+        FRAC_PI_2 - FRAC_PI_4 * q
+    };
     let (s, c) = sin_cos(theta);
     DVec2::new(r * c, r * s)
 }

@@ -19,7 +19,12 @@ impl PiecewiseConstant1D {
     /// CDF (such a row of a 2D distribution is never selected by its marginal).
     pub fn new(func: &[f64]) -> Result<PiecewiseConstant1D, WarpError> {
         if func.is_empty() || func.iter().any(|f| !f.is_finite() || *f < 0.0) {
-            return Err(WarpError::param("piecewise_constant_1d", "weights", format!("{} values", func.len()), "a non-empty list of finite values >= 0"));
+            return Err(WarpError::param(
+                "piecewise_constant_1d",
+                "weights",
+                format!("{} values", func.len()),
+                "a non-empty list of finite values >= 0",
+            ));
         }
         let n = func.len();
         let mut cdf = Vec::with_capacity(n + 1);
@@ -38,7 +43,11 @@ impl PiecewiseConstant1D {
             }
         }
         cdf[n] = 1.0;
-        Ok(PiecewiseConstant1D { func: func.to_vec(), cdf, integral })
+        Ok(PiecewiseConstant1D {
+            func: func.to_vec(),
+            cdf,
+            integral,
+        })
     }
 
     /// Number of bins.
@@ -68,8 +77,15 @@ impl PiecewiseConstant1D {
         // Last bin whose CDF start is <= u (zero-weight bins have zero width and are skipped).
         let o = (self.cdf.partition_point(|&c| c <= u).saturating_sub(1)).min(n - 1);
         let width = self.cdf[o + 1] - self.cdf[o];
-        let du = if width > 0.0 { (u - self.cdf[o]) / width } else { 0.0 };
-        (((o as f64 + du) / n as f64).min(1.0 - f64::EPSILON / 2.0), o)
+        let du = if width > 0.0 {
+            (u - self.cdf[o]) / width
+        } else {
+            0.0
+        };
+        (
+            ((o as f64 + du) / n as f64).min(1.0 - f64::EPSILON / 2.0),
+            o,
+        )
     }
 
     /// Density at `x`.
@@ -115,20 +131,48 @@ impl PiecewiseConstant2D {
     /// Build from `nu * nv` weights, row-major with `nu` values per row.
     pub fn new(weights: &[f64], nu: usize, nv: usize) -> Result<PiecewiseConstant2D, WarpError> {
         if nu == 0 || nv == 0 || weights.len() != nu * nv {
-            return Err(WarpError::param("piecewise_constant_2d", "weights", format!("{} values for {nu} x {nv}", weights.len()), "exactly nu * nv values"));
+            return Err(WarpError::param(
+                "piecewise_constant_2d",
+                "weights",
+                format!("{} values for {nu} x {nv}", weights.len()),
+                "exactly nu * nv values",
+            ));
         }
-        let conditional = weights.chunks(nu).map(PiecewiseConstant1D::new).collect::<Result<Vec<_>, _>>()?;
+        let conditional = weights
+            .chunks(nu)
+            .map(PiecewiseConstant1D::new)
+            .collect::<Result<Vec<_>, _>>()?;
         let row_integrals: Vec<f64> = conditional.iter().map(|c| c.integral()).collect();
         let marginal = PiecewiseConstant1D::new(&row_integrals)?;
         if marginal.integral() <= 0.0 {
-            return Err(WarpError::param("piecewise_constant_2d", "weights", "all zero", "at least one positive weight"));
+            return Err(WarpError::param(
+                "piecewise_constant_2d",
+                "weights",
+                "all zero",
+                "at least one positive weight",
+            ));
         }
-        Ok(PiecewiseConstant2D { nu, nv, conditional, marginal })
+        Ok(PiecewiseConstant2D {
+            nu,
+            nv,
+            conditional,
+            marginal,
+        })
     }
 
     /// Assemble from parts (used by the planted bug whose marginal is computed over the wrong axis).
-    pub(crate) fn from_parts(nu: usize, nv: usize, conditional: Vec<PiecewiseConstant1D>, marginal: PiecewiseConstant1D) -> Self {
-        PiecewiseConstant2D { nu, nv, conditional, marginal }
+    pub(crate) fn from_parts(
+        nu: usize,
+        nv: usize,
+        conditional: Vec<PiecewiseConstant1D>,
+        marginal: PiecewiseConstant1D,
+    ) -> Self {
+        PiecewiseConstant2D {
+            nu,
+            nv,
+            conditional,
+            marginal,
+        }
     }
 
     /// Grid size (nu, nv).
@@ -188,7 +232,12 @@ impl Warp for PiecewiseConstant2D {
         Some(self.invert(p))
     }
     fn support(&self) -> Support {
-        Support::Plane(vec![PlanarPiece::Grid { min: DVec2::ZERO, max: DVec2::ONE, nx: self.nu as u32, ny: self.nv as u32 }])
+        Support::Plane(vec![PlanarPiece::Grid {
+            min: DVec2::ZERO,
+            max: DVec2::ONE,
+            nx: self.nu as u32,
+            ny: self.nv as u32,
+        }])
     }
     fn bounds(&self) -> (DVec2, DVec2) {
         (DVec2::ZERO, DVec2::ONE)
@@ -212,7 +261,11 @@ impl Warp for PiecewiseConstant1D {
     }
     fn support(&self) -> Support {
         let n = self.func.len();
-        Support::Line((0..n).map(|i| [i as f64 / n as f64, (i + 1) as f64 / n as f64]).collect())
+        Support::Line(
+            (0..n)
+                .map(|i| [i as f64 / n as f64, (i + 1) as f64 / n as f64])
+                .collect(),
+        )
     }
 }
 
@@ -224,7 +277,10 @@ pub fn environment_weights(nu: usize, nv: usize) -> Vec<f64> {
     for iv in 0..nv {
         for iu in 0..nu {
             let (x, y) = ((iu as f64 + 0.5) / nu as f64, (iv as f64 + 0.5) / nv as f64);
-            let sky = 0.05 + 0.5 * (std::f64::consts::PI * y).sin() * (1.0 + 0.5 * (std::f64::consts::TAU * x).cos());
+            let sky = 0.05
+                + 0.5
+                    * (std::f64::consts::PI * y).sin()
+                    * (1.0 + 0.5 * (std::f64::consts::TAU * x).cos());
             let sun = 8.0 * (-((x - 0.7).powi(2) + (y - 0.3).powi(2)) / 0.005).exp();
             w.push(if y > 0.875 { 0.0 } else { sky + sun });
         }

@@ -12,7 +12,13 @@ use glam::{DVec2, DVec3};
 
 /// Ray-triangle intersection (Moller-Trumbore): distance `t > 0` and barycentrics `(b1, b2)` of the
 /// hit on (v0, v1, v2) along the unit direction `w` from `o`, or `None`.
-pub fn intersect_triangle(o: DVec3, w: DVec3, v0: DVec3, v1: DVec3, v2: DVec3) -> Option<(f64, f64, f64)> {
+pub fn intersect_triangle(
+    o: DVec3,
+    w: DVec3,
+    v0: DVec3,
+    v1: DVec3,
+    v2: DVec3,
+) -> Option<(f64, f64, f64)> {
     let e1 = v1 - v0;
     let e2 = v2 - v0;
     let p = w.cross(e2);
@@ -100,7 +106,16 @@ impl ArvoSetup {
         let beta = vertex_angle(b, c, a);
         let gamma = vertex_angle(c, a, b);
         let (sin_alpha, cos_alpha) = alpha.sin_cos();
-        ArvoSetup { a, b, c_perp: orthonormalise(c, a), alpha, sin_alpha, cos_alpha, cos_c: a.dot(b), area: alpha + beta + gamma - PI }
+        ArvoSetup {
+            a,
+            b,
+            c_perp: orthonormalise(c, a),
+            alpha,
+            sin_alpha,
+            cos_alpha,
+            cos_c: a.dot(b),
+            area: alpha + beta + gamma - PI,
+        }
     }
 
     #[inline]
@@ -109,7 +124,11 @@ impl ArvoSetup {
         let uu = t - self.cos_alpha;
         let vv = s + self.sin_alpha * self.cos_c;
         let den = (vv * s + uu * t) * self.sin_alpha;
-        let q = if den == 0.0 { 1.0 } else { (((vv * t - uu * s) * self.cos_alpha - vv) / den).clamp(-1.0, 1.0) };
+        let q = if den == 0.0 {
+            1.0
+        } else {
+            (((vv * t - uu * s) * self.cos_alpha - vv) / den).clamp(-1.0, 1.0)
+        };
         let c_hat = self.a * q + self.c_perp * safe_sqrt(1.0 - q * q);
         let z = 1.0 - u.y * (1.0 - c_hat.dot(self.b));
         let p = self.b * z + orthonormalise(c_hat, self.b) * safe_sqrt(1.0 - z * z);
@@ -147,22 +166,36 @@ impl TriangleLight {
     pub fn new(x: DVec3, v: [DVec3; 3]) -> Result<TriangleLight, WarpError> {
         let n = (v[1] - v[0]).cross(v[2] - v[0]);
         if !(n.length() > 1e-12) || !x.is_finite() {
-            return Err(WarpError::param("light_triangle_area", "vertices", format!("{v:?}"), "a non-degenerate finite triangle"));
+            return Err(WarpError::param(
+                "light_triangle_area",
+                "vertices",
+                format!("{v:?}"),
+                "a non-degenerate finite triangle",
+            ));
         }
         if (n.normalize().dot(x - v[0])).abs() < 1e-9 {
-            return Err(WarpError::param("light_triangle_area", "x", format!("{x}"), "a point off the light's plane"));
+            return Err(WarpError::param(
+                "light_triangle_area",
+                "x",
+                format!("{x}"),
+                "a point off the light's plane",
+            ));
         }
         Ok(TriangleLight { x, v })
     }
 
     /// Light area.
     pub fn area(&self) -> f64 {
-        0.5 * (self.v[1] - self.v[0]).cross(self.v[2] - self.v[0]).length()
+        0.5 * (self.v[1] - self.v[0])
+            .cross(self.v[2] - self.v[0])
+            .length()
     }
 
     /// Unit normal of the light.
     pub fn normal(&self) -> DVec3 {
-        (self.v[1] - self.v[0]).cross(self.v[2] - self.v[0]).normalize()
+        (self.v[1] - self.v[0])
+            .cross(self.v[2] - self.v[0])
+            .normalize()
     }
 
     /// Unit directions from `x` to the vertices.
@@ -180,7 +213,10 @@ impl TriangleLight {
 impl Warp for TriangleLight {
     type Point = DVec3;
     fn name(&self) -> String {
-        format!("light_triangle_area(x={}, v0={}, v1={}, v2={})", self.x, self.v[0], self.v[1], self.v[2])
+        format!(
+            "light_triangle_area(x={}, v0={}, v1={}, v2={})",
+            self.x, self.v[0], self.v[1], self.v[2]
+        )
     }
     fn sample(&self, u: DVec2) -> DVec3 {
         (self.sample_point(u) - self.x).normalize()
@@ -193,10 +229,16 @@ impl Warp for TriangleLight {
     }
     fn inverse(&self, w: DVec3) -> Option<DVec2> {
         let (_, b1, b2) = intersect_triangle(self.x, w, self.v[0], self.v[1], self.v[2])?;
-        Some(super::uniform_triangle_to_square(DVec3::new(1.0 - b1 - b2, b1, b2)))
+        Some(super::uniform_triangle_to_square(DVec3::new(
+            1.0 - b1 - b2,
+            b1,
+            b2,
+        )))
     }
     fn support(&self) -> Support {
-        Support::Sphere(vec![SphericalPiece::Polygon { normals: spherical_polygon_normals(&self.directions()) }])
+        Support::Sphere(vec![SphericalPiece::Polygon {
+            normals: spherical_polygon_normals(&self.directions()),
+        }])
     }
 }
 
@@ -219,13 +261,28 @@ pub struct ParallelogramLight {
 
 impl ParallelogramLight {
     /// Validates a non-degenerate parallelogram with `x` off its plane.
-    pub fn new(x: DVec3, corner: DVec3, e1: DVec3, e2: DVec3) -> Result<ParallelogramLight, WarpError> {
+    pub fn new(
+        x: DVec3,
+        corner: DVec3,
+        e1: DVec3,
+        e2: DVec3,
+    ) -> Result<ParallelogramLight, WarpError> {
         let n = e1.cross(e2);
         if !(n.length() > 1e-12) || !x.is_finite() || !corner.is_finite() {
-            return Err(WarpError::param("light_parallelogram_area", "edges", format!("{e1}, {e2}"), "non-parallel finite edges"));
+            return Err(WarpError::param(
+                "light_parallelogram_area",
+                "edges",
+                format!("{e1}, {e2}"),
+                "non-parallel finite edges",
+            ));
         }
         if (n.normalize().dot(x - corner)).abs() < 1e-9 {
-            return Err(WarpError::param("light_parallelogram_area", "x", format!("{x}"), "a point off the light's plane"));
+            return Err(WarpError::param(
+                "light_parallelogram_area",
+                "x",
+                format!("{x}"),
+                "a point off the light's plane",
+            ));
         }
         Ok(ParallelogramLight { x, corner, e1, e2 })
     }
@@ -261,14 +318,19 @@ impl ParallelogramLight {
 impl Warp for ParallelogramLight {
     type Point = DVec3;
     fn name(&self) -> String {
-        format!("light_parallelogram_area(x={}, corner={}, e1={}, e2={})", self.x, self.corner, self.e1, self.e2)
+        format!(
+            "light_parallelogram_area(x={}, corner={}, e1={}, e2={})",
+            self.x, self.corner, self.e1, self.e2
+        )
     }
     fn sample(&self, u: DVec2) -> DVec3 {
         (self.corner + self.e1 * u.x + self.e2 * u.y - self.x).normalize()
     }
     fn pdf(&self, w: DVec3) -> f64 {
         match self.hit(w) {
-            Some((t, _, _)) => t * t / (self.area() * self.e1.cross(self.e2).normalize().dot(w).abs()),
+            Some((t, _, _)) => {
+                t * t / (self.area() * self.e1.cross(self.e2).normalize().dot(w).abs())
+            }
             None => 0.0,
         }
     }
@@ -276,9 +338,16 @@ impl Warp for ParallelogramLight {
         self.hit(w).map(|(_, s, t)| DVec2::new(s, t))
     }
     fn support(&self) -> Support {
-        let c = [self.corner, self.corner + self.e1, self.corner + self.e1 + self.e2, self.corner + self.e2];
+        let c = [
+            self.corner,
+            self.corner + self.e1,
+            self.corner + self.e1 + self.e2,
+            self.corner + self.e2,
+        ];
         let d = c.map(|p| (p - self.x).normalize());
-        Support::Sphere(vec![SphericalPiece::Polygon { normals: spherical_polygon_normals(&d) }])
+        Support::Sphere(vec![SphericalPiece::Polygon {
+            normals: spherical_polygon_normals(&d),
+        }])
     }
 }
 
@@ -300,11 +369,21 @@ impl SphericalTriangle {
     pub fn new(d: [DVec3; 3]) -> Result<SphericalTriangle, WarpError> {
         let d = d.map(|v| v.normalize_or_zero());
         let omega = spherical_triangle_area(d[0], d[1], d[2]);
-        if !(omega > 1e-9) || d.iter().any(|v| *v == DVec3::ZERO) {
-            return Err(WarpError::param("spherical_triangle", "vertices", format!("{d:?}"), "a spherical triangle of solid angle > 1e-9"));
+        if !(omega > 1e-9) || d.contains(&DVec3::ZERO) {
+            return Err(WarpError::param(
+                "spherical_triangle",
+                "vertices",
+                format!("{d:?}"),
+                "a spherical triangle of solid angle > 1e-9",
+            ));
         }
         let n = spherical_polygon_normals(&d);
-        Ok(SphericalTriangle { d, omega, normals: [n[0], n[1], n[2]], setup: ArvoSetup::new(d[0], d[1], d[2]) })
+        Ok(SphericalTriangle {
+            d,
+            omega,
+            normals: [n[0], n[1], n[2]],
+            setup: ArvoSetup::new(d[0], d[1], d[2]),
+        })
     }
 
     /// The spherical triangle a triangle light subtends from its shading point.
@@ -320,24 +399,42 @@ impl SphericalTriangle {
 impl Warp for SphericalTriangle {
     type Point = DVec3;
     fn name(&self) -> String {
-        format!("spherical_triangle(a={:.4}, b={:.4}, c={:.4})", self.d[0], self.d[1], self.d[2])
+        format!(
+            "spherical_triangle(a={:.4}, b={:.4}, c={:.4})",
+            self.d[0], self.d[1], self.d[2]
+        )
     }
     fn sample(&self, u: DVec2) -> DVec3 {
         self.setup.sample(u)
     }
     fn pdf(&self, w: DVec3) -> f64 {
-        if self.inside(w) { 1.0 / self.omega } else { 0.0 }
+        if self.inside(w) {
+            1.0 / self.omega
+        } else {
+            0.0
+        }
     }
     fn inverse(&self, w: DVec3) -> Option<DVec2> {
-        Some(spherical_triangle_to_square(w, self.d[0], self.d[1], self.d[2]))
+        Some(spherical_triangle_to_square(
+            w, self.d[0], self.d[1], self.d[2],
+        ))
     }
     fn support(&self) -> Support {
-        Support::Sphere(vec![SphericalPiece::Polygon { normals: self.normals.to_vec() }])
+        Support::Sphere(vec![SphericalPiece::Polygon {
+            normals: self.normals.to_vec(),
+        }])
     }
 }
 
 /// The triangle light used by the test suite: seen from the origin, off to the side (its spherical
 /// triangle contains neither pole), at distances 1.1-1.8.
 pub fn example_triangle_light() -> TriangleLight {
-    TriangleLight { x: DVec3::ZERO, v: [DVec3::new(1.0, 0.2, 0.4), DVec3::new(0.6, 1.0, 0.5), DVec3::new(1.1, 0.8, 1.2)] }
+    TriangleLight {
+        x: DVec3::ZERO,
+        v: [
+            DVec3::new(1.0, 0.2, 0.4),
+            DVec3::new(0.6, 1.0, 0.5),
+            DVec3::new(1.1, 0.8, 1.2),
+        ],
+    }
 }

@@ -17,7 +17,12 @@ impl Linear1D {
     /// Weights finite, >= 0, positive sum.
     pub fn new(a: f64, b: f64) -> Result<Linear1D, WarpError> {
         if !(a.is_finite() && b.is_finite() && a >= 0.0 && b >= 0.0 && a + b > 0.0) {
-            return Err(WarpError::param("linear_1d", "a, b", format!("{a}, {b}"), "finite, >= 0, positive sum"));
+            return Err(WarpError::param(
+                "linear_1d",
+                "a, b",
+                format!("{a}, {b}"),
+                "finite, >= 0, positive sum",
+            ));
         }
         Ok(Linear1D { a, b })
     }
@@ -54,7 +59,12 @@ impl Tent1D {
     /// Half-width finite and > 0.
     pub fn new(radius: f64) -> Result<Tent1D, WarpError> {
         if !(radius.is_finite() && radius > 0.0) {
-            return Err(WarpError::param("tent_1d", "radius", radius, "finite and > 0"));
+            return Err(WarpError::param(
+                "tent_1d",
+                "radius",
+                radius,
+                "finite and > 0",
+            ));
         }
         Ok(Tent1D { radius })
     }
@@ -70,7 +80,11 @@ impl Warp for Tent1D {
     }
     fn pdf(&self, x: f64) -> f64 {
         let t = x.abs() / self.radius;
-        if t <= 1.0 { (1.0 - t) / self.radius } else { 0.0 }
+        if t <= 1.0 {
+            (1.0 - t) / self.radius
+        } else {
+            0.0
+        }
     }
     fn inverse(&self, x: f64) -> Option<DVec2> {
         Some(DVec2::new(super::invert_tent_axis(x / self.radius), 0.5))
@@ -99,7 +113,12 @@ impl Exponential1D {
     /// Rate and truncation finite and > 0.
     pub fn new(lambda: f64, x_max: f64) -> Result<Exponential1D, WarpError> {
         if !(lambda.is_finite() && lambda > 0.0 && x_max.is_finite() && x_max > 0.0) {
-            return Err(WarpError::param("exponential_1d", "lambda, x_max", format!("{lambda}, {x_max}"), "finite and > 0"));
+            return Err(WarpError::param(
+                "exponential_1d",
+                "lambda, x_max",
+                format!("{lambda}, {x_max}"),
+                "finite and > 0",
+            ));
         }
         Ok(Exponential1D { lambda, x_max })
     }
@@ -112,13 +131,20 @@ impl Exponential1D {
 impl Warp for Exponential1D {
     type Point = f64;
     fn name(&self) -> String {
-        format!("exponential_1d(lambda={}, x_max={})", self.lambda, self.x_max)
+        format!(
+            "exponential_1d(lambda={}, x_max={})",
+            self.lambda, self.x_max
+        )
     }
     fn sample(&self, u: DVec2) -> f64 {
         (-(-u.x * self.mass()).ln_1p() / self.lambda).min(self.x_max)
     }
     fn pdf(&self, x: f64) -> f64 {
-        if (0.0..=self.x_max).contains(&x) { self.lambda * (-self.lambda * x).exp() / self.mass() } else { 0.0 }
+        if (0.0..=self.x_max).contains(&x) {
+            self.lambda * (-self.lambda * x).exp() / self.mass()
+        } else {
+            0.0
+        }
     }
     fn inverse(&self, x: f64) -> Option<DVec2> {
         Some(DVec2::new(-(-self.lambda * x).exp_m1() / self.mass(), 0.5))

@@ -111,7 +111,11 @@ pub fn ggx_g1(w: DVec3, alpha_x: f64, alpha_y: f64) -> f64 {
 pub fn square_to_ggx_visible(u: DVec2, wo: DVec3, alpha_x: f64, alpha_y: f64) -> DVec3 {
     let vh = DVec3::new(alpha_x * wo.x, alpha_y * wo.y, wo.z).normalize();
     let lensq = vh.x * vh.x + vh.y * vh.y;
-    let t1 = if lensq > 0.0 { DVec3::new(-vh.y, vh.x, 0.0) / lensq.sqrt() } else { DVec3::X };
+    let t1 = if lensq > 0.0 {
+        DVec3::new(-vh.y, vh.x, 0.0) / lensq.sqrt()
+    } else {
+        DVec3::X
+    };
     let t2 = vh.cross(t1);
     let r = u.x.sqrt();
     let (s, c) = sin_cos(TAU * u.y);
@@ -143,7 +147,11 @@ fn check_alpha(warp: &'static str, ax: f64, ay: f64) -> Result<(), WarpError> {
 }
 
 fn alpha_name(id: &str, ax: f64, ay: f64) -> String {
-    if ax == ay { format!("{id}(alpha={ax})") } else { format!("{id}(alpha_x={ax}, alpha_y={ay})") }
+    if ax == ay {
+        format!("{id}(alpha={ax})")
+    } else {
+        format!("{id}(alpha_x={ax}, alpha_y={ay})")
+    }
 }
 
 /// [`Warp`] for [`square_to_beckmann`].
@@ -235,9 +243,18 @@ impl GgxVisible {
         check_alpha("ggx_visible", alpha_x, alpha_y)?;
         let wo = wo.normalize_or_zero();
         if wo.z <= 1e-6 {
-            return Err(WarpError::param("ggx_visible", "wo", format!("{wo}"), "a direction with z > 0"));
+            return Err(WarpError::param(
+                "ggx_visible",
+                "wo",
+                format!("{wo}"),
+                "a direction with z > 0",
+            ));
         }
-        Ok(GgxVisible { wo, alpha_x, alpha_y })
+        Ok(GgxVisible {
+            wo,
+            alpha_x,
+            alpha_y,
+        })
     }
 }
 
@@ -245,7 +262,13 @@ impl Warp for GgxVisible {
     type Point = DVec3;
     fn name(&self) -> String {
         let a = alpha_name("ggx_visible", self.alpha_x, self.alpha_y);
-        format!("{}, wo=({:.4}, {:.4}, {:.4}))", &a[..a.len() - 1], self.wo.x, self.wo.y, self.wo.z)
+        format!(
+            "{}, wo=({:.4}, {:.4}, {:.4}))",
+            &a[..a.len() - 1],
+            self.wo.x,
+            self.wo.y,
+            self.wo.z
+        )
     }
     fn sample(&self, u: DVec2) -> DVec3 {
         square_to_ggx_visible(u, self.wo, self.alpha_x, self.alpha_y)
@@ -254,6 +277,8 @@ impl Warp for GgxVisible {
         square_to_ggx_visible_pdf(h, self.wo, self.alpha_x, self.alpha_y)
     }
     fn support(&self) -> Support {
-        Support::Sphere(vec![SphericalPiece::Polygon { normals: vec![DVec3::Z, self.wo] }])
+        Support::Sphere(vec![SphericalPiece::Polygon {
+            normals: vec![DVec3::Z, self.wo],
+        }])
     }
 }

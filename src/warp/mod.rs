@@ -112,7 +112,17 @@ pub enum WarpError {
 
 impl WarpError {
     /// Shorthand for [`WarpError::Param`].
-    pub fn param(warp: &'static str, param: &'static str, value: impl std::fmt::Display, expected: &'static str) -> WarpError {
-        WarpError::Param { warp, param, value: value.to_string(), expected }
+    pub fn param(
+        warp: &'static str,
+        param: &'static str,
+        value: impl std::fmt::Display,
+        expected: &'static str,
+    ) -> WarpError {
+        WarpError::Param {
+            warp,
+            param,
+            value: value.to_string(),
+            expected,
+        }
     }
 }

@@ -41,14 +41,26 @@ impl<P: WarpPoint> Warp for Planted<P> {
 }
 
 /// Sample with `sampled`, claim the density, support and bounds of `claimed`.
-fn mismatch<A, B>(id: &'static str, defect: &'static str, sampled: A, claimed: B) -> Planted<A::Point>
+fn mismatch<A, B>(
+    id: &'static str,
+    defect: &'static str,
+    sampled: A,
+    claimed: B,
+) -> Planted<A::Point>
 where
     A: Warp + 'static,
     B: Warp<Point = A::Point> + 'static,
 {
     let support = claimed.support();
     let bounds = claimed.bounds();
-    Planted { id, defect, sample: Box::new(move |u| sampled.sample(u)), pdf: Box::new(move |p| claimed.pdf(p)), support, bounds }
+    Planted {
+        id,
+        defect,
+        sample: Box::new(move |u| sampled.sample(u)),
+        pdf: Box::new(move |p| claimed.pdf(p)),
+        support,
+        bounds,
+    }
 }
 
 fn custom<P: WarpPoint>(
@@ -59,7 +71,14 @@ fn custom<P: WarpPoint>(
     support: Support,
     bounds: (DVec2, DVec2),
 ) -> Planted<P> {
-    Planted { id, defect, sample: Box::new(sample), pdf: Box::new(pdf), support, bounds }
+    Planted {
+        id,
+        defect,
+        sample: Box::new(sample),
+        pdf: Box::new(pdf),
+        support,
+        bounds,
+    }
 }
 
 const SQUARE_M1: (DVec2, DVec2) = (DVec2::splat(-1.0), DVec2::splat(1.0));
@@ -70,12 +89,32 @@ pub fn planted_planar() -> Vec<Planted<DVec2>> {
     let correct = PiecewiseConstant2D::new(&weights, 16, 16).expect("valid weights");
     // The bug: the marginal is built from column integrals instead of row integrals (both have
     // 16 entries on a square grid, so nothing crashes).
-    let conditional: Vec<PiecewiseConstant1D> = weights.chunks(16).map(|r| PiecewiseConstant1D::new(r).expect("row")).collect();
-    let columns: Vec<f64> = (0..16).map(|iu| (0..16).map(|iv| weights[iv * 16 + iu]).sum::<f64>() / 16.0).collect();
-    let wrong = PiecewiseConstant2D::from_parts(16, 16, conditional, PiecewiseConstant1D::new(&columns).expect("columns"));
-    let tri = UniformTriangle::new(DVec2::new(-0.9, -0.8), DVec2::new(0.7, -0.3), DVec2::new(0.1, 0.95)).expect("triangle");
+    let conditional: Vec<PiecewiseConstant1D> = weights
+        .chunks(16)
+        .map(|r| PiecewiseConstant1D::new(r).expect("row"))
+        .collect();
+    let columns: Vec<f64> = (0..16)
+        .map(|iu| (0..16).map(|iv| weights[iv * 16 + iu]).sum::<f64>() / 16.0)
+        .collect();
+    let wrong = PiecewiseConstant2D::from_parts(
+        16,
+        16,
+        conditional,
+        PiecewiseConstant1D::new(&columns).expect("columns"),
+    );
+    let tri = UniformTriangle::new(
+        DVec2::new(-0.9, -0.8),
+        DVec2::new(0.7, -0.3),
+        DVec2::new(0.1, 0.95),
+    )
+    .expect("triangle");
     vec![
-        mismatch("planted_naive_disk_claimed_uniform", "the naive polar map r = u1 claims the uniform density 1/pi (its true density is 1/(2 pi r))", NaiveDiskPolar, UniformDiskConcentric),
+        mismatch(
+            "planted_naive_disk_claimed_uniform",
+            "the naive polar map r = u1 claims the uniform density 1/pi (its true density is 1/(2 pi r))",
+            NaiveDiskPolar,
+            UniformDiskConcentric,
+        ),
         mismatch(
             "planted_distribution2d_wrong_marginal",
             "the 2D distribution's marginal is summed over the wrong axis (columns instead of rows)",
@@ -96,14 +135,22 @@ pub fn planted_planar() -> Vec<Planted<DVec2>> {
         mismatch(
             "planted_bilinear_transposed_weights",
             "bilinear sampled with corner weights [1, 2, 3, 4] but its pdf reads them transposed, [1, 3, 2, 4]",
-            Bilinear { w: [1.0, 2.0, 3.0, 4.0] },
-            Bilinear { w: [1.0, 3.0, 2.0, 4.0] },
+            Bilinear {
+                w: [1.0, 2.0, 3.0, 4.0],
+            },
+            Bilinear {
+                w: [1.0, 3.0, 2.0, 4.0],
+            },
         ),
         custom(
             "planted_disk_nan_at_center",
             "the concentric map divides by zero at the centre and returns NaN there (u = (1/2, 1/2) region, 1 in 10^4)",
             |u: DVec2| {
-                if (u - DVec2::splat(0.5)).abs().max_element() < 0.005 { DVec2::NAN } else { square_to_uniform_disk_concentric(u) }
+                if (u - DVec2::splat(0.5)).abs().max_element() < 0.005 {
+                    DVec2::NAN
+                } else {
+                    square_to_uniform_disk_concentric(u)
+                }
             },
             square_to_uniform_disk_pdf,
             Support::unit_disk(),
@@ -119,7 +166,12 @@ pub fn planted_spherical() -> Vec<Planted<DVec3>> {
     let cos_max: f64 = 0.7;
     let tan_max = (1.0 - cos_max * cos_max).sqrt() / cos_max;
     vec![
-        mismatch("planted_cosine_claimed_uniform", "cosine-weighted samples claim the uniform hemisphere density 1/(2 pi)", CosineHemisphere, UniformHemisphere),
+        mismatch(
+            "planted_cosine_claimed_uniform",
+            "cosine-weighted samples claim the uniform hemisphere density 1/(2 pi)",
+            CosineHemisphere,
+            UniformHemisphere,
+        ),
         custom(
             "planted_hemisphere_missing_sin",
             "uniform hemisphere sampled with theta = u1 pi/2 (missing the sin theta Jacobian), claimed 1/(2 pi)",
@@ -131,7 +183,14 @@ pub fn planted_spherical() -> Vec<Planted<DVec3>> {
             Support::hemisphere(),
             SQUARE_M1,
         ),
-        custom("planted_pdf_times_two", "uniform sphere whose pdf is off by a factor 2 (2/(4 pi))", square_to_uniform_sphere, |w| 2.0 * square_to_uniform_sphere_pdf(w), Support::sphere(), SQUARE_M1),
+        custom(
+            "planted_pdf_times_two",
+            "uniform sphere whose pdf is off by a factor 2 (2/(4 pi))",
+            square_to_uniform_sphere,
+            |w| 2.0 * square_to_uniform_sphere_pdf(w),
+            Support::sphere(),
+            SQUARE_M1,
+        ),
         custom(
             "planted_beckmann_missing_cos",
             "Beckmann normals sampled proportional to D(h) cos(theta_h) but the pdf returns D(h) alone",
@@ -144,7 +203,13 @@ pub fn planted_spherical() -> Vec<Planted<DVec3>> {
             "planted_light_missing_conversion",
             "triangle light sampled by area, but the pdf is the area density 1/A, without the r^2/cos conversion to solid angle",
             move |u| light.sample(u),
-            move |w| if light.pdf(w) > 0.0 { 1.0 / light.area() } else { 0.0 },
+            move |w| {
+                if light.pdf(w) > 0.0 {
+                    1.0 / light.area()
+                } else {
+                    0.0
+                }
+            },
             light.support(),
             SQUARE_M1,
         ),
@@ -173,7 +238,18 @@ pub fn planted_spherical() -> Vec<Planted<DVec3>> {
             Support::sphere(),
             SQUARE_M1,
         ),
-        mismatch("planted_ggx_alpha_1pct", "GGX normals sampled with alpha = 0.30 but the pdf uses alpha = 0.303 (a 1 % error)", Ggx { alpha_x: 0.3, alpha_y: 0.3 }, Ggx { alpha_x: 0.303, alpha_y: 0.303 }),
+        mismatch(
+            "planted_ggx_alpha_1pct",
+            "GGX normals sampled with alpha = 0.30 but the pdf uses alpha = 0.303 (a 1 % error)",
+            Ggx {
+                alpha_x: 0.3,
+                alpha_y: 0.3,
+            },
+            Ggx {
+                alpha_x: 0.303,
+                alpha_y: 0.303,
+            },
+        ),
         mismatch(
             "planted_vmf_kappa_2pct",
             "von Mises-Fisher sampled with kappa = 10 but evaluated with kappa = 10.2 (a 2 % error)",
@@ -184,7 +260,13 @@ pub fn planted_spherical() -> Vec<Planted<DVec3>> {
             "planted_negative_pdf",
             "a cosine lobe minus a constant: the pdf is negative near the horizon",
             square_to_cosine_hemisphere,
-            |w: DVec3| if w.z >= 0.0 { (w.z - 0.05) * crate::math::FRAC_1_PI / 0.9025 } else { 0.0 },
+            |w: DVec3| {
+                if w.z >= 0.0 {
+                    (w.z - 0.05) * crate::math::FRAC_1_PI / 0.9025
+                } else {
+                    0.0
+                }
+            },
             Support::hemisphere(),
             SQUARE_M1,
         ),
@@ -204,8 +286,20 @@ pub fn planted_line() -> Vec<Planted<f64>> {
     vec![custom(
         "planted_exponential_untruncated_pdf",
         "truncated exponential (rate 2 on [0, 1]) whose pdf omits the truncation's renormalisation",
-        |u: DVec2| Exponential1D { lambda: 2.0, x_max: 1.0 }.sample(u),
-        |x: f64| if (0.0..=1.0).contains(&x) { 2.0 * (-2.0 * x).exp() } else { 0.0 },
+        |u: DVec2| {
+            Exponential1D {
+                lambda: 2.0,
+                x_max: 1.0,
+            }
+            .sample(u)
+        },
+        |x: f64| {
+            if (0.0..=1.0).contains(&x) {
+                2.0 * (-2.0 * x).exp()
+            } else {
+                0.0
+            }
+        },
         Support::Line(vec![[0.0, 1.0]]),
         (DVec2::ZERO, DVec2::ONE),
     )]

@@ -129,7 +129,11 @@ pub fn square_to_uniform_cone(u: DVec2, cos_max: f64) -> DVec3 {
 /// Density of [`square_to_uniform_cone`].
 #[inline]
 pub fn square_to_uniform_cone_pdf(w: DVec3, cos_max: f64) -> f64 {
-    if w.z >= cos_max { INV_2PI / (1.0 - cos_max) } else { 0.0 }
+    if w.z >= cos_max {
+        INV_2PI / (1.0 - cos_max)
+    } else {
+        0.0
+    }
 }
 
 /// Inverse of [`square_to_uniform_cone`].
@@ -238,7 +242,12 @@ impl UniformCone {
     /// A cone with `cos_max` in [-1, 1).
     pub fn new(cos_max: f64) -> Result<UniformCone, WarpError> {
         if !(-1.0..1.0).contains(&cos_max) {
-            return Err(WarpError::param("uniform_cone", "cos_max", cos_max, "in [-1, 1)"));
+            return Err(WarpError::param(
+                "uniform_cone",
+                "cos_max",
+                cos_max,
+                "in [-1, 1)",
+            ));
         }
         Ok(UniformCone { cos_max })
     }
@@ -274,7 +283,12 @@ impl VonMisesFisher {
     /// A vMF lobe; `kappa` finite and >= 0 (densities overflow nowhere: see the density's form).
     pub fn new(kappa: f64) -> Result<VonMisesFisher, WarpError> {
         if !kappa.is_finite() || kappa < 0.0 {
-            return Err(WarpError::param("von_mises_fisher", "kappa", kappa, "finite and >= 0"));
+            return Err(WarpError::param(
+                "von_mises_fisher",
+                "kappa",
+                kappa,
+                "finite and >= 0",
+            ));
         }
         Ok(VonMisesFisher { kappa })
     }

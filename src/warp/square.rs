@@ -20,7 +20,11 @@ pub fn square_to_uniform_square(u: DVec2) -> DVec2 {
 /// Density of [`square_to_uniform_square`]: 1 on [0, 1]^2, else 0.
 #[inline]
 pub fn square_to_uniform_square_pdf(p: DVec2) -> f64 {
-    if (0.0..=1.0).contains(&p.x) && (0.0..=1.0).contains(&p.y) { 1.0 } else { 0.0 }
+    if (0.0..=1.0).contains(&p.x) && (0.0..=1.0).contains(&p.y) {
+        1.0
+    } else {
+        0.0
+    }
 }
 
 /// Inverse of [`square_to_uniform_square`].
@@ -33,13 +37,21 @@ pub fn uniform_square_to_square(p: DVec2) -> DVec2 {
 /// `x = sqrt(2u) - 1` for u < 1/2, `x = 1 - sqrt(2 - 2u)` otherwise (PBRT 4th ed. §A.4.7).
 #[inline(always)]
 pub fn sample_tent_axis(u: f64) -> f64 {
-    if u < 0.5 { (2.0 * u).sqrt() - 1.0 } else { 1.0 - (2.0 - 2.0 * u).sqrt() }
+    if u < 0.5 {
+        (2.0 * u).sqrt() - 1.0
+    } else {
+        1.0 - (2.0 - 2.0 * u).sqrt()
+    }
 }
 
 /// Inverse of [`sample_tent_axis`]: the CDF `(x + 1)^2 / 2` left of 0, `1 - (1 - x)^2 / 2` right.
 #[inline]
 pub fn invert_tent_axis(x: f64) -> f64 {
-    if x < 0.0 { 0.5 * (x + 1.0) * (x + 1.0) } else { 1.0 - 0.5 * (1.0 - x) * (1.0 - x) }
+    if x < 0.0 {
+        0.5 * (x + 1.0) * (x + 1.0)
+    } else {
+        1.0 - 0.5 * (1.0 - x) * (1.0 - x)
+    }
 }
 
 /// Separable 2D tent on [-1, 1]^2 (id `tent`): each axis by [`sample_tent_axis`].
@@ -56,7 +68,11 @@ pub fn square_to_tent(u: DVec2) -> DVec2 {
 /// Density of [`square_to_tent`].
 #[inline]
 pub fn square_to_tent_pdf(p: DVec2) -> f64 {
-    if p.x.abs() <= 1.0 && p.y.abs() <= 1.0 { (1.0 - p.x.abs()) * (1.0 - p.y.abs()) } else { 0.0 }
+    if p.x.abs() <= 1.0 && p.y.abs() <= 1.0 {
+        (1.0 - p.x.abs()) * (1.0 - p.y.abs())
+    } else {
+        0.0
+    }
 }
 
 /// Inverse of [`square_to_tent`].
@@ -102,7 +118,11 @@ pub fn invert_linear(x: f64, a: f64, b: f64) -> f64 {
 #[inline(always)]
 pub fn square_to_bilinear(u: DVec2, w: [f64; 4]) -> DVec2 {
     let y = sample_linear(u.y, w[0] + w[1], w[2] + w[3]);
-    let x = sample_linear(u.x, (1.0 - y) * w[0] + y * w[2], (1.0 - y) * w[1] + y * w[3]);
+    let x = sample_linear(
+        u.x,
+        (1.0 - y) * w[0] + y * w[2],
+        (1.0 - y) * w[1] + y * w[3],
+    );
     DVec2::new(x, y)
 }
 
@@ -113,7 +133,8 @@ pub fn square_to_bilinear_pdf(p: DVec2, w: [f64; 4]) -> f64 {
         return 0.0;
     }
     let (x, y) = (p.x, p.y);
-    let f = (1.0 - x) * (1.0 - y) * w[0] + x * (1.0 - y) * w[1] + (1.0 - x) * y * w[2] + x * y * w[3];
+    let f =
+        (1.0 - x) * (1.0 - y) * w[0] + x * (1.0 - y) * w[1] + (1.0 - x) * y * w[2] + x * y * w[3];
     4.0 * f / (w[0] + w[1] + w[2] + w[3])
 }
 
@@ -121,7 +142,11 @@ pub fn square_to_bilinear_pdf(p: DVec2, w: [f64; 4]) -> f64 {
 #[inline]
 pub fn bilinear_to_square(p: DVec2, w: [f64; 4]) -> DVec2 {
     let uy = invert_linear(p.y, w[0] + w[1], w[2] + w[3]);
-    let ux = invert_linear(p.x, (1.0 - p.y) * w[0] + p.y * w[2], (1.0 - p.y) * w[1] + p.y * w[3]);
+    let ux = invert_linear(
+        p.x,
+        (1.0 - p.y) * w[0] + p.y * w[2],
+        (1.0 - p.y) * w[1] + p.y * w[3],
+    );
     DVec2::new(ux, uy)
 }
 
@@ -170,7 +195,12 @@ impl Warp for Tent {
         Some(tent_to_square(p))
     }
     fn support(&self) -> Support {
-        Support::Plane(vec![PlanarPiece::Grid { min: DVec2::splat(-1.0), max: DVec2::ONE, nx: 2, ny: 2 }])
+        Support::Plane(vec![PlanarPiece::Grid {
+            min: DVec2::splat(-1.0),
+            max: DVec2::ONE,
+            nx: 2,
+            ny: 2,
+        }])
     }
 }
 
@@ -185,7 +215,12 @@ impl Bilinear {
     /// Validate the weights: finite, non-negative, positive sum.
     pub fn new(w: [f64; 4]) -> Result<Bilinear, super::WarpError> {
         if w.iter().any(|v| !v.is_finite() || *v < 0.0) || w.iter().sum::<f64>() <= 0.0 {
-            return Err(super::WarpError::param("bilinear", "w", format!("{w:?}"), "finite, >= 0, positive sum"));
+            return Err(super::WarpError::param(
+                "bilinear",
+                "w",
+                format!("{w:?}"),
+                "finite, >= 0, positive sum",
+            ));
         }
         Ok(Bilinear { w })
     }

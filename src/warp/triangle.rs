@@ -28,7 +28,11 @@ pub fn square_to_uniform_triangle(u: DVec2) -> DVec3 {
 /// Inverse of [`square_to_uniform_triangle`]: from barycentrics back to the square.
 #[inline]
 pub fn uniform_triangle_to_square(b: DVec3) -> DVec2 {
-    if b.x < b.y { DVec2::new(2.0 * b.x, b.y + b.x) } else { DVec2::new(b.x + b.y, 2.0 * b.y) }
+    if b.x < b.y {
+        DVec2::new(2.0 * b.x, b.y + b.x)
+    } else {
+        DVec2::new(b.x + b.y, 2.0 * b.y)
+    }
 }
 
 /// A triangle in the plane with uniform sampling ([`square_to_uniform_triangle`]).
@@ -49,7 +53,12 @@ impl UniformTriangle {
     pub fn new(a: DVec2, b: DVec2, c: DVec2) -> Result<UniformTriangle, WarpError> {
         let area = 0.5 * cross2(b - a, c - a);
         if !area.is_finite() || area.abs() < 1e-300 {
-            return Err(WarpError::param("uniform_triangle", "vertices", format!("{a}, {b}, {c}"), "a triangle of non-zero finite area"));
+            return Err(WarpError::param(
+                "uniform_triangle",
+                "vertices",
+                format!("{a}, {b}, {c}"),
+                "a triangle of non-zero finite area",
+            ));
         }
         Ok(UniformTriangle { a, b, c })
     }
@@ -71,7 +80,10 @@ impl UniformTriangle {
 impl Warp for UniformTriangle {
     type Point = DVec2;
     fn name(&self) -> String {
-        format!("uniform_triangle(a=({}, {}), b=({}, {}), c=({}, {}))", self.a.x, self.a.y, self.b.x, self.b.y, self.c.x, self.c.y)
+        format!(
+            "uniform_triangle(a=({}, {}), b=({}, {}), c=({}, {}))",
+            self.a.x, self.a.y, self.b.x, self.b.y, self.c.x, self.c.y
+        )
     }
     fn sample(&self, u: DVec2) -> DVec2 {
         let b = square_to_uniform_triangle(u);
@@ -79,17 +91,28 @@ impl Warp for UniformTriangle {
     }
     fn pdf(&self, p: DVec2) -> f64 {
         let b = self.barycentrics(p);
-        if b.x >= 0.0 && b.y >= 0.0 && b.z >= 0.0 { 1.0 / self.area() } else { 0.0 }
+        if b.x >= 0.0 && b.y >= 0.0 && b.z >= 0.0 {
+            1.0 / self.area()
+        } else {
+            0.0
+        }
     }
     fn inverse(&self, p: DVec2) -> Option<DVec2> {
         Some(uniform_triangle_to_square(self.barycentrics(p)))
     }
     fn support(&self) -> Support {
         // Counter-clockwise order for the polygon piece.
-        let v = if cross2(self.b - self.a, self.c - self.a) > 0.0 { vec![self.a, self.b, self.c] } else { vec![self.a, self.c, self.b] };
+        let v = if cross2(self.b - self.a, self.c - self.a) > 0.0 {
+            vec![self.a, self.b, self.c]
+        } else {
+            vec![self.a, self.c, self.b]
+        };
         Support::Plane(vec![PlanarPiece::Polygon(v)])
     }
     fn bounds(&self) -> (DVec2, DVec2) {
-        (self.a.min(self.b).min(self.c), self.a.max(self.b).max(self.c))
+        (
+            self.a.min(self.b).min(self.c),
+            self.a.max(self.b).max(self.c),
+        )
     }
 }

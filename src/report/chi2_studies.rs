@@ -1,0 +1,97 @@
+//! Files of the chi-square false-alarm and power studies.
+
+use super::plot::{LinePlot, Series, SeriesStyle};
+use super::{Envelope, ReportError, write_json, write_text};
+use crate::study::chi2::{FalseAlarmResult, FalseAlarmSpec, PowerResult, PowerSpec};
+use std::path::Path;
+
+/// Write the false-alarm study: `result.json` and `summary.md`.
+pub fn write_false_alarm(
+    dir: &Path,
+    spec: &FalseAlarmSpec,
+    r: &FalseAlarmResult,
+) -> Result<(), ReportError> {
+    write_json(
+        &dir.join("result.json"),
+        &Envelope::new("chi2_false_alarm", spec.seed, spec, r),
+    )?;
+    let mut md = format!(
+        "# Chi-square false alarms\n\n{} correct warps x {} seeds, {} samples each, alpha = {} per test.\n\n\
+         Rejected {} of {} tests: rate {:.4}, 99 % Clopper-Pearson interval [{:.4}, {:.4}] -> {}.\n\
+         KS distance of all p-values from uniform: {:.4} (1 % critical value {:.4}).\n\n| warp | rejections | KS |\n|---|---|---|\n",
+        r.cases.len(),
+        spec.seeds,
+        spec.samples,
+        r.alpha,
+        r.rejections,
+        r.tests,
+        r.rate,
+        r.interval_99[0],
+        r.interval_99[1],
+        if r.consistent {
+            "consistent with alpha"
+        } else {
+            "NOT consistent with alpha"
+        },
+        r.ks_distance,
+        r.ks_critical_99
+    );
+    for c in &r.cases {
+        md.push_str(&format!(
+            "| {} | {} / {} | {:.3} |\n",
+            c.name, c.rejections, c.tests, c.ks_distance
+        ));
+    }
+    write_text(&dir.join("summary.md"), &md)
+}
+
+/// Write the power study: `result.json`, `summary.md` (the detection table) and `power.png`.
+pub fn write_power(dir: &Path, spec: &PowerSpec, r: &PowerResult) -> Result<(), ReportError> {
+    write_json(
+        &dir.join("result.json"),
+        &Envelope::new("chi2_power", spec.seed, spec, r),
+    )?;
+    let mut md = format!(
+        "# Chi-square power against the planted bugs\n\n{} seeds per point, alpha = {:.4e} per test.\n\n| bug | ",
+        spec.seeds, r.alpha
+    );
+    for n in &spec.samples {
+        md.push_str(&format!("N = {n} | "));
+    }
+    md.push_str("certain at |\n|---|");
+    for _ in &spec.samples {
+        md.push_str("---|");
+    }
+    md.push_str("---|\n");
+    for c in &r.cases {
+        md.push_str(&format!("| {} | ", c.name));
+        for p in &c.points {
+            md.push_str(&format!("{}/{} | ", p.detections, p.seeds));
+        }
+        md.push_str(&format!(
+            "{} |\n",
+            c.certain_at.map_or("> ladder".into(), |n| n.to_string())
+        ));
+    }
+    write_text(&dir.join("summary.md"), &md)?;
+    let mut plot = LinePlot::new(
+        "Detection rate of planted bugs",
+        "samples N",
+        "fraction of seeds rejected",
+    );
+    plot.log_x = true;
+    for c in &r.cases {
+        plot.series.push(Series {
+            label: c.name.trim_start_matches("planted_").to_string(),
+            points: c
+                .points
+                .iter()
+                .map(|p| (p.samples as f64, p.detections as f64 / p.seeds as f64))
+                .collect(),
+            y_err: None,
+            style: SeriesStyle::Line,
+        });
+    }
+    plot.size = (1000, 640);
+    plot.write_png(&dir.join("power.png"))
+}
