@@ -30,7 +30,7 @@ pub fn safe_asin(x: f64) -> f64 {
     x.clamp(-1.0, 1.0).asin()
 }
 
-/// `sin` and `cos` of `x`, accurate to about 1 ulp for |x| <= 64 pi, written without branches or table
+/// `sin` and `cos` of `x`, accurate to about 1 ulp for |x| <= 2^20, written without branches or table
 /// look-ups so that a loop calling it can be vectorised (libm's `sin`/`cos` cannot).
 ///
 /// Method: Cody-Waite reduction by pi/2 with a three-part constant, then the minimax polynomials of
@@ -43,7 +43,13 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     const PIO2_2: f64 = 6.077100506303966e-11; // next 33 bits
     const PIO2_3: f64 = 2.0222662487959506e-21; // the rest
     const INV_PIO2: f64 = std::f64::consts::FRAC_2_PI;
-    let k = (x * INV_PIO2).round();
+    // Round x * 2/pi to the nearest integer by adding 1.5 * 2^52: the sum's ulp is 1, so its low
+    // mantissa bits are the integer (mod 4 here, as 1.5 * 2^52 is a multiple of 4). Unlike `round`
+    // and float-to-int casts this vectorises on any SIMD level.
+    const ROUNDER: f64 = 6_755_399_441_055_744.0;
+    let t = x * INV_PIO2 + ROUNDER;
+    let q = t.to_bits() & 3;
+    let k = t - ROUNDER;
     let r = ((x - k * PIO2_1) - k * PIO2_2) - k * PIO2_3;
     let z = r * r;
     // fdlibm __kernel_sin coefficients (minimax on [-pi/4, pi/4]).
@@ -67,14 +73,11 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     let hz = 0.5 * z;
     let w = 1.0 - hz;
     let c = w + (((1.0 - w) - hz) + z * pc);
-    // Quadrant: k mod 4 (k may be negative; the wrapping cast keeps the two low bits right).
-    let q = (k as i64) & 3;
-    let (sin_v, cos_v) = match q {
-        0 => (s, c),
-        1 => (c, -s),
-        2 => (-s, -c),
-        _ => (-c, s),
-    };
+    // Quadrant q = k mod 4: (s, c), (c, -s), (-s, -c), (-c, s), as selects.
+    let swap = q & 1 != 0;
+    let (s0, c0) = if swap { (c, s) } else { (s, c) };
+    let sin_v = if q & 2 != 0 { -s0 } else { s0 };
+    let cos_v = if (q + 1) & 2 != 0 { -c0 } else { c0 };
     (sin_v, cos_v)
 }
 

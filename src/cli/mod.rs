@@ -3,6 +3,7 @@
 
 use clap::{Parser, Subcommand};
 
+mod bench;
 mod chi2;
 mod run;
 use std::process::ExitCode;
@@ -35,6 +36,8 @@ enum Command {
     Run(run::RunArgs),
     /// The main job: run the default experiments and write reports/ with an index.html.
     Report(run::ReportArgs),
+    /// Benchmarks (timings are printed, never asserted).
+    Bench(bench::Args),
 }
 
 /// Parse the command line, run, and map the outcome to an exit code (errors print and exit 2).
@@ -44,6 +47,7 @@ pub fn main() -> ExitCode {
         Command::Chi2(a) => chi2::main(a),
         Command::Run(a) => run::run(a),
         Command::Report(a) => run::report(a),
+        Command::Bench(a) => bench::main(a),
     };
     match result {
         Ok(Status::Pass) => ExitCode::SUCCESS,

@@ -115,14 +115,40 @@ fn host_name() -> String {
         .unwrap_or_else(|_| "unknown".into())
 }
 
+/// The commit checked out in the working directory, read from `.git` directly (spawning `git`
+/// would cost milliseconds, more than a small test takes): `HEAD`, then the ref it names, loose or
+/// packed.
 fn git_revision() -> String {
-    std::process::Command::new("git")
-        .args(["rev-parse", "HEAD"])
-        .output()
-        .ok()
-        .filter(|o| o.status.success())
-        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
-        .unwrap_or_else(|| "unknown".into())
+    fn read(dir: &Path) -> Option<String> {
+        let head = std::fs::read_to_string(dir.join("HEAD")).ok()?;
+        let head = head.trim();
+        let Some(r) = head.strip_prefix("ref: ") else {
+            return Some(head.to_string());
+        };
+        if let Ok(id) = std::fs::read_to_string(dir.join(r)) {
+            return Some(id.trim().to_string());
+        }
+        let packed = std::fs::read_to_string(dir.join("packed-refs")).ok()?;
+        packed
+            .lines()
+            .find_map(|l| l.strip_suffix(r).map(|id| id.trim().to_string()))
+    }
+    let mut dir = std::env::current_dir().ok();
+    while let Some(d) = dir {
+        let git = d.join(".git");
+        if git.is_dir() {
+            return read(&git).unwrap_or_else(|| "unknown".into());
+        }
+        if git.is_file() {
+            // A worktree: `.git` is a file "gitdir: <path>".
+            let text = std::fs::read_to_string(&git).unwrap_or_default();
+            if let Some(p) = text.trim().strip_prefix("gitdir: ") {
+                return read(Path::new(p)).unwrap_or_else(|| "unknown".into());
+            }
+        }
+        dir = d.parent().map(Path::to_path_buf);
+    }
+    "unknown".into()
 }
 
 /// Format a time as `YYYY-MM-DDTHH:MM:SSZ` (UTC), using the civil-from-days algorithm of

@@ -136,11 +136,37 @@ pub struct Outcome {
 
 /// Where samples come from: either a deterministic map of uniform points, or a sampler that
 /// consumes a stream (rejection sampling).
-pub trait Source<P>: Sync {
-    /// Produce the `n` samples of chunk `chunk` in batches, calling `sink(first_index, batch)`.
-    fn chunk(&self, chunk: u64, n: usize, sink: &mut impl FnMut(u64, &[P]));
-    /// The uniform input of sample `i`, for maps.
-    fn input(&self, i: u64) -> Option<DVec2>;
+pub trait Source<P: DomainPoint>: Sync {
+    /// Draw the `n` samples of chunk `chunk` and add them to `hist` (cells of `grid`); return the
+    /// chunk's first invalid sample.
+    fn fill(&self, chunk: u64, n: usize, grid: &Grid, hist: &mut [u64]) -> Bad<P>;
+    /// The first `n` samples in order, with their uniform inputs for maps (for checks and plots).
+    fn first(&self, n: u64) -> Vec<(Option<DVec2>, P)>;
+}
+
+/// Count one sample whose fast bin is `b` (exact path when `b` is [`SLOW`]).
+#[inline(always)]
+fn count<P: DomainPoint>(
+    b: u32,
+    index: u64,
+    p: impl FnOnce() -> P,
+    grid: &Grid,
+    hist: &mut [u64],
+    bad: &mut Bad<P>,
+) {
+    if b != SLOW {
+        hist[b as usize] += 1;
+        return;
+    }
+    let p = p();
+    match p.bin_exact(grid) {
+        Ok(c) => hist[c as usize] += 1,
+        Err(e) => {
+            if bad.is_none() {
+                *bad = Some((index, e, p));
+            }
+        }
+    }
 }
 
 /// A map `u -> P` of uniform points; sample `i` uses `u_i = (U(2i), U(2i+1))` of a counter-based
@@ -158,34 +184,48 @@ impl<F> MapSource<F> {
             map,
         }
     }
+
+    /// The uniform input of sample `i`.
+    #[inline(always)]
+    pub fn input(&self, i: u64) -> DVec2 {
+        DVec2::new(
+            rng::u64_to_unit52(self.counter.u64_at(2 * i)),
+            rng::u64_to_unit52(self.counter.u64_at(2 * i + 1)),
+        )
+    }
 }
 
 impl<P: DomainPoint, F: Fn(DVec2) -> P + Sync> Source<P> for MapSource<F> {
+    /// Sampling and fast binning are fused in one branch-free loop (the point never leaves
+    /// registers, so the loop vectorises); the rare samples the fast path cannot place are redrawn
+    /// from their index and placed exactly.
     #[inline(always)]
-    fn chunk(&self, chunk: u64, n: usize, sink: &mut impl FnMut(u64, &[P])) {
-        let mut buf = [P::default(); BATCH];
+    fn fill(&self, chunk: u64, n: usize, grid: &Grid, hist: &mut [u64]) -> Bad<P> {
+        let mut bad = None;
+        let mut bins = [0u32; BATCH];
         let base = chunk * CHUNK;
         let mut done = 0usize;
         while done < n {
             let m = BATCH.min(n - done);
             let first = base + done as u64;
-            for (i, out) in buf[..m].iter_mut().enumerate() {
-                let k = first + i as u64;
-                let u = DVec2::new(
-                    rng::u64_to_unit52(self.counter.u64_at(2 * k)),
-                    rng::u64_to_unit52(self.counter.u64_at(2 * k + 1)),
-                );
-                *out = (self.map)(u);
+            let bins = &mut bins[..m];
+            #[allow(clippy::needless_range_loop)]
+            for i in 0..bins.len() {
+                bins[i] = (self.map)(self.input(first + i as u64)).bin_fast(grid);
             }
-            sink(first, &buf[..m]);
+            for (i, &b) in bins[..m].iter().enumerate() {
+                let k = first + i as u64;
+                count(b, k, || (self.map)(self.input(k)), grid, hist, &mut bad);
+            }
             done += m;
         }
+        bad
     }
-    fn input(&self, i: u64) -> Option<DVec2> {
-        Some(DVec2::new(
-            rng::u64_to_unit52(self.counter.u64_at(2 * i)),
-            rng::u64_to_unit52(self.counter.u64_at(2 * i + 1)),
-        ))
+
+    fn first(&self, n: u64) -> Vec<(Option<DVec2>, P)> {
+        (0..n)
+            .map(|i| (Some(self.input(i)), (self.map)(self.input(i))))
+            .collect()
     }
 }
 
@@ -203,22 +243,34 @@ impl<F> StreamSource<F> {
 }
 
 impl<P: DomainPoint, F: Fn(&mut Pcg64Mcg) -> P + Sync> Source<P> for StreamSource<F> {
-    fn chunk(&self, chunk: u64, n: usize, sink: &mut impl FnMut(u64, &[P])) {
+    fn fill(&self, chunk: u64, n: usize, grid: &Grid, hist: &mut [u64]) -> Bad<P> {
         let mut rng = rng::stream_from_key(rng::derive(self.key, chunk));
-        let mut buf = [P::default(); BATCH];
+        let mut bad = None;
         let base = chunk * CHUNK;
-        let mut done = 0usize;
-        while done < n {
-            let m = BATCH.min(n - done);
-            for out in buf[..m].iter_mut() {
-                *out = (self.sample)(&mut rng);
-            }
-            sink(base + done as u64, &buf[..m]);
-            done += m;
+        for i in 0..n {
+            let p = (self.sample)(&mut rng);
+            count(
+                p.bin_fast(grid),
+                base + i as u64,
+                || p,
+                grid,
+                hist,
+                &mut bad,
+            );
         }
+        bad
     }
-    fn input(&self, _i: u64) -> Option<DVec2> {
-        None
+
+    fn first(&self, n: u64) -> Vec<(Option<DVec2>, P)> {
+        let mut out = Vec::with_capacity(n as usize);
+        let mut chunk = 0;
+        while (out.len() as u64) < n {
+            let mut rng = rng::stream_from_key(rng::derive(self.key, chunk));
+            let take = (n - out.len() as u64).min(CHUNK);
+            out.extend((0..take).map(|_| (None, (self.sample)(&mut rng))));
+            chunk += 1;
+        }
+        out
     }
 }
 
@@ -241,30 +293,7 @@ fn process_chunk<P: DomainPoint, S: Source<P>>(
     n: usize,
     hist: &mut [u64],
 ) -> Bad<P> {
-    let mut bad: Bad<P> = None;
-    let mut bins = [0u32; BATCH];
-    src.chunk(chunk, n, &mut |first, pts: &[P]| {
-        for (b, p) in bins.iter_mut().zip(pts) {
-            *b = p.bin_fast(grid);
-        }
-        for (i, (&b, p)) in bins.iter().zip(pts).enumerate() {
-            let cell = if b == SLOW {
-                match p.bin_exact(grid) {
-                    Ok(c) => c,
-                    Err(e) => {
-                        if bad.is_none() {
-                            bad = Some((first + i as u64, e, *p));
-                        }
-                        continue;
-                    }
-                }
-            } else {
-                b
-            };
-            hist[cell as usize] += 1;
-        }
-    });
-    bad
+    src.fill(chunk, n, grid, hist)
 }
 
 /// Runtime dispatch to copies of [`process_chunk`] compiled for wider vector units. The copies
@@ -355,22 +384,6 @@ pub fn histogram<P: DomainPoint, S: Source<P>>(
                 (a, earliest(ba, bb))
             },
         )
-}
-
-/// The first `n` samples (with their uniform inputs, for maps), computed sequentially.
-fn first_samples<P: DomainPoint, S: Source<P>>(src: &S, n: u64) -> Vec<(Option<DVec2>, P)> {
-    let mut out = Vec::with_capacity(n as usize);
-    let mut chunk = 0;
-    while (out.len() as u64) < n {
-        let take = (n - out.len() as u64).min(CHUNK) as usize;
-        src.chunk(chunk, take, &mut |first, pts: &[P]| {
-            for (i, p) in pts.iter().enumerate() {
-                out.push((src.input(first + i as u64), *p));
-            }
-        });
-        chunk += 1;
-    }
-    out
 }
 
 /// Memo of cell integrals per (domain, resolution): the expected counts of a test do not depend on
@@ -571,7 +584,7 @@ where
         .max(cfg.inverse_checks)
         .max(cfg.keep_points as u64)
         .min(cfg.samples);
-    let first = first_samples(src, n_first);
+    let first = src.first(n_first);
     out.points = first
         .iter()
         .take(cfg.keep_points)

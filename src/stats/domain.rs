@@ -72,6 +72,8 @@ pub struct Grid {
     lo: DVec2,
     hi: DVec2,
     inv_d: DVec2,
+    /// Largest cell index along each axis, as floats (for clamping before the cast).
+    last: DVec2,
     /// Half-width (in units of one phi cell) of the band around phi-cell edges inside which the fast
     /// atan2 cannot be trusted to pick the cell.
     phi_eps: f64,
@@ -112,6 +114,7 @@ impl Grid {
         let inv_d = DVec2::new(nx as f64, ny as f64) / (hi - lo);
         // atan2_approx errs by < 1.2e-5 rad; keep a margin of 2x.
         let phi_eps = 2.4e-5 * inv_d.x;
+        let last = DVec2::new((nx - 1) as f64, (ny - 1) as f64);
         Ok(Grid {
             domain,
             nx,
@@ -119,6 +122,7 @@ impl Grid {
             lo,
             hi,
             inv_d,
+            last,
             phi_eps,
         })
     }
@@ -151,25 +155,26 @@ impl Grid {
         (self.lo, self.hi)
     }
 
+    /// Cell coordinates of `c` (clamped to the grid, so a point on the far edge lands in the last
+    /// cell), and whether `c` lies in the closed domain. `max`/`min` then truncate, instead of
+    /// `floor`, `clamp` (which can panic) or 64-bit casts, keeps this vectorisable.
     #[inline(always)]
-    fn index_fast(&self, c: DVec2) -> (i64, i64, bool) {
+    fn index_fast(&self, c: DVec2) -> (u32, u32, bool) {
         let f = (c - self.lo) * self.inv_d;
-        let ix = f.x as i64;
-        let iy = f.y as i64;
-        // Closed at the upper end: a point exactly on the far edge goes to the last cell.
-        let ix = if c.x == self.hi.x {
-            self.nx as i64 - 1
-        } else {
-            ix
-        };
-        let iy = if c.y == self.hi.y {
-            self.ny as i64 - 1
-        } else {
-            iy
-        };
+        let (_, ix) = floor_u32(f.x.max(0.0).min(self.last.x));
+        let (_, iy) = floor_u32(f.y.max(0.0).min(self.last.y));
         let inside = c.x >= self.lo.x && c.x <= self.hi.x && c.y >= self.lo.y && c.y <= self.hi.y;
         (ix, iy, inside)
     }
+}
+
+/// `(floor(x), floor(x) as u32)` for `x` in [0, 2^31], NaN excluded: `floor`, then the integer
+/// read from the low mantissa bits of `floor(x) + 2^52` (whose ulp is 1). Unlike a float-to-int
+/// cast, whose saturating semantics LLVM lowers lane by lane, this vectorises.
+#[inline(always)]
+fn floor_u32(x: f64) -> (f64, u32) {
+    let f = x.floor();
+    (f, (f + 4_503_599_627_370_496.0).to_bits() as u32)
 }
 
 /// A point type the histogram can bin: f64 (line), DVec2 (plane), DVec3 (sphere).
@@ -192,7 +197,7 @@ impl DomainPoint for f64 {
     #[inline(always)]
     fn bin_fast(self, grid: &Grid) -> u32 {
         let (ix, _, inside) = grid.index_fast(DVec2::new(self, 0.5));
-        if inside { ix as u32 } else { SLOW }
+        if inside { ix } else { SLOW }
     }
     fn bin_exact(self, grid: &Grid) -> Result<u32, Invalid> {
         if !self.is_finite() {
@@ -200,7 +205,7 @@ impl DomainPoint for f64 {
         }
         let (ix, _, inside) = grid.index_fast(DVec2::new(self, 0.5));
         if inside {
-            Ok(ix.clamp(0, grid.nx as i64 - 1) as u32)
+            Ok(ix)
         } else {
             Err(Invalid::Outside)
         }
@@ -218,11 +223,7 @@ impl DomainPoint for DVec2 {
     #[inline(always)]
     fn bin_fast(self, grid: &Grid) -> u32 {
         let (ix, iy, inside) = grid.index_fast(self);
-        if inside {
-            (iy * grid.nx as i64 + ix) as u32
-        } else {
-            SLOW
-        }
+        if inside { iy * grid.nx + ix } else { SLOW }
     }
     fn bin_exact(self, grid: &Grid) -> Result<u32, Invalid> {
         if !self.is_finite() {
@@ -232,9 +233,7 @@ impl DomainPoint for DVec2 {
         if !inside {
             return Err(Invalid::Outside);
         }
-        let ix = ix.clamp(0, grid.nx as i64 - 1);
-        let iy = iy.clamp(0, grid.ny as i64 - 1);
-        Ok((iy * grid.nx as i64 + ix) as u32)
+        Ok(iy * grid.nx + ix)
     }
     fn to_param(self) -> DVec2 {
         self
@@ -255,18 +254,13 @@ impl DomainPoint for DVec3 {
         let unit = (len2 - 1.0).abs() <= UNIT_TOLERANCE;
         let phi = atan2_approx(self.y, self.x);
         let phi = if phi < 0.0 { phi + TAU } else { phi };
-        let fx = phi * grid.inv_d.x;
-        let ix = fx as i64;
-        let frac = fx - ix as f64;
+        let fx = (phi * grid.inv_d.x).max(0.0).min(grid.last.x + 1.0);
+        let (fl, ix) = floor_u32(fx);
+        let frac = fx - fl;
         let near_edge = frac < grid.phi_eps || frac > 1.0 - grid.phi_eps;
-        let fz = (self.z + 1.0) * grid.inv_d.y;
-        let iz = (fz as i64).min(grid.ny as i64 - 1);
-        let ok = unit && !near_edge && self.z >= -1.0 && self.z <= 1.0 && ix < grid.nx as i64;
-        if ok {
-            (iz * grid.nx as i64 + ix) as u32
-        } else {
-            SLOW
-        }
+        let (_, iz) = floor_u32(((self.z + 1.0) * grid.inv_d.y).max(0.0).min(grid.last.y));
+        let ok = unit && !near_edge && self.z >= -1.0 && self.z <= 1.0 && ix < grid.nx;
+        if ok { iz * grid.nx + ix } else { SLOW }
     }
     fn bin_exact(self, grid: &Grid) -> Result<u32, Invalid> {
         if !self.is_finite() {
@@ -278,9 +272,7 @@ impl DomainPoint for DVec3 {
         }
         let c = self.to_param();
         let (ix, iy, _) = grid.index_fast(DVec2::new(c.x, c.y.clamp(-1.0, 1.0)));
-        let ix = ix.clamp(0, grid.nx as i64 - 1);
-        let iy = iy.clamp(0, grid.ny as i64 - 1);
-        Ok((iy * grid.nx as i64 + ix) as u32)
+        Ok(iy * grid.nx + ix)
     }
     fn to_param(self) -> DVec2 {
         let phi = self.y.atan2(self.x);

@@ -58,19 +58,57 @@ where
     }
 }
 
-fn planted_case<P: warp::WarpPoint + DomainPoint>(
-    p: planted::Planted<P>,
+fn planted_case<W>(
+    w: W,
+    id: &'static str,
+    defect: &'static str,
     resolution: Option<[u32; 2]>,
-) -> Case {
-    let (id, defect) = (p.id, p.defect);
+) -> Case
+where
+    W: Warp + 'static,
+    W::Point: DomainPoint,
+{
     Case {
         id,
         name: id.to_string(),
         planted: true,
         defect: Some(defect),
         resolution,
-        run: Box::new(move |cfg, cache| test_warp_cached(&p, cfg, Some(cache))),
+        run: Box::new(move |cfg, cache| test_warp_cached(&w, cfg, Some(cache))),
         cache: IntegralCache::default(),
+    }
+}
+
+/// Builds the planted bugs' cases from their concrete types.
+struct PlantedCases(Vec<Case>);
+
+impl planted::Visitor for PlantedCases {
+    fn line<W: Warp<Point = f64> + 'static>(
+        &mut self,
+        w: W,
+        id: &'static str,
+        defect: &'static str,
+    ) {
+        self.0.push(planted_case(w, id, defect, None));
+    }
+    fn planar<W: Warp<Point = DVec2> + 'static>(
+        &mut self,
+        w: W,
+        id: &'static str,
+        defect: &'static str,
+    ) {
+        self.0.push(planted_case(w, id, defect, None));
+    }
+    fn spherical<W: Warp<Point = DVec3> + 'static>(
+        &mut self,
+        w: W,
+        id: &'static str,
+        defect: &'static str,
+    ) {
+        // The lobe-parameter bugs are tested exactly like their correct twins.
+        let lobe = id.starts_with("planted_ggx") || id.starts_with("planted_vmf");
+        self.0
+            .push(planted_case(w, id, defect, if lobe { LOBE } else { None }));
     }
 }
 
@@ -328,27 +366,9 @@ pub fn correct_cases() -> Vec<Case> {
 
 /// The planted bugs.
 pub fn planted_cases() -> Vec<Case> {
-    let mut v: Vec<Case> = Vec::new();
-    v.extend(
-        planted::planted_planar()
-            .into_iter()
-            .map(|p| planted_case(p, None)),
-    );
-    v.extend(planted::planted_spherical().into_iter().map(|p| {
-        // The lobe-parameter bugs are tested exactly like their correct twins.
-        let res = if p.id.starts_with("planted_ggx") || p.id.starts_with("planted_vmf") {
-            LOBE
-        } else {
-            None
-        };
-        planted_case(p, res)
-    }));
-    v.extend(
-        planted::planted_line()
-            .into_iter()
-            .map(|p| planted_case(p, None)),
-    );
-    v
+    let mut v = PlantedCases(Vec::new());
+    planted::visit_all(&mut v);
+    v.0
 }
 
 /// The whole suite: correct cases first, then planted bugs.

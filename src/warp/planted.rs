@@ -6,26 +6,28 @@ use super::*;
 use crate::math::{FRAC_PI_2, TAU};
 use glam::{DVec2, DVec3};
 
-type SampleFn<P> = Box<dyn Fn(DVec2) -> P + Send + Sync>;
-type PdfFn<P> = Box<dyn Fn(P) -> f64 + Send + Sync>;
-
-/// A warp assembled from a sampler and a (wrong) claimed density.
-pub struct Planted<P> {
+/// A warp assembled from a sampler and a (wrong) claimed density. Generic over both closures, so a
+/// planted bug is sampled exactly as fast as a real warp (monomorphised, vectorisable).
+pub struct Planted<P, S, D> {
     /// Case id, `planted_...`.
     pub id: &'static str,
     /// What is wrong, in one sentence.
     pub defect: &'static str,
-    sample: SampleFn<P>,
-    pdf: PdfFn<P>,
+    sample: S,
+    pdf: D,
     support: Support,
     bounds: (DVec2, DVec2),
+    _point: std::marker::PhantomData<fn() -> P>,
 }
 
-impl<P: WarpPoint> Warp for Planted<P> {
+impl<P: WarpPoint, S: Fn(DVec2) -> P + Send + Sync, D: Fn(P) -> f64 + Send + Sync> Warp
+    for Planted<P, S, D>
+{
     type Point = P;
     fn name(&self) -> String {
         self.id.to_string()
     }
+    #[inline(always)]
     fn sample(&self, u: DVec2) -> P {
         (self.sample)(u)
     }
@@ -40,13 +42,43 @@ impl<P: WarpPoint> Warp for Planted<P> {
     }
 }
 
+/// Receives each planted bug with its concrete type (the registry erases them; see
+/// `study::catalog`).
+pub trait Visitor {
+    /// A planted bug on a line.
+    fn line<W: Warp<Point = f64> + 'static>(
+        &mut self,
+        w: W,
+        id: &'static str,
+        defect: &'static str,
+    );
+    /// A planted bug in the plane.
+    fn planar<W: Warp<Point = DVec2> + 'static>(
+        &mut self,
+        w: W,
+        id: &'static str,
+        defect: &'static str,
+    );
+    /// A planted bug on the sphere.
+    fn spherical<W: Warp<Point = DVec3> + 'static>(
+        &mut self,
+        w: W,
+        id: &'static str,
+        defect: &'static str,
+    );
+}
+
 /// Sample with `sampled`, claim the density, support and bounds of `claimed`.
 fn mismatch<A, B>(
     id: &'static str,
     defect: &'static str,
     sampled: A,
     claimed: B,
-) -> Planted<A::Point>
+) -> Planted<
+    A::Point,
+    impl Fn(DVec2) -> A::Point + Send + Sync,
+    impl Fn(A::Point) -> f64 + Send + Sync,
+>
 where
     A: Warp + 'static,
     B: Warp<Point = A::Point> + 'static,
@@ -56,35 +88,51 @@ where
     Planted {
         id,
         defect,
-        sample: Box::new(move |u| sampled.sample(u)),
-        pdf: Box::new(move |p| claimed.pdf(p)),
+        sample: move |u| sampled.sample(u),
+        pdf: move |p| claimed.pdf(p),
         support,
         bounds,
+        _point: std::marker::PhantomData,
     }
 }
 
-fn custom<P: WarpPoint>(
+fn custom<P: WarpPoint, S: Fn(DVec2) -> P + Send + Sync, D: Fn(P) -> f64 + Send + Sync>(
     id: &'static str,
     defect: &'static str,
-    sample: impl Fn(DVec2) -> P + Send + Sync + 'static,
-    pdf: impl Fn(P) -> f64 + Send + Sync + 'static,
+    sample: S,
+    pdf: D,
     support: Support,
     bounds: (DVec2, DVec2),
-) -> Planted<P> {
+) -> Planted<P, S, D> {
     Planted {
         id,
         defect,
-        sample: Box::new(sample),
-        pdf: Box::new(pdf),
+        sample,
+        pdf,
         support,
         bounds,
+        _point: std::marker::PhantomData,
     }
+}
+
+macro_rules! visit {
+    ($v:expr, $kind:ident, $w:expr) => {{
+        let w = $w;
+        let (id, defect) = (w.id, w.defect);
+        $v.$kind(w, id, defect);
+    }};
 }
 
 const SQUARE_M1: (DVec2, DVec2) = (DVec2::splat(-1.0), DVec2::splat(1.0));
 
-/// The planted planar bugs.
-pub fn planted_planar() -> Vec<Planted<DVec2>> {
+/// Visit every planted bug, in registry order.
+pub fn visit_all(v: &mut impl Visitor) {
+    planar(v);
+    spherical(v);
+    line(v);
+}
+
+fn planar(v: &mut impl Visitor) {
     let weights = crate::warp::environment_weights(16, 16);
     let correct = PiecewiseConstant2D::new(&weights, 16, 16).expect("valid weights");
     // The bug: the marginal is built from column integrals instead of row integrals (both have
@@ -108,19 +156,29 @@ pub fn planted_planar() -> Vec<Planted<DVec2>> {
         DVec2::new(0.1, 0.95),
     )
     .expect("triangle");
-    vec![
+    visit!(
+        v,
+        planar,
         mismatch(
             "planted_naive_disk_claimed_uniform",
             "the naive polar map r = u1 claims the uniform density 1/pi (its true density is 1/(2 pi r))",
             NaiveDiskPolar,
             UniformDiskConcentric,
-        ),
+        )
+    );
+    visit!(
+        v,
+        planar,
         mismatch(
             "planted_distribution2d_wrong_marginal",
             "the 2D distribution's marginal is summed over the wrong axis (columns instead of rows)",
             wrong,
             correct,
-        ),
+        )
+    );
+    visit!(
+        v,
+        planar,
         custom(
             "planted_triangle_missing_sqrt",
             "triangle sampling without the square root: b0 = 1 - u1, b1 = u2 u1, claimed uniform",
@@ -131,7 +189,11 @@ pub fn planted_planar() -> Vec<Planted<DVec2>> {
             move |p| tri.pdf(p),
             tri.support(),
             tri.bounds(),
-        ),
+        )
+    );
+    visit!(
+        v,
+        planar,
         mismatch(
             "planted_bilinear_transposed_weights",
             "bilinear sampled with corner weights [1, 2, 3, 4] but its pdf reads them transposed, [1, 3, 2, 4]",
@@ -141,7 +203,11 @@ pub fn planted_planar() -> Vec<Planted<DVec2>> {
             Bilinear {
                 w: [1.0, 3.0, 2.0, 4.0],
             },
-        ),
+        )
+    );
+    visit!(
+        v,
+        planar,
         custom(
             "planted_disk_nan_at_center",
             "the concentric map divides by zero at the centre and returns NaN there (u = (1/2, 1/2) region, 1 in 10^4)",
@@ -155,23 +221,28 @@ pub fn planted_planar() -> Vec<Planted<DVec2>> {
             square_to_uniform_disk_pdf,
             Support::unit_disk(),
             SQUARE_M1,
-        ),
-    ]
+        )
+    );
 }
 
-/// The planted spherical bugs.
-pub fn planted_spherical() -> Vec<Planted<DVec3>> {
+fn spherical(v: &mut impl Visitor) {
     let light = crate::warp::example_triangle_light();
     let spherical = SphericalTriangle::from_light(&light).expect("light");
     let cos_max: f64 = 0.7;
     let tan_max = (1.0 - cos_max * cos_max).sqrt() / cos_max;
-    vec![
+    visit!(
+        v,
+        spherical,
         mismatch(
             "planted_cosine_claimed_uniform",
             "cosine-weighted samples claim the uniform hemisphere density 1/(2 pi)",
             CosineHemisphere,
             UniformHemisphere,
-        ),
+        )
+    );
+    visit!(
+        v,
+        spherical,
         custom(
             "planted_hemisphere_missing_sin",
             "uniform hemisphere sampled with theta = u1 pi/2 (missing the sin theta Jacobian), claimed 1/(2 pi)",
@@ -182,7 +253,11 @@ pub fn planted_spherical() -> Vec<Planted<DVec3>> {
             square_to_uniform_hemisphere_pdf,
             Support::hemisphere(),
             SQUARE_M1,
-        ),
+        )
+    );
+    visit!(
+        v,
+        spherical,
         custom(
             "planted_pdf_times_two",
             "uniform sphere whose pdf is off by a factor 2 (2/(4 pi))",
@@ -190,7 +265,11 @@ pub fn planted_spherical() -> Vec<Planted<DVec3>> {
             |w| 2.0 * square_to_uniform_sphere_pdf(w),
             Support::sphere(),
             SQUARE_M1,
-        ),
+        )
+    );
+    visit!(
+        v,
+        spherical,
         custom(
             "planted_beckmann_missing_cos",
             "Beckmann normals sampled proportional to D(h) cos(theta_h) but the pdf returns D(h) alone",
@@ -198,7 +277,11 @@ pub fn planted_spherical() -> Vec<Planted<DVec3>> {
             |h| beckmann_d(h, 0.5, 0.5),
             Support::hemisphere(),
             SQUARE_M1,
-        ),
+        )
+    );
+    visit!(
+        v,
+        spherical,
         custom(
             "planted_light_missing_conversion",
             "triangle light sampled by area, but the pdf is the area density 1/A, without the r^2/cos conversion to solid angle",
@@ -212,13 +295,21 @@ pub fn planted_spherical() -> Vec<Planted<DVec3>> {
             },
             light.support(),
             SQUARE_M1,
-        ),
+        )
+    );
+    visit!(
+        v,
+        spherical,
         mismatch(
             "planted_spherical_triangle_with_area_pdf",
             "Arvo's solid-angle sampling of a triangle light evaluated with the area-sampling pdf r^2/(A cos) (a classic MIS mix-up)",
             spherical,
             light,
-        ),
+        )
+    );
+    visit!(
+        v,
+        spherical,
         custom(
             "planted_cone_area_density",
             "cone directions drawn uniformly by area on the disk the cone cuts from the plane z = 1, claimed uniform in solid angle",
@@ -229,7 +320,11 @@ pub fn planted_spherical() -> Vec<Planted<DVec3>> {
             move |w| square_to_uniform_cone_pdf(w, cos_max),
             Support::cap(cos_max),
             SQUARE_M1,
-        ),
+        )
+    );
+    visit!(
+        v,
+        spherical,
         custom(
             "planted_pdf_below_horizon",
             "cosine hemisphere whose pdf is |cos theta|/pi, nonzero below the horizon",
@@ -237,7 +332,11 @@ pub fn planted_spherical() -> Vec<Planted<DVec3>> {
             |w: DVec3| w.z.abs() * crate::math::FRAC_1_PI,
             Support::sphere(),
             SQUARE_M1,
-        ),
+        )
+    );
+    visit!(
+        v,
+        spherical,
         mismatch(
             "planted_ggx_alpha_1pct",
             "GGX normals sampled with alpha = 0.30 but the pdf uses alpha = 0.303 (a 1 % error)",
@@ -249,13 +348,21 @@ pub fn planted_spherical() -> Vec<Planted<DVec3>> {
                 alpha_x: 0.303,
                 alpha_y: 0.303,
             },
-        ),
+        )
+    );
+    visit!(
+        v,
+        spherical,
         mismatch(
             "planted_vmf_kappa_2pct",
             "von Mises-Fisher sampled with kappa = 10 but evaluated with kappa = 10.2 (a 2 % error)",
             VonMisesFisher { kappa: 10.0 },
             VonMisesFisher { kappa: 10.2 },
-        ),
+        )
+    );
+    visit!(
+        v,
+        spherical,
         custom(
             "planted_negative_pdf",
             "a cosine lobe minus a constant: the pdf is negative near the horizon",
@@ -269,7 +376,11 @@ pub fn planted_spherical() -> Vec<Planted<DVec3>> {
             },
             Support::hemisphere(),
             SQUARE_M1,
-        ),
+        )
+    );
+    visit!(
+        v,
+        spherical,
         custom(
             "planted_unnormalised_direction",
             "cosine hemisphere directions returned with length 1.01 (a missing normalize)",
@@ -277,30 +388,33 @@ pub fn planted_spherical() -> Vec<Planted<DVec3>> {
             square_to_cosine_hemisphere_pdf,
             Support::hemisphere(),
             SQUARE_M1,
-        ),
-    ]
+        )
+    );
 }
 
-/// The planted 1D bugs.
-pub fn planted_line() -> Vec<Planted<f64>> {
-    vec![custom(
-        "planted_exponential_untruncated_pdf",
-        "truncated exponential (rate 2 on [0, 1]) whose pdf omits the truncation's renormalisation",
-        |u: DVec2| {
-            Exponential1D {
-                lambda: 2.0,
-                x_max: 1.0,
-            }
-            .sample(u)
-        },
-        |x: f64| {
-            if (0.0..=1.0).contains(&x) {
-                2.0 * (-2.0 * x).exp()
-            } else {
-                0.0
-            }
-        },
-        Support::Line(vec![[0.0, 1.0]]),
-        (DVec2::ZERO, DVec2::ONE),
-    )]
+fn line(v: &mut impl Visitor) {
+    visit!(
+        v,
+        line,
+        custom(
+            "planted_exponential_untruncated_pdf",
+            "truncated exponential (rate 2 on [0, 1]) whose pdf omits the truncation's renormalisation",
+            |u: DVec2| {
+                Exponential1D {
+                    lambda: 2.0,
+                    x_max: 1.0,
+                }
+                .sample(u)
+            },
+            |x: f64| {
+                if (0.0..=1.0).contains(&x) {
+                    2.0 * (-2.0 * x).exp()
+                } else {
+                    0.0
+                }
+            },
+            Support::Line(vec![[0.0, 1.0]]),
+            (DVec2::ZERO, DVec2::ONE),
+        )
+    );
 }

@@ -1,0 +1,80 @@
+#!/usr/bin/env python3
+"""Side-by-side timing of one chi-square test of the cosine-weighted hemisphere at 10^6 samples:
+mcverify as a whole process versus Mitsuba 3's `mitsuba.chi2.ChiSquareTest` in process (warm
+kernel cache, the way Mitsuba's own numbers are quoted).
+
+Optional tooling: needs `pip install mitsuba` (and Debian's libllvm19 for the llvm variant). The Rust
+tests never run it.
+
+    python3 scripts/bench_chi2_vs_mitsuba.py [--repeat 30] [--threads 2]
+"""
+import argparse
+import os
+import statistics
+import subprocess
+import time
+
+
+def time_mcverify(exe, repeat, threads):
+    env = dict(os.environ, RAYON_NUM_THREADS=str(threads))
+    cmd = [exe, "chi2", "--warp", "cosine_hemisphere", "--samples", "1000000", "--out", "/tmp/mcverify-bench-chi2"]
+    subprocess.run(cmd, env=env, check=True, capture_output=True)  # warm the page cache
+    times = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        subprocess.run(cmd, env=env, check=True, capture_output=True)
+        times.append(time.perf_counter() - t)
+    return times
+
+
+def time_mitsuba(variant, repeat, threads):
+    import drjit as dr
+    import mitsuba as mi
+
+    mi.set_variant(variant)
+    if variant.startswith("llvm"):
+        dr.set_thread_count(threads)
+    from mitsuba.chi2 import ChiSquareTest, SphericalDomain
+
+    def make():
+        return ChiSquareTest(
+            domain=SphericalDomain(),
+            sample_func=lambda s: mi.warp.square_to_cosine_hemisphere(s),
+            # Mitsuba's warp PDFs do not check their domain (z < 0 gives a negative value), so
+            # mask the lower hemisphere as its own tests do.
+            pdf_func=lambda v: dr.select(v.z >= 0, mi.warp.square_to_cosine_hemisphere_pdf(v), 0),
+            sample_dim=2,
+            sample_count=1000000,
+            res=101,
+        )
+
+    t = make()
+    if not t.run():  # also compiles and caches the kernels
+        raise SystemExit("Mitsuba's own test failed:\n" + t.messages)
+    times = []
+    for _ in range(repeat):
+        test = make()
+        start = time.perf_counter()
+        test.run()
+        times.append(time.perf_counter() - start)
+    return times, tuple(int(v) for v in make().res)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--repeat", type=int, default=30)
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--exe", default=os.path.join(os.path.dirname(__file__), "..", "target", "release", "mcverify"))
+    ap.add_argument("--variant", default="llvm_ad_rgb")
+    a = ap.parse_args()
+    ours = time_mcverify(a.exe, a.repeat, a.threads)
+    theirs, res = time_mitsuba(a.variant, a.repeat, a.threads)
+    print(f"threads: {a.threads}, repetitions: {a.repeat}")
+    print(f"mcverify chi2 --warp cosine_hemisphere --samples 1000000 (whole process, 101 x 50 cells): "
+          f"median {statistics.median(ours) * 1e3:.2f} ms, min {min(ours) * 1e3:.2f} ms")
+    print(f"Mitsuba {a.variant} ChiSquareTest.run() at 10^6 samples, res {res} (in process, warm): "
+          f"median {statistics.median(theirs) * 1e3:.2f} ms, min {min(theirs) * 1e3:.2f} ms")
+
+
+if __name__ == "__main__":
+    main()
