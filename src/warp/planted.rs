@@ -68,31 +68,47 @@ pub trait Visitor {
     );
 }
 
-/// Sample with `sampled`, claim the density, support and bounds of `claimed`.
+/// Samples with `sampled`, claims the density, support and bounds of `claimed`.
+pub struct Mismatch<A, B> {
+    /// Case id, `planted_...`.
+    pub id: &'static str,
+    /// What is wrong, in one sentence.
+    pub defect: &'static str,
+    sampled: A,
+    claimed: B,
+}
+
+impl<A: Warp, B: Warp<Point = A::Point>> Warp for Mismatch<A, B> {
+    type Point = A::Point;
+    fn name(&self) -> String {
+        self.id.to_string()
+    }
+    #[inline(always)]
+    fn sample(&self, u: DVec2) -> A::Point {
+        self.sampled.sample(u)
+    }
+    fn pdf(&self, p: A::Point) -> f64 {
+        self.claimed.pdf(p)
+    }
+    fn support(&self) -> Support {
+        self.claimed.support()
+    }
+    fn bounds(&self) -> (DVec2, DVec2) {
+        self.claimed.bounds()
+    }
+}
+
 fn mismatch<A, B>(
     id: &'static str,
     defect: &'static str,
     sampled: A,
     claimed: B,
-) -> Planted<
-    A::Point,
-    impl Fn(DVec2) -> A::Point + Send + Sync,
-    impl Fn(A::Point) -> f64 + Send + Sync,
->
-where
-    A: Warp + 'static,
-    B: Warp<Point = A::Point> + 'static,
-{
-    let support = claimed.support();
-    let bounds = claimed.bounds();
-    Planted {
+) -> Mismatch<A, B> {
+    Mismatch {
         id,
         defect,
-        sample: move |u| sampled.sample(u),
-        pdf: move |p| claimed.pdf(p),
-        support,
-        bounds,
-        _point: std::marker::PhantomData,
+        sampled,
+        claimed,
     }
 }
 
