@@ -10,6 +10,7 @@
 //! - [`report`]: writes result structs as JSON and plots.
 #![warn(missing_docs)]
 
+pub mod estimate;
 pub mod math;
 pub mod report;
 pub mod rng;

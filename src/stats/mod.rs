@@ -3,4 +3,5 @@
 
 pub mod chi2;
 pub mod domain;
+pub mod fit;
 pub mod quadrature;
