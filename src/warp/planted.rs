@@ -406,6 +406,41 @@ fn spherical(v: &mut impl Visitor) {
             SQUARE_M1,
         )
     );
+    visit!(
+        v,
+        spherical,
+        WrongInverse {
+            id: "planted_cosine_wrong_inverse",
+            defect: "a correct cosine hemisphere whose inverse forgets to undo the concentric map (returns ((x + 1)/2, (y + 1)/2))",
+        }
+    );
+}
+
+/// Malley's cosine hemisphere with a wrong inverse: the density is right, the round trip is not.
+pub struct WrongInverse {
+    /// Case id.
+    pub id: &'static str,
+    /// What is wrong.
+    pub defect: &'static str,
+}
+
+impl Warp for WrongInverse {
+    type Point = DVec3;
+    fn name(&self) -> String {
+        self.id.to_string()
+    }
+    fn sample(&self, u: DVec2) -> DVec3 {
+        square_to_cosine_hemisphere(u)
+    }
+    fn pdf(&self, w: DVec3) -> f64 {
+        square_to_cosine_hemisphere_pdf(w)
+    }
+    fn inverse(&self, w: DVec3) -> Option<DVec2> {
+        Some(DVec2::new(0.5 * (w.x + 1.0), 0.5 * (w.y + 1.0)))
+    }
+    fn support(&self) -> Support {
+        Support::hemisphere()
+    }
 }
 
 fn line(v: &mut impl Visitor) {

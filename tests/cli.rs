@@ -1,0 +1,150 @@
+//! The `mcverify` binary: exit codes, messages, the JSON interface, byte-stable results.
+
+use std::process::Command;
+
+fn mcverify(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_mcverify"))
+        .args(args)
+        .output()
+        .expect("run mcverify")
+}
+
+fn tmp(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("mcverify-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+#[test]
+fn bad_usage_exits_2_with_a_message() {
+    for args in [
+        vec!["chi2", "--samples", "abc"],
+        vec!["chi2", "--samples", "0"],
+        vec!["chi2", "--warp", "no_such_warp"],
+        vec!["chi2", "--alpha", "1.5"],
+        vec!["run", "/no/such/spec.toml"],
+        vec!["frobnicate"],
+    ] {
+        let o = mcverify(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains("error"), "{args:?}: {err}");
+    }
+    let o = mcverify(&["chi2", "--warp", "no_such_warp"]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no_such_warp"));
+}
+
+#[test]
+fn a_malformed_spec_names_the_field() {
+    let dir = tmp("spec");
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join("bad.toml");
+    std::fs::write(&p, "kind = \"chi2\"\nsampels = 10\n").unwrap();
+    let o = mcverify(&["run", p.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("sampels"));
+    std::fs::write(&p, "kind = \"chi2\"\nsamples = \"many\"\n").unwrap();
+    let o = mcverify(&["run", p.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("samples"));
+}
+
+#[test]
+fn json_interface_carries_the_promised_fields() {
+    let out = tmp("json");
+    let o = mcverify(&[
+        "chi2",
+        "--warp",
+        "cosine_hemisphere",
+        "--warp",
+        "planted_cosine*",
+        "--samples",
+        "200000",
+        "--json",
+        "--no-plots",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("stdout is JSON");
+    let cases = v["cases"].as_array().expect("cases array");
+    assert_eq!(cases.len(), 2);
+    for c in cases {
+        for key in [
+            "name",
+            "planted",
+            "accepted",
+            "p_value",
+            "statistic",
+            "dof",
+            "samples",
+            "reason",
+        ] {
+            assert!(c.get(key).is_some(), "missing {key} in {c}");
+        }
+        assert_eq!(c["samples"], 200000);
+        assert_eq!(
+            c["accepted"].as_bool().unwrap(),
+            !c["planted"].as_bool().unwrap()
+        );
+    }
+    assert!(out.join("result.json").exists() && out.join("run.json").exists());
+}
+
+#[test]
+fn a_planted_bug_accepted_fails_the_gate_with_exit_1() {
+    // At 2000 samples the 1 % GGX roughness error is invisible: the gate must say so.
+    let out = tmp("gate");
+    let o = mcverify(&[
+        "chi2",
+        "--warp",
+        "planted_ggx_alpha_1pct",
+        "--samples",
+        "2000",
+        "--no-plots",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+    assert!(String::from_utf8_lossy(&o.stdout).contains("FAIL"));
+}
+
+#[test]
+fn result_json_is_byte_identical_across_thread_counts() {
+    let run = |threads: &str, name: &str| {
+        let out = tmp(name);
+        let o = Command::new(env!("CARGO_BIN_EXE_mcverify"))
+            .args([
+                "chi2",
+                "--warp",
+                "*disk*",
+                "--warp",
+                "light*",
+                "--samples",
+                "300000",
+                "--seed",
+                "4",
+                "--out",
+                out.to_str().unwrap(),
+            ])
+            .env("RAYON_NUM_THREADS", threads)
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(0));
+        std::fs::read(out.join("result.json")).unwrap()
+    };
+    assert!(
+        run("1", "t1") == run("2", "t2"),
+        "result.json differs between 1 and 2 threads"
+    );
+}
