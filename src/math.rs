@@ -1,8 +1,11 @@
 //! Small numeric helpers shared by every module: safe square roots, an orthonormal frame built from a
 //! normal, spherical-coordinate conversions, and a vectorisable `sin`/`cos` pair.
 //!
-//! Everything here is pure and deterministic: the same input gives the same bits on every machine
-//! (no fused multiply-adds are introduced, no fast-math), which is what makes reports byte-stable.
+//! Everything here is pure and deterministic: no fused multiply-adds are introduced and there is no
+//! fast-math, so `sin_cos` and `atan2_approx` give the same bits on every machine and at every SIMD
+//! level. (Warps that call the platform's libm — `atan2`, `exp`, `ln_1p` — are deterministic on a
+//! given machine, which is what makes reports byte-stable across thread counts; a different libm
+//! build may differ in the last bit.)
 
 use glam::{DVec2, DVec3};
 pub use std::f64::consts::{FRAC_1_PI, FRAC_PI_2, FRAC_PI_4, PI, TAU};
@@ -81,7 +84,7 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     (sin_v, cos_v)
 }
 
-/// `atan2(y, x)` in (-pi, pi], with absolute error below 1.2e-5 rad (Abramowitz & Stegun 4.4.49); branch-free so that loops
+/// `atan2(y, x)` in [-pi, pi], with absolute error below 1.2e-5 rad (Abramowitz & Stegun 4.4.49); branch-free so that loops
 /// vectorise. Used only to *guess* a histogram bin, which is then confirmed exactly (see
 /// `stats::domain`), never to compute a reported value.
 #[inline(always)]

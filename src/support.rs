@@ -32,7 +32,7 @@ pub enum PlanarPiece {
         /// Rows.
         ny: u32,
     },
-    /// A convex polygon, vertices counter-clockwise.
+    /// A convex polygon (vertices in order, either orientation).
     Polygon(Vec<DVec2>),
     /// A disk. The density times `r` must be smooth in polar coordinates about the centre, which
     /// allows an integrable 1/r singularity there (the naive polar map's density 1/(2 pi r)).
@@ -45,7 +45,7 @@ pub enum PlanarPiece {
 }
 
 /// A piece of the unit sphere on which the density is smooth in the cylindrical coordinates
-/// (z, phi) = (cos theta, azimuth), the equal-area coordinates in which `stats::domain` bins.
+/// (phi, z) = (azimuth, cos theta), the equal-area coordinates in which `stats::domain` bins.
 #[derive(Debug, Clone, PartialEq)]
 pub enum SphericalPiece {
     /// All directions with `z0 <= z <= z1`: the sphere (-1, 1), a hemisphere (0, 1), a cap (c, 1).
@@ -141,10 +141,13 @@ impl PlanarPiece {
             PlanarPiece::Rect { min, max } | PlanarPiece::Grid { min, max, .. } => {
                 p.x >= min.x && p.y >= min.y && p.x <= max.x && p.y <= max.y
             }
-            PlanarPiece::Polygon(v) => (0..v.len()).all(|i| {
-                let (a, b) = (v[i], v[(i + 1) % v.len()]);
-                crate::math::cross2(b - a, p - a) >= 0.0
-            }),
+            PlanarPiece::Polygon(v) => {
+                let side = |i: usize| {
+                    let (a, b) = (v[i], v[(i + 1) % v.len()]);
+                    crate::math::cross2(b - a, p - a)
+                };
+                (0..v.len()).all(|i| side(i) >= 0.0) || (0..v.len()).all(|i| side(i) <= 0.0)
+            }
             PlanarPiece::Disk { center, radius } => {
                 (p - *center).length_squared() <= radius * radius
             }

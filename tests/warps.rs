@@ -133,6 +133,7 @@ where
     let total: f64 = cell_integrals(&grid, &support, |c| w.pdf(W::Point::from_param(c)))
         .unwrap()
         .map_err(|f| format!("{f:?}"))?
+        .values
         .iter()
         .sum();
     if (total - 1.0).abs() > 1e-9 {

@@ -15,7 +15,7 @@
 //! 5. accept iff every check passed and `p >= alpha`. Under the null hypothesis, p is uniform, so a
 //!    correct sampler is rejected with probability alpha: the test's false-alarm rate.
 
-use super::domain::{
+use super::domain::{CellIntegrals, 
     DensityFault, Domain, DomainError, DomainPoint, Grid, Invalid, SLOW, cell_integrals,
 };
 use crate::rng::{self, Counter};
@@ -126,6 +126,9 @@ pub struct Outcome {
     pub cells_pooled: u32,
     /// Largest inverse round-trip error seen, if the warp has an inverse.
     pub max_inverse_error: Option<f64>,
+    /// Cells whose expected count's cubature hit its depth limit before its tolerance (0 when the
+    /// support is described completely; otherwise those cells may be slightly off).
+    pub unconverged_cells: u32,
     /// Counts, for plots.
     #[serde(skip)]
     pub histogram: Option<Histogram>,
@@ -390,34 +393,28 @@ pub fn histogram<P: DomainPoint, S: Source<P>>(
 /// the seed, so studies that repeat a test over many seeds integrate once.
 #[derive(Debug, Default)]
 pub struct IntegralCache {
-    map: std::sync::Mutex<Vec<(Domain, [u32; 2], Integrals)>>,
+    map: std::sync::Mutex<Vec<(String, Domain, [u32; 2], Integrals)>>,
 }
 
 /// Shared cell integrals, or the density's fault.
-type Integrals = std::sync::Arc<Result<Vec<f64>, DensityFault>>;
+type Integrals = std::sync::Arc<Result<CellIntegrals, DensityFault>>;
 
 impl IntegralCache {
+    /// Keyed by the test's name (which names the density and its parameters), domain and
+    /// resolution.
     fn get_or_compute(
         &self,
+        name: &str,
         grid: &Grid,
-        f: impl FnOnce() -> Result<Result<Vec<f64>, DensityFault>, DomainError>,
+        f: impl FnOnce() -> Result<Result<CellIntegrals, DensityFault>, DomainError>,
     ) -> Result<Integrals, DomainError> {
-        let key = (grid.domain, [grid.nx, grid.ny]);
-        if let Some(hit) = self
-            .map
-            .lock()
-            .expect("cache lock")
-            .iter()
-            .find(|(d, r, _)| (*d, *r) == key)
-            .map(|e| e.2.clone())
-        {
+        let res = [grid.nx, grid.ny];
+        let hit = self.map.lock().expect("cache lock").iter().find(|(n, d, r, _)| n == name && *d == grid.domain && *r == res).map(|e| e.3.clone());
+        if let Some(hit) = hit {
             return Ok(hit);
         }
         let v = std::sync::Arc::new(f()?);
-        self.map
-            .lock()
-            .expect("cache lock")
-            .push((key.0, key.1, v.clone()));
+        self.map.lock().expect("cache lock").push((name.to_string(), grid.domain, res, v.clone()));
         Ok(v)
     }
 }
@@ -549,6 +546,7 @@ where
         cells_used: 0,
         cells_pooled: 0,
         max_inverse_error: None,
+        unconverged_cells: 0,
         histogram: None,
         points: Vec::new(),
     };
@@ -641,11 +639,14 @@ where
     // 3. Expected counts.
     let compute = || cell_integrals(&grid, support, |c| pdf(P::from_param(c)));
     let integrals = match cache {
-        Some(c) => c.get_or_compute(&grid, compute)?,
+        Some(c) => c.get_or_compute(name, &grid, compute)?,
         None => std::sync::Arc::new(compute()?),
     };
     let integrals = match integrals.as_ref() {
-        Ok(v) => v,
+        Ok(v) => {
+            out.unconverged_cells = v.unconverged;
+            &v.values
+        }
         Err(DensityFault { at, value }) => {
             let (at, value) = (*at, *value);
             note(
@@ -703,6 +704,12 @@ where
         observed,
         expected,
     });
+    if dof == 0 {
+        note(
+            format!("too few samples for a test: after pooling cells with expected count < {}, {} cell(s) remain (dof = 0)", cfg.min_expected, pr.cells),
+            &mut fail,
+        );
+    }
     if stray == 0 && !(p >= cfg.alpha) {
         note(
             format!(
@@ -718,6 +725,12 @@ where
             out.accepted = true;
             out.reason = format!("p = {p:.3e} >= alpha = {:.3e}", cfg.alpha);
         }
+    }
+    if out.unconverged_cells > 0 {
+        out.reason.push_str(&format!(
+            " ({} cells' expected counts did not reach the cubature tolerance: describe the density's support and kinks with `Warp::support`)",
+            out.unconverged_cells
+        ));
     }
     Ok(out)
 }

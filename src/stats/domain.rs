@@ -12,7 +12,7 @@
 //! spherical polygons by solving where their great circles cross the cell — then integrating only
 //! smooth functions with adaptive Gauss-Legendre cubature ([`super::quadrature`]).
 
-use super::quadrature::{Tolerance, integrate_line, integrate_rect};
+use super::quadrature::{Tolerance, integrate_line, integrate_rect, take_unconverged};
 use crate::math::{TAU, atan2_approx, cross2, sin_cos};
 use crate::support::{PlanarPiece, SphericalPiece, Support};
 use glam::{DVec2, DVec3};
@@ -266,9 +266,8 @@ impl DomainPoint for DVec3 {
         if !self.is_finite() {
             return Err(Invalid::NonFinite);
         }
-        let len = self.length();
-        if (len * len - 1.0).abs() > UNIT_TOLERANCE {
-            return Err(Invalid::NotUnit(len));
+        if (self.length_squared() - 1.0).abs() > UNIT_TOLERANCE {
+            return Err(Invalid::NotUnit(self.length()));
         }
         let c = self.to_param();
         let (ix, iy, _) = grid.index_fast(DVec2::new(c.x, c.y.clamp(-1.0, 1.0)));
@@ -295,6 +294,17 @@ pub struct DensityFault {
     pub value: f64,
 }
 
+/// Cell probabilities, and how many cells' adaptive cubature stopped at its depth limit without
+/// meeting the tolerance (0 whenever the support description is complete and the density smooth on
+/// each piece).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CellIntegrals {
+    /// Integral over each cell, in cell-index order.
+    pub values: Vec<f64>,
+    /// Cells whose value may be less accurate than the tolerance.
+    pub unconverged: u32,
+}
+
 /// Integral of `density` (a function of parameter coordinates) over every cell of `grid`,
 /// restricted to `support`, in cell-index order. Runs in parallel over rows of cells; the result
 /// does not depend on the thread count (each cell is computed on its own, in a fixed order).
@@ -305,15 +315,15 @@ pub fn cell_integrals<F>(
     grid: &Grid,
     support: &Support,
     density: F,
-) -> Result<Result<Vec<f64>, DensityFault>, DomainError>
+) -> Result<Result<CellIntegrals, DensityFault>, DomainError>
 where
     F: Fn(DVec2) -> f64 + Sync,
 {
-    let kind = match (grid.domain, support) {
-        (_, Support::Whole) => "whole",
-        (Domain::Line { .. }, Support::Line(_)) => "line",
-        (Domain::Plane { .. }, Support::Plane(_)) => "plane",
-        (Domain::Sphere, Support::Sphere(_)) => "sphere",
+    match (grid.domain, support) {
+        (_, Support::Whole)
+        | (Domain::Line { .. }, Support::Line(_))
+        | (Domain::Plane { .. }, Support::Plane(_))
+        | (Domain::Sphere, Support::Sphere(_)) => {}
         (d, s) => {
             let support = match s {
                 Support::Line(_) => "line",
@@ -328,14 +338,14 @@ where
             };
             return Err(DomainError::SupportMismatch { support, domain });
         }
-    };
-    let _ = kind;
+    }
     let tol = Tolerance::default();
-    let rows: Vec<(Vec<f64>, Option<DensityFault>)> = (0..grid.ny)
+    let rows: Vec<(Vec<f64>, Option<DensityFault>, u32)> = (0..grid.ny)
         .into_par_iter()
         .map(|iy| {
             let mut fault: Option<DensityFault> = None;
             let mut out = Vec::with_capacity(grid.nx as usize);
+            let mut unconverged = 0;
             for ix in 0..grid.nx {
                 let (a, b) = grid.cell_rect(ix, iy);
                 let mut f = |c: DVec2| {
@@ -349,19 +359,23 @@ where
                         0.0
                     }
                 };
+                take_unconverged();
                 out.push(integrate_cell(&mut f, grid, support, a, b, tol));
+                unconverged += u32::from(take_unconverged() > 0);
             }
-            (out, fault)
+            (out, fault, unconverged)
         })
         .collect();
-    let mut all = Vec::with_capacity(grid.cells());
-    for (row, fault) in rows {
+    let mut values = Vec::with_capacity(grid.cells());
+    let mut unconverged = 0;
+    for (row, fault, u) in rows {
         if let Some(f) = fault {
             return Ok(Err(f));
         }
-        all.extend(row);
+        values.extend(row);
+        unconverged += u;
     }
-    Ok(Ok(all))
+    Ok(Ok(CellIntegrals { values, unconverged }))
 }
 
 fn integrate_cell(
@@ -376,6 +390,7 @@ fn integrate_cell(
         (Support::Whole, Domain::Line { .. }) => {
             integrate_line(&mut |x| f(DVec2::new(x, 0.5)), a.x, b.x, tol)
         }
+        (Support::Whole, Domain::Sphere) => spherical_piece(f, &SphericalPiece::Band { z0: -1.0, z1: 1.0 }, a, b, tol),
         (Support::Whole, _) => integrate_rect(f, a, b, tol),
         (Support::Line(iv), _) => iv
             .iter()
@@ -507,8 +522,15 @@ fn polygon_in_rect(
     b: DVec2,
     tol: Tolerance,
 ) -> f64 {
-    let q = clip_to_rect(poly, a, b);
-    if q.len() < 3 || polygon_area(&q) <= 0.0 {
+    let mut q = clip_to_rect(poly, a, b);
+    if q.len() < 3 {
+        return 0.0;
+    }
+    // Either orientation is accepted: the slab decomposition below needs counter-clockwise.
+    if polygon_area(&q) < 0.0 {
+        q.reverse();
+    }
+    if polygon_area(&q) == 0.0 {
         return 0.0;
     }
     let mut xs: Vec<f64> = q.iter().map(|p| p.x).collect();
@@ -768,8 +790,8 @@ fn solve_azimuth(n: DVec3, target: f64, out: &mut Vec<f64>) {
 /// Integral over (convex spherical polygon) ∩ cell [a, b] in (phi, z). The phi-range is cut where
 /// the active boundary changes: where two great circles meet (the points ±(n_i x n_j)), where a
 /// great circle crosses the cell's z-bounds, and where a circle is vertical (s = 0). Between cuts
-/// the meridian interval's ends are smooth functions of phi, and (phi, t) -> z = lo + t (hi - lo)
-/// maps a rectangle onto the region.
+/// the meridian interval's ends are smooth functions of phi, and (phi, t) -> z = z_map(lo, hi, t)
+/// maps a rectangle onto the region (with the pole substitution where it reaches a pole).
 fn spherical_polygon_in_cell(
     f: &mut impl FnMut(DVec2) -> f64,
     normals: &[DVec3],
@@ -828,6 +850,7 @@ mod tests {
         cell_integrals(grid, support, f)
             .unwrap()
             .unwrap()
+            .values
             .iter()
             .sum()
     }
@@ -881,7 +904,8 @@ mod tests {
         .unwrap();
         let cells = cell_integrals(&g, &Support::unit_disk(), |_| 1.0)
             .unwrap()
-            .unwrap();
+            .unwrap()
+            .values;
         // F(x) = int_0^x sqrt(1 - t^2) dt = (x sqrt(1 - x^2) + asin x) / 2.
         let big_f = |x: f64| 0.5 * (x * (1.0 - x * x).sqrt() + x.asin());
         let xh = 0.5f64;

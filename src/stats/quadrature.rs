@@ -70,12 +70,29 @@ fn line(f: &mut impl FnMut(f64) -> f64, a: f64, b: f64, eight: bool) -> f64 {
     sum * (b - a)
 }
 
+thread_local! {
+    static UNCONVERGED: std::cell::Cell<u64> = const { std::cell::Cell::new(0) };
+}
+
+fn note_unconverged() {
+    UNCONVERGED.with(|c| c.set(c.get() + 1));
+}
+
+/// Number of sub-rectangles (or sub-intervals) on this thread that hit the depth limit without
+/// meeting the tolerance since the last call, which resets it. Callers that integrate on one
+/// thread (as `stats::domain` does, per row of cells) read it to know whether a result is as exact
+/// as claimed.
+pub fn take_unconverged() -> u64 {
+    UNCONVERGED.with(|c| c.replace(0))
+}
+
 /// Tolerances of the adaptive rules.
 #[derive(Debug, Clone, Copy)]
 pub struct Tolerance {
     /// Relative tolerance on a rectangle's value.
     pub rel: f64,
-    /// Absolute tolerance on a rectangle's value (halved... quartered on each split).
+    /// Absolute tolerance on a rectangle's value (quartered on each split of a rectangle, halved
+    /// on each split of an interval).
     pub abs: f64,
     /// Maximum subdivision depth.
     pub max_depth: u32,
@@ -110,7 +127,11 @@ fn rect_rec(
     let coarse = tensor(f, a, b, false);
     let fine = tensor(f, a, b, true);
     let err = (fine - coarse).abs();
-    if err <= abs.max(tol.rel * fine.abs()) || depth >= tol.max_depth || !err.is_finite() {
+    if err <= abs.max(tol.rel * fine.abs()) || !err.is_finite() {
+        return fine;
+    }
+    if depth >= tol.max_depth {
+        note_unconverged();
         return fine;
     }
     let m = 0.5 * (a + b);
@@ -154,7 +175,11 @@ fn line_rec(
     let coarse = line(f, a, b, false);
     let fine = line(f, a, b, true);
     let err = (fine - coarse).abs();
-    if err <= abs.max(tol.rel * fine.abs()) || depth >= tol.max_depth || !err.is_finite() {
+    if err <= abs.max(tol.rel * fine.abs()) || !err.is_finite() {
+        return fine;
+    }
+    if depth >= tol.max_depth {
+        note_unconverged();
         return fine;
     }
     let m = 0.5 * (a + b);

@@ -31,10 +31,11 @@ pub struct Case {
 }
 
 impl Case {
-    /// Run the test with `cfg` (the case's own resolution replaces `cfg.resolution` if set).
+    /// Run the test with `cfg`. A case with its own resolution (the isotropic lobes, whose power
+    /// depends on it) keeps it; the others take `cfg.resolution` (or their domain's default).
     pub fn run(&self, cfg: &Config) -> Result<Outcome, DomainError> {
         let mut c = cfg.clone();
-        if c.resolution.is_none() {
+        if self.resolution.is_some() {
             c.resolution = self.resolution;
         }
         (self.run)(&c, &self.cache)

@@ -40,7 +40,7 @@ pub struct Spec {
     /// Whether to include the planted bugs matched by `warps`.
     #[serde(default = "yes")]
     pub planted: bool,
-    /// Histogram resolution for every case (default: each case's own).
+    /// Histogram resolution for cases without their own (the isotropic lobes keep theirs).
     #[serde(default)]
     pub resolution: Option<[u32; 2]>,
 }
@@ -79,7 +79,7 @@ pub struct CaseResult {
 pub struct SuiteResult {
     /// Family-wise false-alarm rate.
     pub alpha: f64,
-    /// Number of tests the correction is over.
+    /// Number of tests the correction is over (the correct warps of the run).
     pub tests: usize,
     /// Per-test significance level, `1 - (1 - alpha)^(1/tests)`.
     pub alpha_per_test: f64,
@@ -129,7 +129,8 @@ pub fn select(patterns: &[String], planted: bool) -> Result<Vec<Case>, SpecError
 pub fn run(spec: &Spec) -> Result<SuiteResult, SpecError> {
     validate_common(spec.samples, spec.alpha)?;
     let cases = select(&spec.warps, spec.planted)?;
-    let tests = cases.len();
+    // Planted bugs are not null hypotheses: the family-wise rate is over the correct warps.
+    let tests = cases.iter().filter(|c| !c.planted).count().max(1);
     let alpha_per_test = sidak(spec.alpha, tests);
     let cfg = Config {
         samples: spec.samples,

@@ -270,19 +270,21 @@ impl Warp for PiecewiseConstant1D {
 }
 
 /// A deterministic environment-map-like weight grid (`nu x nv`, row-major, row = v): a sky gradient,
-/// a bright sun and a black ground below v = 7/8. Asymmetric in u and v on purpose, so that
+/// a bright sun and a black ground where v > 7/8. Asymmetric in u and v on purpose, so that
 /// transposition bugs show. Used by the test suite.
 pub fn environment_weights(nu: usize, nv: usize) -> Vec<f64> {
+    environment_weights_with_ground(nu, nv, 0.0)
+}
+
+/// [`environment_weights`] with the given (constant) ground weight instead of black.
+pub fn environment_weights_with_ground(nu: usize, nv: usize, ground: f64) -> Vec<f64> {
     let mut w = Vec::with_capacity(nu * nv);
     for iv in 0..nv {
         for iu in 0..nu {
             let (x, y) = ((iu as f64 + 0.5) / nu as f64, (iv as f64 + 0.5) / nv as f64);
-            let sky = 0.05
-                + 0.5
-                    * (std::f64::consts::PI * y).sin()
-                    * (1.0 + 0.5 * (std::f64::consts::TAU * x).cos());
+            let sky = 0.05 + 0.5 * (std::f64::consts::PI * y).sin() * (1.0 + 0.5 * (std::f64::consts::TAU * x).cos());
             let sun = 8.0 * (-((x - 0.7).powi(2) + (y - 0.3).powi(2)) / 0.005).exp();
-            w.push(if y > 0.875 { 0.0 } else { sky + sun });
+            w.push(if y > 0.875 { ground } else { sky + sun });
         }
     }
     w

@@ -149,7 +149,9 @@ pub fn visit_all(v: &mut impl Visitor) {
 }
 
 fn planar(v: &mut impl Visitor) {
-    let weights = crate::warp::environment_weights(16, 16);
+    // A dim ground rather than a black one: every row then has mass under both marginals, so the
+    // bug is caught by the statistic rather than by samples landing where the pdf is 0.
+    let weights = crate::warp::environment_weights_with_ground(16, 16, 0.02);
     let correct = PiecewiseConstant2D::new(&weights, 16, 16).expect("valid weights");
     // The bug: the marginal is built from column integrals instead of row integrals (both have
     // 16 entries on a square grid, so nothing crashes).
