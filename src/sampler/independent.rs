@@ -21,7 +21,11 @@ impl Independent {
     /// `spp` samples per pixel, randomised by `seed`.
     pub fn new(spp: u32, seed: u64) -> Independent {
         let key = rng::key(seed, "independent", 0);
-        Independent { spp, key, rng: rng::stream_from_key(key) }
+        Independent {
+            spp,
+            key,
+            rng: rng::stream_from_key(key),
+        }
     }
 }
 

@@ -7,11 +7,42 @@
 //!
 //! Calling `start` twice with the same `(pixel, index)`, in any order, gives identical values, so
 //! parallel evaluation order never changes a result (pbrt-v4's `Sampler` contract, PBRT 4th ed. §8.3).
+//!
+//! Dimensions are consumed in call order: `next_1d` uses one, `next_2d` two. Samplers built on a 2D
+//! pattern (grid, stratified, CMJ) give a 2D-stratified pair for `next_2d` and a 1D-stratified value
+//! for `next_1d`, as pbrt does. A d-dimensional point set is `floor(d/2)` calls to `next_2d` and,
+//! for odd `d`, one `next_1d` ([`Sampler::fill`]).
+//!
+//! Build samplers from names with [`SamplerKind`] (validated, `Result`), which gives an
+//! [`AnySampler`]: an enum whose trait impl is a `match`, so hot loops have no dynamic dispatch.
 
 use glam::{DVec2, UVec2};
 
+mod cmj;
+mod halton;
+mod hash;
 mod independent;
+mod kind;
+mod lhs;
+mod naive;
+pub mod points;
+pub mod radical_inverse;
+mod sobol;
+mod stratified;
+
+pub use cmj::Cmj;
+pub use halton::{Halton, HaltonRandomize};
+pub use hash::permute;
 pub use independent::Independent;
+pub use kind::{
+    AnySampler, GENERIC_MAX_DIMS, SAMPLER_NAMES, SamplerError, SamplerKind, SamplerSpec,
+    parse_strata,
+};
+pub use lhs::Lhs;
+pub use naive::Naive;
+pub use points::{PointSet, points};
+pub use sobol::{SOBOL_DIMS, Sobol, SobolRandomize, sobol_u32};
+pub use stratified::Stratified;
 
 /// A generator of sample values in [0, 1).
 pub trait Sampler: Clone + Send + Sync {
@@ -28,5 +59,32 @@ pub trait Sampler: Clone + Send + Sync {
     /// The 2D sample used for the position inside the pixel (the first two dimensions by default).
     fn next_pixel_2d(&mut self) -> DVec2 {
         self.next_2d()
+    }
+
+    /// Write `out.len() / dims` consecutive `dims`-dimensional points of `pixel`, starting at sample
+    /// index `first`, row-major (point `p` at `out[p * dims..]`).
+    ///
+    /// Point `i` is exactly what `start(pixel, i)` followed by `floor(dims / 2)` calls to `next_2d`
+    /// and (odd `dims`) one `next_1d` gives; implementations may override this for speed but must
+    /// stay bit-identical (tested for every sampler). Afterwards the sampler's position is
+    /// unspecified: call `start` again.
+    fn fill(&mut self, pixel: UVec2, first: u32, dims: u32, out: &mut [f64]) {
+        let d = dims as usize;
+        if d == 0 {
+            return;
+        }
+        for (p, point) in out.chunks_exact_mut(d).enumerate() {
+            self.start(pixel, first.wrapping_add(p as u32));
+            let mut k = 0;
+            while k + 1 < d {
+                let v = self.next_2d();
+                point[k] = v.x;
+                point[k + 1] = v.y;
+                k += 2;
+            }
+            if k < d {
+                point[k] = self.next_1d();
+            }
+        }
     }
 }

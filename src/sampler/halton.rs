@@ -1,0 +1,272 @@
+//! The Halton sequence with four randomisations.
+
+use super::Sampler;
+use super::hash::{self, pixel_id};
+use super::radical_inverse::{
+    Base, DigitPermutations, PRIME_COUNT, bases, owen_numerator, radical_inverse_numerator,
+};
+use crate::rng::{self, derive};
+use glam::{DVec2, UVec2};
+
+/// How a Halton sequence is randomised.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum HaltonRandomize {
+    /// The plain sequence `x_k(i) = Phi_(p_k)(i)`; identical for every seed and pixel.
+    None,
+    /// A random start: `x_k(i) = Phi_(p_k)(i + o)` with `o` uniform in `[0, 2^32)` per (seed, pixel),
+    /// the same `o` in every dimension (the lecture's option 1). Keeps every artefact of the plain
+    /// sequence, including the correlation of high-dimension pairs.
+    Offset,
+    /// Random digit permutations: an independent uniformly random permutation of the digits for each
+    /// (dimension, digit position), trailing zero digits included (the lecture's option 2; pbrt-v4's
+    /// `RandomizeStrategy::PermuteDigits`, PBRT 4th ed. §8.6.3).
+    Permute,
+    /// Owen scrambling: nested random permutations, each digit's permutation depending on the digits
+    /// before it (Owen 1995; PBRT 4th ed. §8.6.4).
+    Owen,
+}
+
+impl HaltonRandomize {
+    /// All variants, in the order used by reports.
+    pub const ALL: [HaltonRandomize; 4] = [
+        HaltonRandomize::None,
+        HaltonRandomize::Offset,
+        HaltonRandomize::Permute,
+        HaltonRandomize::Owen,
+    ];
+
+    /// The name used on the command line and in specs.
+    pub fn name(self) -> &'static str {
+        match self {
+            HaltonRandomize::None => "none",
+            HaltonRandomize::Offset => "offset",
+            HaltonRandomize::Permute => "permute",
+            HaltonRandomize::Owen => "owen",
+        }
+    }
+}
+
+/// The Halton sequence: dimension `k < 1024` of sample `i` is the radical inverse of `i` in the
+/// `k`-th prime base (2, 3, 5, ..., 8161), randomised per [`HaltonRandomize`] (PBRT 4th ed. §8.6).
+///
+/// **Guarantees.** The first `b^m` points of dimension `k` fall one in each interval `[j b^-m,
+/// (j+1) b^-m)`; the first `2^i 3^j` points of dimensions (0, 1) fall one in each `2^-i x 3^-j` box
+/// (Chinese remainder theorem); both hold for all four randomisations and are tested exactly. The
+/// star discrepancy is `O((log N)^d / N)`. Known weakness: pairs of high dimensions with close bases
+/// (e.g. 29 and 31) are strongly correlated for `N` below about the product of the bases; random
+/// digit permutations or Owen scrambling break the correlation, a start offset does not.
+///
+/// **Limits.** 1024 dimensions (dimensions from 1024 on are padded with independent uniform values
+/// keyed by (seed, pixel, index, dimension)); index period `b^(n_b) > 2^38` per dimension (see
+/// [`super::radical_inverse`]).
+///
+/// **Per-pixel decorrelation.** Each pixel (= replicate in point-set studies) gets its own
+/// randomisation keyed by `hash(seed, pixel)` (random permutations, Owen seeds or start offset) and
+/// uses the *first* `spp` indices of the sequence. pbrt-v4's `HaltonSampler` instead maps pixels to
+/// disjoint indices of one globally randomised sequence, which needs the image resolution and makes
+/// pixels share one randomisation. We hash because (1) the sampler needs no resolution, (2) pixel =
+/// replicate is then an *independent* randomisation, which is what randomised-QMC error estimates
+/// need, and (3) every pixel gets the best-stratified prefix of the sequence. The cost: permutation
+/// tables are rebuilt when the pixel changes, lazily per dimension, `O(b * log_b(spp))` work per
+/// (pixel, dimension); `None` is identical in every pixel, by definition.
+#[derive(Clone, Debug)]
+pub struct Halton {
+    spp: u32,
+    randomize: HaltonRandomize,
+    seed_key: u64,
+    pixel_key: u64,
+    index: u32,
+    dim: u32,
+    offset: u64,
+    /// Digit permutations per dimension, valid when the stamp equals `generation`.
+    perms: Vec<(u64, DigitPermutations)>,
+    generation: u64,
+}
+
+impl Halton {
+    /// Maximum number of dimensions with their own prime base.
+    pub const MAX_DIMS: u32 = PRIME_COUNT as u32;
+
+    /// A Halton sampler with `spp` samples per pixel. `spp >= 1` is checked by
+    /// [`super::SamplerKind::build`]; here `spp = 0` is treated as 1.
+    pub fn new(spp: u32, randomize: HaltonRandomize, seed: u64) -> Halton {
+        let seed_key = rng::key(seed, "halton", randomize as u64);
+        let mut h = Halton {
+            spp: spp.max(1),
+            randomize,
+            seed_key,
+            pixel_key: 0,
+            index: 0,
+            dim: 0,
+            offset: 0,
+            perms: Vec::new(),
+            generation: 0,
+        };
+        h.set_pixel(UVec2::ZERO);
+        h
+    }
+
+    /// The randomisation.
+    pub fn randomize(&self) -> HaltonRandomize {
+        self.randomize
+    }
+
+    fn set_pixel(&mut self, pixel: UVec2) {
+        let key = derive(self.seed_key, pixel_id(pixel));
+        if key != self.pixel_key || self.generation == 0 {
+            self.pixel_key = key;
+            self.generation += 1;
+            self.offset = match self.randomize {
+                HaltonRandomize::Offset => hash::bits(key, u64::MAX) >> 32,
+                _ => 0,
+            };
+        }
+    }
+
+    /// Make sure the permutation tables of `dim` are valid for this pixel and cover `index`.
+    #[inline]
+    fn ensure_perm(&mut self, base: &Base, dim: usize, index: u64) {
+        if self.perms.len() <= dim {
+            self.perms
+                .resize_with(dim + 1, || (0, DigitPermutations::default()));
+        }
+        let (stamp, p) = &mut self.perms[dim];
+        if *stamp != self.generation || !p.covers(index) {
+            // Grow geometrically when the same pixel asks for more (amortised O(1) per index).
+            let need = index.saturating_add(1).max(self.spp as u64);
+            let covered = if *stamp == self.generation {
+                need.saturating_mul(2)
+            } else {
+                need
+            };
+            p.rebuild(base, derive(self.pixel_key, dim as u64), covered);
+            *stamp = self.generation;
+        }
+    }
+
+    /// Dimension `dim` of sample `index` of the current pixel.
+    #[inline]
+    fn value(&mut self, index: u32, dim: u32) -> f64 {
+        if dim >= Self::MAX_DIMS {
+            return hash::unit(derive(self.pixel_key, dim as u64), index as u64);
+        }
+        let base = &bases()[dim as usize];
+        let numerator = match self.randomize {
+            HaltonRandomize::None => radical_inverse_numerator(base, index as u64),
+            HaltonRandomize::Offset => radical_inverse_numerator(base, index as u64 + self.offset),
+            HaltonRandomize::Permute => {
+                let i = base.reduce(index as u64);
+                self.ensure_perm(base, dim as usize, i);
+                self.perms[dim as usize].1.numerator(base, i)
+            }
+            HaltonRandomize::Owen => owen_numerator(
+                base,
+                base.reduce(index as u64),
+                derive(self.pixel_key, dim as u64),
+            ),
+        };
+        numerator as f64 / base.denom
+    }
+}
+
+impl Sampler for Halton {
+    fn name(&self) -> String {
+        format!("halton-{}", self.randomize.name())
+    }
+    fn samples_per_pixel(&self) -> u32 {
+        self.spp
+    }
+    fn start(&mut self, pixel: UVec2, index: u32) {
+        self.set_pixel(pixel);
+        self.index = index;
+        self.dim = 0;
+    }
+    #[inline]
+    fn next_1d(&mut self) -> f64 {
+        let v = self.value(self.index, self.dim);
+        self.dim = self.dim.saturating_add(1);
+        v
+    }
+    #[inline]
+    fn next_2d(&mut self) -> DVec2 {
+        let x = self.next_1d();
+        DVec2::new(x, self.next_1d())
+    }
+
+    fn fill(&mut self, pixel: UVec2, first: u32, dims: u32, out: &mut [f64]) {
+        let d = dims as usize;
+        if d == 0 {
+            return;
+        }
+        self.set_pixel(pixel);
+        let count = out.len() / d;
+        let last = first as u64 + count.saturating_sub(1) as u64;
+        let bases = bases();
+        let own = d.min(PRIME_COUNT);
+        if self.randomize == HaltonRandomize::Permute {
+            for (k, base) in bases.iter().enumerate().take(own) {
+                // Reduced indices of this fill are at most min(last, period - 1).
+                self.ensure_perm(base, k, last.min(base.period - 1));
+            }
+        }
+        for (p, point) in out.chunks_exact_mut(d).enumerate() {
+            let index = first.wrapping_add(p as u32);
+            match self.randomize {
+                HaltonRandomize::None | HaltonRandomize::Offset => {
+                    let i = index as u64 + self.offset;
+                    for (x, base) in point.iter_mut().zip(&bases[..own]) {
+                        *x = radical_inverse_numerator(base, i) as f64 / base.denom;
+                    }
+                }
+                HaltonRandomize::Permute => {
+                    for (k, (x, base)) in point.iter_mut().zip(&bases[..own]).enumerate() {
+                        let i = base.reduce(index as u64);
+                        let perm = &self.perms[k].1;
+                        debug_assert!(perm.covers(i));
+                        *x = perm.numerator(base, i) as f64 / base.denom;
+                    }
+                }
+                HaltonRandomize::Owen => {
+                    for (k, (x, base)) in point.iter_mut().zip(&bases[..own]).enumerate() {
+                        let key = derive(self.pixel_key, k as u64);
+                        *x = owen_numerator(base, base.reduce(index as u64), key) as f64
+                            / base.denom;
+                    }
+                }
+            }
+            for (k, x) in point.iter_mut().enumerate().skip(own) {
+                *x = hash::unit(derive(self.pixel_key, k as u64), index as u64);
+            }
+        }
+        self.index = first.wrapping_add(count as u32).wrapping_sub(1);
+        self.dim = dims;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn plain_halton_matches_the_definition() {
+        // Phi_2: 0, 1/2, 1/4, 3/4, 1/8, ...; Phi_3: 0, 1/3, 2/3, 1/9, 4/9, 7/9, 2/9, ...
+        let mut h = Halton::new(8, HaltonRandomize::None, 0);
+        let expect = [
+            (0.0, 0.0),
+            (0.5, 1.0 / 3.0),
+            (0.25, 2.0 / 3.0),
+            (0.75, 1.0 / 9.0),
+            (0.125, 4.0 / 9.0),
+            (0.625, 7.0 / 9.0),
+            (0.375, 2.0 / 9.0),
+            (0.875, 5.0 / 9.0),
+        ];
+        for (i, &(x, y)) in expect.iter().enumerate() {
+            h.start(UVec2::new(5, 6), i as u32);
+            let p = h.next_2d();
+            assert_eq!(p.x, x);
+            assert!((p.y - y).abs() < 1e-14, "{i}: {} vs {y}", p.y);
+        }
+    }
+}

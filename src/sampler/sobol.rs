@@ -1,0 +1,300 @@
+//! The Sobol sequence (32-bit, Joe-Kuo direction numbers) with XOR and Owen scrambling.
+
+use super::Sampler;
+use super::hash::{self, pixel_id};
+use super::radical_inverse::owen_scramble_u32;
+use crate::rng::{self, derive, mix64};
+use glam::{DVec2, UVec2};
+use std::sync::OnceLock;
+
+/// Number of Sobol dimensions with direction numbers (dimension 0 plus 1023 from Joe and Kuo).
+pub const SOBOL_DIMS: usize = 1024;
+
+/// How a Sobol sequence is randomised.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SobolRandomize {
+    /// The plain sequence; identical for every seed and pixel.
+    None,
+    /// Random digital shift: `x XOR m` with a random mask `m` per (seed, pixel, dimension), on all 53
+    /// bits of the value. Keeps the net property; a weak randomisation (every point moves the same way).
+    Xor,
+    /// Owen scrambling by a nested hash (Burley 2020), seeded per (seed, pixel, dimension).
+    Owen,
+}
+
+impl SobolRandomize {
+    /// All variants, in report order.
+    pub const ALL: [SobolRandomize; 3] = [
+        SobolRandomize::None,
+        SobolRandomize::Xor,
+        SobolRandomize::Owen,
+    ];
+
+    /// The name used on the command line and in specs.
+    pub fn name(self) -> &'static str {
+        match self {
+            SobolRandomize::None => "none",
+            SobolRandomize::Xor => "xor",
+            SobolRandomize::Owen => "owen",
+        }
+    }
+}
+
+/// Direction numbers `v_k` (bit 31 = 1/2) of every dimension, and the same numbers bit-reversed.
+struct Directions {
+    v: Vec<[u32; 32]>,
+    rev: Vec<[u32; 32]>,
+}
+
+fn directions() -> &'static Directions {
+    static DIRS: OnceLock<Directions> = OnceLock::new();
+    DIRS.get_or_init(|| {
+        let text = include_str!("data/new-joe-kuo-6.1024.txt");
+        let mut v = Vec::with_capacity(SOBOL_DIMS);
+        v.push(std::array::from_fn(|k| 1u32 << (31 - k)));
+        for line in text
+            .lines()
+            .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
+        {
+            let nums: Vec<u32> = line
+                .split_whitespace()
+                .map(|t| t.parse().expect("direction table"))
+                .collect();
+            let (s, a, m) = (nums[0] as usize, nums[1], &nums[2..]);
+            let mut d = [0u32; 32];
+            for k in 0..32 {
+                d[k] = if k < s {
+                    m[k] << (31 - k)
+                } else {
+                    // V_k = V_(k-s) ^ (V_(k-s) >> s) ^ sum_(r=1..s-1) a_r V_(k-r)  (Joe and Kuo 2008, eq. 3).
+                    let mut x = d[k - s] ^ (d[k - s] >> s);
+                    for r in 1..s {
+                        if (a >> (s - 1 - r)) & 1 == 1 {
+                            x ^= d[k - r];
+                        }
+                    }
+                    x
+                };
+            }
+            v.push(d);
+        }
+        assert_eq!(v.len(), SOBOL_DIMS, "direction table size");
+        let rev = v.iter().map(|d| d.map(u32::reverse_bits)).collect();
+        Directions { v, rev }
+    })
+}
+
+/// Dimension `dim < 1024` of the plain Sobol point `i`, as a 32-bit fraction (`x / 2^32`):
+/// `x = XOR of v_k over the set bits k of i` (natural order, not Gray-code order).
+#[inline]
+pub fn sobol_u32(dim: usize, i: u32) -> u32 {
+    xor_directions(&directions().v[dim], i)
+}
+
+#[inline(always)]
+fn xor_directions(v: &[u32; 32], mut i: u32) -> u32 {
+    let mut x = 0u32;
+    while i != 0 {
+        x ^= v[i.trailing_zeros() as usize];
+        i &= i - 1;
+    }
+    x
+}
+
+/// The Sobol sequence (Sobol' 1967) in base 2 with the direction numbers of Joe and Kuo (2008,
+/// `new-joe-kuo-6.21201`, first 1023 dimensions after the van der Corput dimension 0): dimension `k`
+/// of point `i` is `XOR_j b_j(i) v_(k,j)` (PBRT 4th ed. §8.7).
+///
+/// **Guarantees.** Dimension 0 is the van der Corput sequence. Every block of `2^m` points starting at
+/// a multiple of `2^m` is a `(t, m, s)`-net in base 2; dimensions (0, 1) form a (0, 2)-sequence, so the
+/// first `2^m` points put exactly one point in every elementary interval of area `2^-m` (tested for
+/// all three randomisations). XOR and Owen scrambling preserve the net property; Owen scrambling
+/// makes every point uniform on `[0, 1)^d` and gives variance `O(N^-3 (log N)^(d-1))` for smooth
+/// integrands (Owen 1997).
+///
+/// **Limits.** Index `< 2^32` (the trait's `u32` index; 32-bit direction numbers give 2^32 distinct
+/// points per dimension, no repeats), 1024 dimensions (from 1024 on, dimensions are padded with
+/// independent uniform values). The 32 leading bits come from the sequence; for XOR the 21 bits below
+/// are the mask's, for Owen they are random per point (the scramble of digits the index does not
+/// have), so values use all 53 bits of the mantissa.
+///
+/// **Per-pixel decorrelation.** Scrambling seeds are `hash(seed, pixel, dimension)` and every pixel
+/// uses the first `spp` points (pbrt-v4's `PaddedSobolSampler` / `ZSobolSampler` hash seeds the same
+/// way; its `SobolSampler` maps pixels into one global sequence instead, which needs the resolution).
+/// See [`super::Halton`] for why we hash. `None` is identical in every pixel by definition.
+#[derive(Clone, Debug)]
+pub struct Sobol {
+    spp: u32,
+    randomize: SobolRandomize,
+    seed_key: u64,
+    pixel_key: u64,
+    index: u32,
+    dim: u32,
+}
+
+impl Sobol {
+    /// Maximum number of dimensions with direction numbers.
+    pub const MAX_DIMS: u32 = SOBOL_DIMS as u32;
+
+    /// A Sobol sampler with `spp` samples per pixel (0 is treated as 1; [`super::SamplerKind::build`]
+    /// rejects it).
+    pub fn new(spp: u32, randomize: SobolRandomize, seed: u64) -> Sobol {
+        let seed_key = rng::key(seed, "sobol", randomize as u64);
+        Sobol {
+            spp: spp.max(1),
+            randomize,
+            seed_key,
+            pixel_key: derive(seed_key, 0),
+            index: 0,
+            dim: 0,
+        }
+    }
+
+    /// The randomisation.
+    pub fn randomize(&self) -> SobolRandomize {
+        self.randomize
+    }
+
+    /// Scrambling parameters of one dimension for the current pixel: (mask or Owen seed, key).
+    #[inline(always)]
+    fn dim_params(&self, dim: u32) -> (u64, u64) {
+        let key = derive(self.pixel_key, dim as u64);
+        (mix64(key), key)
+    }
+
+    #[inline(always)]
+    fn finish(&self, reversed: u32, params: (u64, u64), index: u32) -> f64 {
+        let bits = match self.randomize {
+            SobolRandomize::None => (reversed.reverse_bits() as u64) << 21,
+            SobolRandomize::Xor => ((reversed.reverse_bits() as u64) << 21) ^ (params.0 >> 11),
+            SobolRandomize::Owen => {
+                let top = owen_scramble_reversed(reversed, params.0 as u32) as u64;
+                (top << 21) | (hash::bits(params.1, index as u64) >> 43)
+            }
+        };
+        bits as f64 * (1.0 / (1u64 << 53) as f64)
+    }
+
+    #[inline]
+    fn value(&self, index: u32, dim: u32) -> f64 {
+        if dim >= Self::MAX_DIMS {
+            return hash::unit(derive(self.pixel_key, dim as u64), index as u64);
+        }
+        let reversed = xor_directions(&directions().rev[dim as usize], index);
+        self.finish(reversed, self.dim_params(dim), index)
+    }
+}
+
+/// [`owen_scramble_u32`] for an input that is already bit-reversed (saves one reversal).
+#[inline(always)]
+fn owen_scramble_reversed(reversed: u32, seed: u32) -> u32 {
+    owen_scramble_u32(reversed.reverse_bits(), seed)
+}
+
+impl Sampler for Sobol {
+    fn name(&self) -> String {
+        format!("sobol-{}", self.randomize.name())
+    }
+    fn samples_per_pixel(&self) -> u32 {
+        self.spp
+    }
+    fn start(&mut self, pixel: UVec2, index: u32) {
+        self.pixel_key = derive(self.seed_key, pixel_id(pixel));
+        self.index = index;
+        self.dim = 0;
+    }
+    #[inline]
+    fn next_1d(&mut self) -> f64 {
+        let v = self.value(self.index, self.dim);
+        self.dim = self.dim.saturating_add(1);
+        v
+    }
+    #[inline]
+    fn next_2d(&mut self) -> DVec2 {
+        let x = self.next_1d();
+        DVec2::new(x, self.next_1d())
+    }
+
+    /// Points `first..` in natural order, updated incrementally: going from `i` to `i + 1` flips bits
+    /// `0..=c` of the index (`c` = trailing ones of `i`), so `x(i + 1) = x(i) XOR (v_0 ^ .. ^ v_c)`;
+    /// the result is bit-identical to the direct formula.
+    fn fill(&mut self, pixel: UVec2, first: u32, dims: u32, out: &mut [f64]) {
+        let d = dims as usize;
+        if d == 0 {
+            return;
+        }
+        self.start(pixel, first);
+        let own = d.min(SOBOL_DIMS);
+        let dirs = directions();
+        // Per-dimension state: reversed x, scrambling parameters, prefix XORs of reversed directions.
+        let mut state: Vec<(u32, (u64, u64), [u32; 32])> = (0..own)
+            .map(|k| {
+                let r = &dirs.rev[k];
+                let mut prefix = [0u32; 32];
+                let mut acc = 0u32;
+                for (p, &v) in prefix.iter_mut().zip(r) {
+                    acc ^= v;
+                    *p = acc;
+                }
+                (xor_directions(r, first), self.dim_params(k as u32), prefix)
+            })
+            .collect();
+        let count = out.len() / d;
+        for (p, point) in out.chunks_exact_mut(d).enumerate() {
+            let index = first.wrapping_add(p as u32);
+            for (x, (rev, params, _)) in point.iter_mut().zip(&state) {
+                *x = self.finish(*rev, *params, index);
+            }
+            if p + 1 < count {
+                let c = (index.trailing_ones() as usize).min(31);
+                for (rev, _, prefix) in state.iter_mut() {
+                    *rev ^= prefix[c];
+                }
+            }
+            for (k, x) in point.iter_mut().enumerate().skip(own) {
+                *x = hash::unit(derive(self.pixel_key, k as u64), index as u64);
+            }
+        }
+        self.index = first.wrapping_add(count as u32).wrapping_sub(1);
+        self.dim = dims;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn first_points_are_the_published_ones() {
+        // Natural-order Sobol points, dimensions 0-2 (scipy's unscrambled `qmc.Sobol` lists the same
+        // points in Gray-code order: its row r is our point r ^ (r >> 1)).
+        let expect: [[f64; 3]; 8] = [
+            [0.0, 0.0, 0.0],
+            [0.5, 0.5, 0.5],
+            [0.25, 0.75, 0.75],
+            [0.75, 0.25, 0.25],
+            [0.125, 0.625, 0.375],
+            [0.625, 0.125, 0.875],
+            [0.375, 0.375, 0.625],
+            [0.875, 0.875, 0.125],
+        ];
+        let mut s = Sobol::new(8, SobolRandomize::None, 3);
+        for (i, e) in expect.iter().enumerate() {
+            s.start(UVec2::new(1, 2), i as u32);
+            let got = [s.next_1d(), s.next_1d(), s.next_1d()];
+            assert_eq!(&got, e, "point {i}");
+        }
+    }
+
+    #[test]
+    fn generator_matrices_are_unit_triangular() {
+        // m_k odd, so v_k has its lowest set bit at 2^(31-k): the generator matrix is upper triangular
+        // with a unit diagonal, hence nonsingular (each dimension alone is a (0, 1)-sequence).
+        for d in &directions().v {
+            for (k, &v) in d.iter().enumerate() {
+                assert_eq!(v.trailing_zeros() as usize, 31 - k);
+            }
+        }
+    }
+}
