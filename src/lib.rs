@@ -14,5 +14,6 @@ pub mod math;
 pub mod report;
 pub mod rng;
 pub mod sampler;
+pub mod stats;
 pub mod support;
 pub mod warp;

@@ -3,7 +3,7 @@
 use super::Sampler;
 use super::hash::{self, pixel_id};
 use super::radical_inverse::{
-    Base, DigitPermutations, PRIME_COUNT, bases, owen_numerator, radical_inverse_numerator,
+    Base, DigitPermutations, PRIME_COUNT, bases, owen_numerator, radical_inverse_numerator, to_unit,
 };
 use crate::rng::{self, derive};
 use glam::{DVec2, UVec2};
@@ -166,7 +166,7 @@ impl Halton {
                 derive(self.pixel_key, dim as u64),
             ),
         };
-        numerator as f64 / base.denom
+        to_unit(numerator, base)
     }
 }
 
@@ -216,7 +216,7 @@ impl Sampler for Halton {
                 HaltonRandomize::None | HaltonRandomize::Offset => {
                     let i = index as u64 + self.offset;
                     for (x, base) in point.iter_mut().zip(&bases[..own]) {
-                        *x = radical_inverse_numerator(base, i) as f64 / base.denom;
+                        *x = to_unit(radical_inverse_numerator(base, i), base);
                     }
                 }
                 HaltonRandomize::Permute => {
@@ -224,14 +224,13 @@ impl Sampler for Halton {
                         let i = base.reduce(index as u64);
                         let perm = &self.perms[k].1;
                         debug_assert!(perm.covers(i));
-                        *x = perm.numerator(base, i) as f64 / base.denom;
+                        *x = to_unit(perm.numerator(base, i), base);
                     }
                 }
                 HaltonRandomize::Owen => {
                     for (k, (x, base)) in point.iter_mut().zip(&bases[..own]).enumerate() {
                         let key = derive(self.pixel_key, k as u64);
-                        *x = owen_numerator(base, base.reduce(index as u64), key) as f64
-                            / base.denom;
+                        *x = to_unit(owen_numerator(base, base.reduce(index as u64), key), base);
                     }
                 }
             }

@@ -6,10 +6,10 @@
 //!
 //! **Exact arithmetic.** We keep `n_b` digits, with `n_b` chosen so that `b^(n_b) <= 2^51`, and
 //! compute the integer `N = sum_{j < n_b} sigma_j(d_j) b^(n_b - 1 - j)` exactly in `u64`; the value
-//! is `N / b^(n_b)`, one correctly rounded division. So the value is a pure function of the digits,
+//! is `N / b^(n_b)` rounded upward ([`to_unit`]). So the value is a pure function of the digits,
 //! bit-identical on every path (table, loop, any thread), and a point whose first `m` digits are
-//! `D` lies in the box `[D b^-m, (D + 1) b^-m)` even after rounding: the gap to the box edge is at
-//! least `b^(-n_b) >= 2^-51`, above the rounding error. Values are multiples of `b^(-n_b)`, with
+//! `D` lies in the box `[D b^-m, (D + 1) b^-m)` even after rounding: never below the left edge, and
+//! at least `b^(-n_b) >= 2^-51` below the right edge. Values are multiples of `b^(-n_b)`, with
 //! `b^(n_b) > 2^38` for every base here (base 2: 2^48, base 3: 3^30 ~ 2^47.5), far finer than `f32`.
 //! Indices are reduced modulo `b^(n_b)` (> 2^38): the index limit of a Halton dimension.
 //!
@@ -229,11 +229,37 @@ pub fn radical_inverse_numerator(base: &Base, i: u64) -> u64 {
     acc
 }
 
-/// Radical inverse `Phi_b(i)` of `i` in the `dim`-th prime base, to `n_b` digits (see module docs).
+/// `N / b^(n_b)` rounded **upward** to a double (the smallest double `x >= N / b^(n_b)`).
+///
+/// Why upward: a point whose digits end in zeros lies exactly on the left edge of its box
+/// (`Phi_b(i) = k / b^m` for `i < b^m`); rounded to nearest it could fall a hair below the edge, and
+/// `floor(x * b^m)` would put it in the box to the left. Rounded upward it is never below the edge,
+/// and never reaches the right edge, which is at least `b^(-n_b) >= 2^-51` (more than 4 ulps) away.
+/// The correction is exact integer arithmetic: with `x = M 2^-s`, compare `M b^(n_b)` with `N 2^s`
+/// (both about 2^104, so they fit in `u128`). Base 2 is exact and never corrected.
+#[inline(always)]
+pub fn to_unit(numerator: u64, base: &Base) -> f64 {
+    let x = numerator as f64 / base.denom;
+    if numerator == 0 {
+        return 0.0;
+    }
+    let bits = x.to_bits();
+    let exp = ((bits >> 52) & 0x7ff) as u32;
+    let mantissa = (bits & ((1u64 << 52) - 1)) | (1u64 << 52);
+    let s = 1075 - exp;
+    if (mantissa as u128 * base.period as u128) < ((numerator as u128) << s) {
+        f64::from_bits(bits + 1)
+    } else {
+        x
+    }
+}
+
+/// Radical inverse `Phi_b(i)` of `i` in the `dim`-th prime base, to `n_b` digits (see module docs),
+/// rounded upward ([`to_unit`]).
 #[inline]
 pub fn radical_inverse(dim: usize, i: u64) -> f64 {
     let base = base(dim);
-    radical_inverse_numerator(base, i) as f64 / base.denom
+    to_unit(radical_inverse_numerator(base, i), base)
 }
 
 /// One uniformly random permutation of `{0..b-1}` per digit position, built lazily: full tables for
@@ -442,6 +468,33 @@ mod tests {
         assert_eq!(PRIMES[63], 311); // the 64th prime
         assert_eq!(PRIMES[255], 1619); // the 256th prime
         assert_eq!(PRIMES[1023], 8161);
+    }
+
+    #[test]
+    fn to_unit_rounds_upward_exactly() {
+        for dim in [1usize, 2, 8, 100] {
+            let base = base(dim);
+            let mut x = 5u64;
+            for _ in 0..20_000 {
+                x = mix64(x);
+                let n = x % base.period;
+                let v = to_unit(n, base);
+                // v >= n / B and v.next_down() < n / B, checked in exact rational arithmetic via u128
+                // on the scaled values v * 2^1100 (as integers: mantissa << exponent).
+                let ge = |y: f64| {
+                    let b = y.to_bits();
+                    let m = ((b & ((1 << 52) - 1)) | (1 << 52)) as u128;
+                    let s = 1075 - ((b >> 52) & 0x7ff) as u32;
+                    m * base.period as u128 >= (n as u128) << s
+                };
+                assert!(ge(v), "{n} / {}", base.period);
+                assert!(
+                    n == 0 || !ge(v.next_down()),
+                    "{n} / {} not tight",
+                    base.period
+                );
+            }
+        }
     }
 
     #[test]
