@@ -15,5 +15,6 @@ pub mod report;
 pub mod rng;
 pub mod sampler;
 pub mod stats;
+pub mod study;
 pub mod support;
 pub mod warp;

@@ -315,8 +315,8 @@ fn plain_halton_is_the_published_sequence() {
     ];
     let ps = points(&kind("halton", Some("none")), 8, 3, 99, 4).unwrap();
     for (i, e) in expect.iter().enumerate() {
-        for k in 0..3 {
-            assert!((ps.point(i)[k] - e[k]).abs() < 1e-15, "point {i} dim {k}");
+        for (k, (&got, &want)) in ps.point(i).iter().zip(e).enumerate() {
+            assert!((got - want).abs() < 1e-15, "point {i} dim {k}");
         }
     }
 }
@@ -592,4 +592,21 @@ fn digit_periods_are_documented_limits() {
         // Index period b^n_b > 2^38, so 2^32 sample indices (plus an offset below 2^32) never wrap.
         assert!(b.period > 1 << 38);
     }
+}
+
+#[test]
+fn high_halton_pairs_are_fixed_by_permutations_and_owen_not_by_offsets() {
+    // Worst 2D projection (CD^2) of 512 points in 32 dimensions. Measured: none 9.3e-3,
+    // offset 8.7e-3, permute 2.5e-4, owen 3.8e-4, independent 2.1e-3 (deterministic: fixed seed).
+    use mcverify::stats::projection::{pairwise, worst};
+    let w = |r: &str| {
+        let ps = points(&kind("halton", Some(r)), 512, 32, 7, 0).unwrap();
+        worst(&pairwise(&ps, Method::Centered)).unwrap().value
+    };
+    let (none, offset, permute, owen) = (w("none"), w("offset"), w("permute"), w("owen"));
+    assert!(
+        none > 10.0 * permute && none > 10.0 * owen,
+        "none {none} permute {permute} owen {owen}"
+    );
+    assert!(offset > 10.0 * permute, "offset {offset} permute {permute}");
 }

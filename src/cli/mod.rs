@@ -4,6 +4,8 @@
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+mod pointsets;
+
 /// How a successful command ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Status {
@@ -21,12 +23,29 @@ struct Cli {
 }
 
 #[derive(Subcommand)]
-enum Command {}
+enum Command {
+    /// Write a point set of a sampler (CSV or JSON).
+    Points(pointsets::PointsArgs),
+    /// Discrepancy of a CSV point file (the value is the last token).
+    Discrepancy(pointsets::DiscrepancyArgs),
+    /// Discrepancies, stratification checks, scatter and spectrum of a CSV point file.
+    Analyze(pointsets::AnalyzeArgs),
+    /// Run the point-set study and write its report.
+    Pointsets(pointsets::PointsetsArgs),
+    /// Benchmarks.
+    Bench(pointsets::BenchArgs),
+}
 
 /// Parse the command line, run, and map the outcome to an exit code (errors print and exit 2).
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
-    let result: anyhow::Result<Status> = match cli.command {};
+    let result: anyhow::Result<Status> = match cli.command {
+        Command::Points(a) => pointsets::points(&a),
+        Command::Discrepancy(a) => pointsets::discrepancy_cmd(&a),
+        Command::Analyze(a) => pointsets::analyze(&a),
+        Command::Pointsets(a) => pointsets::pointsets(&a),
+        Command::Bench(a) => pointsets::bench(&a),
+    };
     match result {
         Ok(Status::Pass) => ExitCode::SUCCESS,
         Ok(Status::GateFailed) => ExitCode::from(1),

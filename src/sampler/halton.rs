@@ -170,6 +170,87 @@ impl Halton {
     }
 }
 
+impl Halton {
+    /// Numerator of index `j` (a multiple of `b^G`) without its first digit group's contribution:
+    /// the part of `N` that stays constant while the first group counts up.
+    #[inline]
+    fn high_part(&self, base: &Base, dim: usize, j: u64) -> u64 {
+        if self.randomize == HaltonRandomize::Permute {
+            let p = &self.perms[dim].1;
+            p.numerator(base, j) - p.group0(0)
+        } else {
+            radical_inverse_numerator(base, j)
+        }
+    }
+
+    /// Fill for `None`, `Offset` and `Permute` with consecutive indices: the first digit group is a
+    /// counter, so `N(i) = T_0[i mod b^G] + H(i - i mod b^G)` costs one table load and one add, and
+    /// `H` is recomputed once per `b^G` points. Exact integer arithmetic: bit-identical to the
+    /// direct formula. Base 2 uses the direct formula (a bit reversal).
+    fn fill_incremental(&self, first: u32, d: usize, own: usize, out: &mut [f64]) {
+        let bases = bases();
+        let start = first as u64 + self.offset;
+        let permute = self.randomize == HaltonRandomize::Permute;
+        // Indices stay below 2^33 < every period (> 2^38): no reduction needed. State per dimension:
+        // base 2: (reversed index, XOR mask); others: (first-group counter, high part).
+        let mut state: Vec<(u64, u64)> = bases[..own]
+            .iter()
+            .enumerate()
+            .map(|(k, base)| {
+                let c0 = start % base.group_size;
+                if base.b == 2 {
+                    // (reversed bits of the index, the permutation's XOR mask = N(0))
+                    let mask = if permute {
+                        self.perms[k].1.numerator(base, 0)
+                    } else {
+                        0
+                    };
+                    (radical_inverse_numerator(base, start), mask)
+                } else {
+                    (c0, self.high_part(base, k, start - c0))
+                }
+            })
+            .collect();
+        for (p, point) in out.chunks_exact_mut(d).enumerate() {
+            let i = start + p as u64;
+            for (k, ((x, base), (c0, high))) in point
+                .iter_mut()
+                .zip(&bases[..own])
+                .zip(state.iter_mut())
+                .enumerate()
+            {
+                let numerator = if base.b == 2 {
+                    // Reversed counter: i -> i + 1 flips bits 0..=c (c = trailing ones of i), which
+                    // are the top c + 1 of the reversed field.
+                    let n = *c0 ^ *high;
+                    let c = i.trailing_ones();
+                    *c0 ^= ((2u64 << c) - 1) << (base.digits - 1 - c.min(base.digits - 1));
+                    n
+                } else {
+                    if *c0 == base.group_size {
+                        *c0 = 0;
+                        *high = self.high_part(base, k, i);
+                    }
+                    let low = if permute {
+                        self.perms[k].1.group0(*c0)
+                    } else {
+                        base.identity_group0(*c0)
+                    };
+                    *c0 += 1;
+                    low + *high
+                };
+                *x = to_unit(numerator, base);
+            }
+            for (k, x) in point.iter_mut().enumerate().skip(own) {
+                *x = hash::unit(
+                    derive(self.pixel_key, k as u64),
+                    (first as u64 + p as u64) as u32 as u64,
+                );
+            }
+        }
+    }
+}
+
 impl Sampler for Halton {
     fn name(&self) -> String {
         format!("halton-{}", self.randomize.name())
@@ -210,33 +291,19 @@ impl Sampler for Halton {
                 self.ensure_perm(base, k, last.min(base.period - 1));
             }
         }
-        for (p, point) in out.chunks_exact_mut(d).enumerate() {
-            let index = first.wrapping_add(p as u32);
-            match self.randomize {
-                HaltonRandomize::None | HaltonRandomize::Offset => {
-                    let i = index as u64 + self.offset;
-                    for (x, base) in point.iter_mut().zip(&bases[..own]) {
-                        *x = to_unit(radical_inverse_numerator(base, i), base);
-                    }
+        if self.randomize == HaltonRandomize::Owen {
+            for (p, point) in out.chunks_exact_mut(d).enumerate() {
+                let index = first.wrapping_add(p as u32);
+                for (k, (x, base)) in point.iter_mut().zip(&bases[..own]).enumerate() {
+                    let key = derive(self.pixel_key, k as u64);
+                    *x = to_unit(owen_numerator(base, base.reduce(index as u64), key), base);
                 }
-                HaltonRandomize::Permute => {
-                    for (k, (x, base)) in point.iter_mut().zip(&bases[..own]).enumerate() {
-                        let i = base.reduce(index as u64);
-                        let perm = &self.perms[k].1;
-                        debug_assert!(perm.covers(i));
-                        *x = to_unit(perm.numerator(base, i), base);
-                    }
-                }
-                HaltonRandomize::Owen => {
-                    for (k, (x, base)) in point.iter_mut().zip(&bases[..own]).enumerate() {
-                        let key = derive(self.pixel_key, k as u64);
-                        *x = to_unit(owen_numerator(base, base.reduce(index as u64), key), base);
-                    }
+                for (k, x) in point.iter_mut().enumerate().skip(own) {
+                    *x = hash::unit(derive(self.pixel_key, k as u64), index as u64);
                 }
             }
-            for (k, x) in point.iter_mut().enumerate().skip(own) {
-                *x = hash::unit(derive(self.pixel_key, k as u64), index as u64);
-            }
+        } else {
+            self.fill_incremental(first, d, own, out);
         }
         self.index = first.wrapping_add(count as u32).wrapping_sub(1);
         self.dim = dims;

@@ -20,11 +20,8 @@
 //!   PBRT 4th ed. §8.6.3); without the trailing digits the values would all be multiples of
 //!   `b^-(digits of i)` and the first point would stay at 0;
 //! - Owen scrambling (nested uniform scrambling, Owen 1995): `sigma_j` also depends on the digits
-//!   `d_0..d_(j-1)` above it. We use random *affine* permutations `d -> (h d + g) mod b`
-//!   (`h != 0`), drawn per tree node from a hash of the node; for prime `b` these are 2-transitive,
-//!   which is all the variance results of nested uniform scrambling need (Owen, "Variance with
-//!   alternative scramblings of digital nets", ACM TOMACS 13(4), 2003). Base 2 uses the bitwise
-//!   hash of [`owen_scramble_u32`].
+//!   `d_0..d_(j-1)` above it: a keyed hash permutation per tree node (see [`owen_numerator`]).
+//!   Base 2 uses the bitwise hash of [`owen_scramble_u32`].
 //!
 //! **Speed.** Digits are processed in groups of `G_b` (the largest `G` with `b^G <= 256`) through
 //! tables of `b^G` precomputed group contributions, with division by `b^G` done by a multiply
@@ -115,6 +112,8 @@ pub struct Base {
     pub period: u64,
     /// `b^(n_b)` as `f64` (exact).
     pub denom: f64,
+    /// `1 / b^(n_b)` (exact only for base 2, the only base it is used for).
+    pub inv_denom: f64,
     /// `b^G`.
     pub group_size: u64,
     /// Divider by `b`.
@@ -169,6 +168,7 @@ impl Base {
             group,
             period,
             denom: period as f64,
+            inv_denom: 1.0 / period as f64,
             group_size,
             div_b: FastDiv::new(b64),
             div_group: FastDiv::new(group_size),
@@ -176,6 +176,17 @@ impl Base {
             weight,
             rev,
         }
+    }
+
+    /// Identity contribution of the first digit group when its chunk value is `c < b^G`.
+    #[inline(always)]
+    pub fn identity_group0(&self, c: u64) -> u64 {
+        let r = if self.group > 1 {
+            self.rev[c as usize]
+        } else {
+            c
+        };
+        r * self.weight[self.group as usize - 1]
     }
 
     /// Reduce an index modulo the period (digits past `n_b` do not contribute).
@@ -239,7 +250,11 @@ pub fn radical_inverse_numerator(base: &Base, i: u64) -> u64 {
 /// (both about 2^104, so they fit in `u128`). Base 2 is exact and never corrected.
 #[inline(always)]
 pub fn to_unit(numerator: u64, base: &Base) -> f64 {
-    let x = numerator as f64 / base.denom;
+    // numerator < 2^51: the signed conversion is exact and one instruction.
+    if base.b == 2 {
+        return (numerator as i64) as f64 * base.inv_denom;
+    }
+    let x = (numerator as i64) as f64 / base.denom;
     if numerator == 0 {
         return 0.0;
     }
@@ -247,11 +262,9 @@ pub fn to_unit(numerator: u64, base: &Base) -> f64 {
     let exp = ((bits >> 52) & 0x7ff) as u32;
     let mantissa = (bits & ((1u64 << 52) - 1)) | (1u64 << 52);
     let s = 1075 - exp;
-    if (mantissa as u128 * base.period as u128) < ((numerator as u128) << s) {
-        f64::from_bits(bits + 1)
-    } else {
-        x
-    }
+    // Branch-free: the comparison is true for about half the values, which a branch would mispredict.
+    let below = (mantissa as u128 * base.period as u128) < ((numerator as u128) << s);
+    f64::from_bits(bits + below as u64)
 }
 
 /// Radical inverse `Phi_b(i)` of `i` in the `dim`-th prime base, to `n_b` digits (see module docs),
@@ -382,6 +395,13 @@ impl DigitPermutations {
         self.mask2 = 0;
     }
 
+    /// Contribution of the first digit group when its chunk value is `c` (bases >= 3; `c` must be
+    /// below the table size, which holds for the chunks of covered indices).
+    #[inline(always)]
+    pub fn group0(&self, c: u64) -> u64 {
+        self.tables[c as usize]
+    }
+
     /// Whether index `i` (already reduced) is served by the tables.
     #[inline(always)]
     pub fn covers(&self, i: u64) -> bool {
@@ -431,8 +451,11 @@ pub fn owen_scramble_u32(x: u32, seed: u32) -> u32 {
 /// Base 2: [`owen_scramble_u32`] on the 32 leading digits, then random bits from a hash of
 /// `(key, i)` for the digits below 2^-32 (each such tree node is identified by `i` itself, since
 /// the index has no digits there). Other bases: for digit position `j` the node is identified by the
-/// hash chain `h_(j+1) = derive(h_j, d_j)` over the original digits above it, and
-/// `sigma(d) = (h d + g) mod b` with `h` in `[1, b)`, `g` in `[0, b)` drawn from the node hash.
+/// hash chain `h_(j+1) = derive(h_j, d_j)` over the original digits above it, and the digit is
+/// permuted by the keyed permutation [`super::permute`] of `{0..b-1}` with key `h_j` (as pbrt-v4's
+/// `OwenScrambledRadicalInverse` does with `PermutationElement`). Affine permutations `h d + g`
+/// would be cheaper but keep the first digit linear in `i` in every dimension, which leaves the
+/// lattice artefact of high Halton pairs in place; a nonlinear permutation removes it.
 #[inline]
 pub fn owen_numerator(base: &Base, i: u64, key: u64) -> u64 {
     if base.b == 2 {
@@ -441,17 +464,12 @@ pub fn owen_numerator(base: &Base, i: u64, key: u64) -> u64 {
         let low = super::hash::bits(key ^ 0x6f77_656e, i) >> (64 - low_bits);
         return (top << low_bits) | low;
     }
-    let b = base.b as u64;
     let mut i = i;
     let mut node = key;
     let mut acc = 0u64;
-    for j in 0..base.digits as usize {
+    for &w in &base.weight {
         let (q, d) = base.div_b.div_rem(i);
-        let r1 = mix64(node);
-        let r2 = mix64(node ^ 0x9e37_79b9_7f4a_7c15);
-        let h = 1 + below(r1, b - 1);
-        let g = below(r2, b);
-        acc += ((h * d + g) % b) * base.weight[j];
+        acc += super::hash::permute(d as u32, base.b, node) as u64 * w;
         node = derive(node, d);
         i = q;
     }

@@ -156,24 +156,36 @@ impl Sobol {
         self.randomize
     }
 
-    /// Scrambling parameters of one dimension for the current pixel: (mask or Owen seed, key).
+    /// Scrambling parameter of one dimension for the current pixel: XOR mask or Owen seed.
     #[inline(always)]
-    fn dim_params(&self, dim: u32) -> (u64, u64) {
-        let key = derive(self.pixel_key, dim as u64);
-        (mix64(key), key)
+    fn dim_param(&self, dim: u32) -> u64 {
+        mix64(derive(self.pixel_key, dim as u64))
+    }
+
+    /// Key of the random low bits (below 2^-32) of Owen-scrambled dimensions `3g..3g+2`: one 64-bit
+    /// hash per (point, group of three dimensions), 21 bits each.
+    #[inline(always)]
+    fn low_key(&self, group: u32) -> u64 {
+        derive(self.pixel_key, (1u64 << 40) | group as u64)
     }
 
     #[inline(always)]
-    fn finish(&self, reversed: u32, params: (u64, u64), index: u32) -> f64 {
-        let bits = match self.randomize {
+    fn low_bits(&self, dim: u32, index: u32) -> u64 {
+        (hash::bits(self.low_key(dim / 3), index as u64) >> (21 * (dim % 3))) & ((1 << 21) - 1)
+    }
+
+    /// The value's 53 bits from the bit-reversed 32-bit Sobol fraction.
+    #[inline(always)]
+    fn finish(randomize: SobolRandomize, reversed: u32, param: u64, low: u64) -> f64 {
+        let bits = match randomize {
             SobolRandomize::None => (reversed.reverse_bits() as u64) << 21,
-            SobolRandomize::Xor => ((reversed.reverse_bits() as u64) << 21) ^ (params.0 >> 11),
+            SobolRandomize::Xor => ((reversed.reverse_bits() as u64) << 21) ^ (param >> 11),
             SobolRandomize::Owen => {
-                let top = owen_scramble_reversed(reversed, params.0 as u32) as u64;
-                (top << 21) | (hash::bits(params.1, index as u64) >> 43)
+                ((owen_scramble_reversed(reversed, param as u32) as u64) << 21) | low
             }
         };
-        bits as f64 * (1.0 / (1u64 << 53) as f64)
+        // bits < 2^53: the signed conversion is exact and a single instruction.
+        (bits as i64) as f64 * (1.0 / (1u64 << 53) as f64)
     }
 
     #[inline]
@@ -182,7 +194,58 @@ impl Sobol {
             return hash::unit(derive(self.pixel_key, dim as u64), index as u64);
         }
         let reversed = xor_directions(&directions().rev[dim as usize], index);
-        self.finish(reversed, self.dim_params(dim), index)
+        let low = if self.randomize == SobolRandomize::Owen {
+            self.low_bits(dim, index)
+        } else {
+            0
+        };
+        Self::finish(self.randomize, reversed, self.dim_param(dim), low)
+    }
+
+    /// The fill loop for one randomisation (monomorphised so the match leaves the loop).
+    #[inline(always)]
+    fn fill_loop(&self, randomize: SobolRandomize, first: u32, d: usize, out: &mut [f64]) {
+        let own = d.min(SOBOL_DIMS);
+        let dirs = directions();
+        // Per-dimension state: reversed x, scrambling parameter, prefix XORs of reversed directions.
+        let mut state: Vec<(u32, u64, [u32; 32])> = (0..own)
+            .map(|k| {
+                let r = &dirs.rev[k];
+                let mut prefix = [0u32; 32];
+                let mut acc = 0u32;
+                for (p, &v) in prefix.iter_mut().zip(r) {
+                    acc ^= v;
+                    *p = acc;
+                }
+                (xor_directions(r, first), self.dim_param(k as u32), prefix)
+            })
+            .collect();
+        let low_keys: Vec<u64> = (0..own.div_ceil(3) as u32)
+            .map(|g| self.low_key(g))
+            .collect();
+        let count = out.len() / d;
+        for (p, point) in out.chunks_exact_mut(d).enumerate() {
+            let index = first.wrapping_add(p as u32);
+            for (g, (xs, st)) in point[..own].chunks_mut(3).zip(state.chunks(3)).enumerate() {
+                let low = if randomize == SobolRandomize::Owen {
+                    hash::bits(low_keys[g], index as u64)
+                } else {
+                    0
+                };
+                for (t, (x, (rev, param, _))) in xs.iter_mut().zip(st).enumerate() {
+                    *x = Self::finish(randomize, *rev, *param, (low >> (21 * t)) & ((1 << 21) - 1));
+                }
+            }
+            if p + 1 < count {
+                let c = (index.trailing_ones() as usize).min(31);
+                for (rev, _, prefix) in state.iter_mut() {
+                    *rev ^= prefix[c];
+                }
+            }
+            for (k, x) in point.iter_mut().enumerate().skip(own) {
+                *x = hash::unit(derive(self.pixel_key, k as u64), index as u64);
+            }
+        }
     }
 }
 
@@ -225,37 +288,12 @@ impl Sampler for Sobol {
             return;
         }
         self.start(pixel, first);
-        let own = d.min(SOBOL_DIMS);
-        let dirs = directions();
-        // Per-dimension state: reversed x, scrambling parameters, prefix XORs of reversed directions.
-        let mut state: Vec<(u32, (u64, u64), [u32; 32])> = (0..own)
-            .map(|k| {
-                let r = &dirs.rev[k];
-                let mut prefix = [0u32; 32];
-                let mut acc = 0u32;
-                for (p, &v) in prefix.iter_mut().zip(r) {
-                    acc ^= v;
-                    *p = acc;
-                }
-                (xor_directions(r, first), self.dim_params(k as u32), prefix)
-            })
-            .collect();
-        let count = out.len() / d;
-        for (p, point) in out.chunks_exact_mut(d).enumerate() {
-            let index = first.wrapping_add(p as u32);
-            for (x, (rev, params, _)) in point.iter_mut().zip(&state) {
-                *x = self.finish(*rev, *params, index);
-            }
-            if p + 1 < count {
-                let c = (index.trailing_ones() as usize).min(31);
-                for (rev, _, prefix) in state.iter_mut() {
-                    *rev ^= prefix[c];
-                }
-            }
-            for (k, x) in point.iter_mut().enumerate().skip(own) {
-                *x = hash::unit(derive(self.pixel_key, k as u64), index as u64);
-            }
+        match self.randomize {
+            SobolRandomize::None => self.fill_loop(SobolRandomize::None, first, d, out),
+            SobolRandomize::Xor => self.fill_loop(SobolRandomize::Xor, first, d, out),
+            SobolRandomize::Owen => self.fill_loop(SobolRandomize::Owen, first, d, out),
         }
+        let count = out.len() / d;
         self.index = first.wrapping_add(count as u32).wrapping_sub(1);
         self.dim = dims;
     }

@@ -21,8 +21,8 @@
 //! second and `n = 10^6` minutes.
 //!
 //! **Accuracy.** `D` is a small difference of O(1) terms (catastrophic cancellation): for good point
-//! sets the result is `10^-6 .. 10^-10` of the terms. Pair sums are accumulated in 8 lanes per row
-//! and rows are combined with Neumaier's compensated summation, so the rounding error is close to
+//! sets the result is `10^-6 .. 10^-10` of the terms. Pair sums are accumulated in 8 lanes per tile of 256 points,
+//! tiles add up per row, and rows are combined with Neumaier's compensated summation, so the rounding error is close to
 //! that of the three terms themselves (a few ulps of O(1)).
 //!
 //! **Determinism.** Rows are processed in fixed blocks of [`ROW_BLOCK`] in parallel and the block
@@ -160,45 +160,56 @@ fn lane_sum(buf: &[f64]) -> f64 {
     s
 }
 
-/// `sum_(j > i) prod_k g(x_ik, x_jk)` for one row, into `buf` (length `n - i - 1`).
+/// Columns are processed in tiles of this many points so the product buffer stays in L1.
+const TILE: usize = 256;
+
+/// `sum_(j > i) prod_k g(x_ik, x_jk)` for one row, tile by tile.
 #[inline]
-fn row_pairs(m: Method, c: &Columns, i: usize, buf: &mut Vec<f64>) -> f64 {
+fn row_pairs(m: Method, c: &Columns, i: usize) -> f64 {
     let (n, d) = (c.n, c.d);
-    buf.clear();
-    buf.resize(n - i - 1, 1.0);
-    for k in 0..d {
-        let col = &c.x[k * n + i + 1..(k + 1) * n];
-        let xi = c.x[k * n + i];
-        match m {
-            Method::L2Star => {
-                for (b, &xj) in buf.iter_mut().zip(col) {
-                    *b *= 1.0 - xi.max(xj);
+    let mut total = 0.0;
+    let mut buf = [0.0f64; TILE];
+    let mut j0 = i + 1;
+    while j0 < n {
+        let len = TILE.min(n - j0);
+        let buf = &mut buf[..len];
+        buf.fill(1.0);
+        for k in 0..d {
+            let col = &c.x[k * n + j0..k * n + j0 + len];
+            let xi = c.x[k * n + i];
+            match m {
+                Method::L2Star => {
+                    for (b, &xj) in buf.iter_mut().zip(col) {
+                        *b *= 1.0 - xi.max(xj);
+                    }
                 }
-            }
-            Method::Centered => {
-                let ai = c.a[k * n + i];
-                let acol = &c.a[k * n + i + 1..(k + 1) * n];
-                for ((b, &xj), &aj) in buf.iter_mut().zip(col).zip(acol) {
-                    *b *= 1.0 + 0.5 * ai + 0.5 * aj - 0.5 * (xi - xj).abs();
+                Method::Centered => {
+                    let ai = c.a[k * n + i];
+                    let acol = &c.a[k * n + j0..k * n + j0 + len];
+                    for ((b, &xj), &aj) in buf.iter_mut().zip(col).zip(acol) {
+                        *b *= 1.0 + 0.5 * ai + 0.5 * aj - 0.5 * (xi - xj).abs();
+                    }
                 }
-            }
-            Method::WrapAround => {
-                for (b, &xj) in buf.iter_mut().zip(col) {
-                    let t = (xi - xj).abs();
-                    *b *= 1.5 - t * (1.0 - t);
+                Method::WrapAround => {
+                    for (b, &xj) in buf.iter_mut().zip(col) {
+                        let t = (xi - xj).abs();
+                        *b *= 1.5 - t * (1.0 - t);
+                    }
                 }
-            }
-            Method::Mixture => {
-                let ai = c.a[k * n + i];
-                let acol = &c.a[k * n + i + 1..(k + 1) * n];
-                for ((b, &xj), &aj) in buf.iter_mut().zip(col).zip(acol) {
-                    let t = (xi - xj).abs();
-                    *b *= 1.875 - 0.25 * ai - 0.25 * aj - 0.75 * t + 0.5 * t * t;
+                Method::Mixture => {
+                    let ai = c.a[k * n + i];
+                    let acol = &c.a[k * n + j0..k * n + j0 + len];
+                    for ((b, &xj), &aj) in buf.iter_mut().zip(col).zip(acol) {
+                        let t = (xi - xj).abs();
+                        *b *= 1.875 - 0.25 * ai - 0.25 * aj - 0.75 * t + 0.5 * t * t;
+                    }
                 }
             }
         }
+        total += lane_sum(buf);
+        j0 += len;
     }
-    lane_sum(buf)
+    total
 }
 
 /// `g(x_i, x_i)` and `f(x_i)` products of one row.
@@ -236,14 +247,13 @@ fn block_sums(
     c: &Columns,
     rows: std::ops::Range<usize>,
 ) -> (Neumaier, Neumaier, Neumaier) {
-    let mut buf = Vec::with_capacity(c.n);
     let (mut pairs, mut diag, mut single) = (
         Neumaier::default(),
         Neumaier::default(),
         Neumaier::default(),
     );
     for i in rows {
-        pairs.add(row_pairs(m, c, i, &mut buf));
+        pairs.add(row_pairs(m, c, i));
         let (g, f) = row_diag_single(m, c, i);
         diag.add(g);
         single.add(f);

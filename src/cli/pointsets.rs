@@ -1,0 +1,572 @@
+//! `points`, `discrepancy`, `analyze`, `pointsets` and `bench points`: sample sequences and point-set
+//! analysis from the command line.
+
+use super::Status;
+use anyhow::{Context, bail};
+use clap::{Args, Subcommand, ValueEnum};
+use glam::UVec2;
+use mcverify::sampler::points::{self, PointSet, parse_csv};
+use mcverify::sampler::{Sampler, SamplerKind, parse_strata};
+use mcverify::stats::discrepancy::{Method, discrepancy};
+use mcverify::stats::{projection, spectrum, stratification};
+use mcverify::study::pointsets as study;
+use rayon::prelude::*;
+use serde::Serialize;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Output format of `points`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Format {
+    /// One point per line, comma-separated.
+    Csv,
+    /// A JSON object with the parameters and `points` as an array of arrays.
+    Json,
+}
+
+/// Which sampler (shared by several commands).
+#[derive(Args, Debug, Clone)]
+pub struct SamplerArgs {
+    /// Sampler: independent, naive, grid, stratified, lhs, cmj, halton, sobol.
+    #[arg(long)]
+    pub sampler: String,
+    /// Randomisation: halton none|offset|permute|owen (default permute); sobol none|xor|owen (default owen).
+    #[arg(long)]
+    pub randomize: Option<String>,
+    /// Strata NXxNY for grid, stratified and cmj (default square: n must be a perfect square).
+    #[arg(long)]
+    pub strata: Option<String>,
+}
+
+impl SamplerArgs {
+    fn kind(&self) -> anyhow::Result<SamplerKind> {
+        let strata = self.strata.as_deref().map(parse_strata).transpose()?;
+        Ok(SamplerKind::parse(
+            &self.sampler,
+            self.randomize.as_deref(),
+            strata,
+        )?)
+    }
+}
+
+/// `mcverify points`: write a point set.
+#[derive(Args, Debug)]
+pub struct PointsArgs {
+    #[command(flatten)]
+    sampler: SamplerArgs,
+    /// Number of points.
+    #[arg(long)]
+    n: u64,
+    /// Dimensions.
+    #[arg(long, default_value_t = 2)]
+    dims: u64,
+    /// Seed.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Replicate (an independent randomisation; the renderer's pixel (replicate, 0)).
+    #[arg(long, default_value_t = 0)]
+    replicate: u32,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = Format::Csv)]
+    format: Format,
+    /// Output file (default: standard output).
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+#[derive(Serialize)]
+struct PointsJson<'a> {
+    sampler: String,
+    n: usize,
+    dims: usize,
+    seed: u64,
+    replicate: u32,
+    points: Vec<&'a [f64]>,
+}
+
+fn write_out(out: Option<&Path>, text: &str) -> anyhow::Result<()> {
+    match out {
+        Some(p) => std::fs::write(p, text).with_context(|| format!("cannot write {}", p.display())),
+        None => {
+            let mut so = std::io::stdout().lock();
+            // A closed pipe (`| head`) is not an error worth a message.
+            let _ = so.write_all(text.as_bytes());
+            Ok(())
+        }
+    }
+}
+
+/// Run `points`.
+pub fn points(a: &PointsArgs) -> anyhow::Result<Status> {
+    let kind = a.sampler.kind()?;
+    let ps = points::points(&kind, a.n, a.dims, a.seed, a.replicate)?;
+    let text = match a.format {
+        Format::Csv => ps.to_csv(),
+        Format::Json => {
+            let j = PointsJson {
+                sampler: kind.id(),
+                n: ps.n,
+                dims: ps.dims,
+                seed: a.seed,
+                replicate: a.replicate,
+                points: ps.iter().collect(),
+            };
+            serde_json::to_string(&j)? + "\n"
+        }
+    };
+    write_out(a.out.as_deref(), &text)?;
+    Ok(Status::Pass)
+}
+
+fn read_points(path: &Path) -> anyhow::Result<PointSet> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read point file {}", path.display()))?;
+    parse_csv(&text).with_context(|| format!("invalid point file {}", path.display()))
+}
+
+fn parse_method(s: &str) -> anyhow::Result<Method> {
+    Method::parse(s).with_context(|| {
+        format!("unknown discrepancy method '{s}'; choose one of: l2-star, cd, wd, md")
+    })
+}
+
+/// `mcverify discrepancy`: one discrepancy of a CSV point file (the value is the last token).
+#[derive(Args, Debug)]
+pub struct DiscrepancyArgs {
+    /// CSV file, one point per line, values in [0, 1).
+    file: PathBuf,
+    /// l2-star (the discrepancy) | cd | wd | md (squared, as SciPy returns them).
+    #[arg(long, default_value = "cd")]
+    method: String,
+}
+
+/// Run `discrepancy`.
+pub fn discrepancy_cmd(a: &DiscrepancyArgs) -> anyhow::Result<Status> {
+    let m = parse_method(&a.method)?;
+    let ps = read_points(&a.file)?;
+    let v = discrepancy(&ps, m);
+    println!("{} ({} points, {} dims): {v:e}", m.label(), ps.n, ps.dims);
+    Ok(Status::Pass)
+}
+
+/// `mcverify analyze`: discrepancies, stratification checks, scatter and spectrum of a point file.
+#[derive(Args, Debug)]
+pub struct AnalyzeArgs {
+    /// CSV file, one point per line, values in [0, 1).
+    file: PathBuf,
+    /// Output directory (default reports/analyze/<file stem>).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Spectrum frequencies |k| <= K.
+    #[arg(long, default_value_t = 32)]
+    k: u32,
+}
+
+/// What `analyze` found.
+#[derive(Serialize)]
+struct Analysis {
+    file: String,
+    n: usize,
+    dims: usize,
+    discrepancy: std::collections::BTreeMap<String, f64>,
+    /// t of the first 2^m points of dims (0, 1) as a (t, m, 2)-net in base 2 (if n >= 2).
+    net_t: Option<(u32, u32)>,
+    latin: Vec<stratification::BoxCheck>,
+    strata: Option<stratification::BoxCheck>,
+    halton_boxes: Option<stratification::BoxCheck>,
+    worst_projection: Option<projection::PairDiscrepancy>,
+    low_frequency_power: Option<f64>,
+    peak_power: Option<(f64, i32, i32)>,
+    radial: Vec<(f64, f64)>,
+}
+
+/// Run `analyze`.
+pub fn analyze(a: &AnalyzeArgs) -> anyhow::Result<Status> {
+    if a.k == 0 || a.k > 256 {
+        bail!("--k {} is out of range 1..=256", a.k);
+    }
+    let ps = read_points(&a.file)?;
+    if ps.n > 200_000 {
+        bail!(
+            "{} points: analyze is O(n^2) in the discrepancies; the limit is 200000",
+            ps.n
+        );
+    }
+    let stem = a
+        .file
+        .file_stem()
+        .map(|s| s.to_string_lossy().to_string())
+        .unwrap_or_else(|| "points".into());
+    let dir = a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("reports/analyze").join(&stem));
+    let disc = Method::ALL
+        .iter()
+        .map(|&m| (m.name().to_string(), discrepancy(&ps, m)))
+        .collect();
+    let m = ps.n.ilog2();
+    let two_d = ps.dims >= 2;
+    let net_t = (two_d && ps.n >= 2).then(|| (stratification::net_t(&ps, 0, 1, m).unwrap_or(m), m));
+    let latin = (0..ps.dims.min(8))
+        .map(|k| stratification::latin(&ps, k))
+        .collect();
+    let side = (ps.n as u64).isqrt();
+    let strata = (two_d && side * side == ps.n as u64)
+        .then(|| stratification::strata(&ps, 0, 1, side, side));
+    let halton_boxes = if two_d {
+        let n = ps.n as u64;
+        let (i, rest) = (n.trailing_zeros(), n >> n.trailing_zeros());
+        let j = (0..40).find(|&j| 3u64.pow(j) == rest);
+        j.filter(|&j| i + j > 0)
+            .map(|j| stratification::halton_boxes(&ps, 0, 1, i, j))
+    } else {
+        None
+    };
+    let worst_projection = if ps.dims >= 3 && ps.dims <= 64 {
+        projection::worst(&projection::pairwise(&ps, Method::Centered))
+    } else {
+        None
+    };
+    let mut analysis = Analysis {
+        file: a.file.display().to_string(),
+        n: ps.n,
+        dims: ps.dims,
+        discrepancy: disc,
+        net_t,
+        latin,
+        strata,
+        halton_boxes,
+        worst_projection,
+        low_frequency_power: None,
+        peak_power: None,
+        radial: Vec::new(),
+    };
+    mcverify::report::ensure_dir(&dir)?;
+    if two_d {
+        let p2 = ps.project2(0, 1);
+        let s = spectrum::periodogram(&p2, a.k);
+        analysis.low_frequency_power =
+            Some(spectrum::low_frequency_mean(&s, 8.0_f64.min(a.k as f64)));
+        analysis.peak_power = Some(spectrum::peak(&s));
+        analysis.radial = spectrum::radial(&s);
+        let pts: Vec<(f64, f64)> = p2.iter().map(|p| (p[0], p[1])).collect();
+        study::scatter_panels(
+            &dir.join("scatter.png"),
+            &[(format!("{stem}: dims 0-1, n={}", ps.n), &pts)],
+            1,
+            560,
+        )?;
+        study::spectrum_image(&dir.join("spectrum.png"), &s, 4)?;
+        let mut lp = mcverify::report::plot::LinePlot::new(
+            format!("{stem}: radial power spectrum"),
+            "|k|",
+            "power",
+        );
+        lp.log_y = true;
+        lp.series.push(mcverify::report::plot::Series {
+            label: stem.clone(),
+            points: analysis.radial.clone(),
+            y_err: None,
+            style: mcverify::report::plot::SeriesStyle::Line,
+        });
+        lp.write_png(&dir.join("radial.png"))?;
+    }
+    mcverify::report::write_json(&dir.join("analysis.json"), &analysis)?;
+    println!(
+        "{}: {} points in {} dimensions",
+        analysis.file, ps.n, ps.dims
+    );
+    for m in Method::ALL {
+        println!("  {:<10} {:e}", m.label(), analysis.discrepancy[m.name()]);
+    }
+    if let Some((t, m)) = analysis.net_t {
+        println!(
+            "  first 2^{m} points of dims 0-1: a (t={t}, m={m}, 2)-net in base 2{}",
+            if t == 0 { " (optimal)" } else { "" }
+        );
+    }
+    for c in &analysis.latin {
+        println!("  Latin {}: {}", c.check, if c.pass { "yes" } else { "no" });
+    }
+    if let Some(c) = &analysis.strata {
+        println!(
+            "  {}: {}",
+            c.check,
+            if c.pass { "one point each" } else { "no" }
+        );
+    }
+    if let Some(c) = &analysis.halton_boxes {
+        println!(
+            "  {}: {}",
+            c.check,
+            if c.pass { "one point each" } else { "no" }
+        );
+    }
+    if let Some(w) = &analysis.worst_projection {
+        println!(
+            "  worst 2D projection: dims ({}, {}) CD^2 = {:e}",
+            w.a, w.b, w.value
+        );
+    }
+    if let Some(l) = analysis.low_frequency_power {
+        println!("  low-frequency power (0<|k|<=8): {l:.3} (1 = independent points)");
+    }
+    println!("  wrote {}", dir.display());
+    Ok(Status::Pass)
+}
+
+/// `mcverify pointsets`: run the point-set study and write its report.
+#[derive(Args, Debug)]
+pub struct PointsetsArgs {
+    /// Spec file.
+    #[arg(default_value = "experiments/pointsets.toml")]
+    spec: PathBuf,
+    /// Output directory.
+    #[arg(long, default_value = "reports/pointsets")]
+    out: PathBuf,
+}
+
+/// Run `pointsets`.
+pub fn pointsets(a: &PointsetsArgs) -> anyhow::Result<Status> {
+    let r = study::run_spec_file(&a.spec, &a.out)?;
+    for g in &r.gates {
+        println!(
+            "{} {}: {}",
+            if g.pass { "PASS" } else { "FAIL" },
+            g.name,
+            g.detail
+        );
+    }
+    println!("wrote {}", a.out.display());
+    Ok(if r.passed() {
+        Status::Pass
+    } else {
+        Status::GateFailed
+    })
+}
+
+/// `mcverify bench`: benchmarks (never part of the test suite).
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    #[command(subcommand)]
+    what: BenchWhat,
+}
+
+/// What to benchmark.
+#[derive(Subcommand, Debug)]
+pub enum BenchWhat {
+    /// Point generation throughput per sampler, and discrepancy timings.
+    Points(BenchPointsArgs),
+}
+
+/// Options of `bench points`.
+#[derive(Args, Debug)]
+pub struct BenchPointsArgs {
+    /// Values generated per measurement (points = values / dims).
+    #[arg(long, default_value_t = 1 << 25)]
+    values: u64,
+    /// Dimensions of the generated sets (comma-separated).
+    #[arg(long, default_value = "2,16")]
+    dims: String,
+    /// Repetitions per measurement (the best is reported).
+    #[arg(long, default_value_t = 5)]
+    repeats: u32,
+    /// Exit 1 if a target is missed (>= 1e8 values/s for independent, halton-permute, sobol-owen
+    /// in 2D; L2-star of 4096 2D points < 50 ms).
+    #[arg(long)]
+    check: bool,
+    /// Also write the figures as JSON.
+    #[arg(long)]
+    json: Option<PathBuf>,
+}
+
+#[derive(Serialize)]
+struct BenchRow {
+    sampler: String,
+    dims: u64,
+    values: u64,
+    seconds: f64,
+    values_per_second: f64,
+    materialised_values_per_second: f64,
+}
+
+#[derive(Serialize)]
+struct DiscRow {
+    n: u64,
+    dims: u64,
+    method: String,
+    seconds: f64,
+}
+
+#[derive(Serialize)]
+struct BenchReport {
+    threads: usize,
+    generation: Vec<BenchRow>,
+    discrepancy: Vec<DiscRow>,
+}
+
+fn best_of<F: FnMut()>(repeats: u32, mut f: F) -> f64 {
+    (0..repeats.max(1))
+        .map(|_| {
+            let t = Instant::now();
+            f();
+            t.elapsed().as_secs_f64()
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Run `bench points`.
+pub fn bench(a: &BenchArgs) -> anyhow::Result<Status> {
+    let BenchWhat::Points(b) = &a.what;
+    let dims: Vec<u64> = b
+        .dims
+        .split(',')
+        .map(|t| {
+            t.trim()
+                .parse::<u64>()
+                .with_context(|| format!("--dims: '{t}' is not a number"))
+        })
+        .collect::<anyhow::Result<_>>()?;
+    let mut rows = Vec::new();
+    println!(
+        "point generation, {} rayon threads, best of {}:",
+        rayon::current_num_threads(),
+        b.repeats
+    );
+    println!(
+        "{:<18} {:>5} {:>12} {:>10} {:>14} {:>14}",
+        "sampler", "dims", "values", "ms", "values/s", "into memory"
+    );
+    let mut kinds = SamplerKind::catalog();
+    kinds.retain(|k| !matches!(k, SamplerKind::Grid { .. }));
+    for kind in &kinds {
+        for &d in &dims {
+            if kind.validate_dims(d).is_err() {
+                continue;
+            }
+            let mut n = (b.values / d).max(1);
+            if matches!(
+                kind,
+                SamplerKind::Stratified { .. } | SamplerKind::Cmj { .. }
+            ) {
+                let s = n.isqrt();
+                n = s * s;
+            }
+            let sampler = kind.build(n, 1)?;
+            let chunk = points::CHUNK_POINTS * d as usize;
+            let chunks = (n as usize * d as usize).div_ceil(chunk);
+            // Streaming: each task fills a reused chunk buffer and consumes it (a sum), as an
+            // integration study does; this measures generation, not the memory bus.
+            let t_stream = best_of(b.repeats, || {
+                let sums: Vec<f64> = (0..chunks)
+                    .into_par_iter()
+                    .map_init(
+                        || (sampler.clone(), vec![0.0; chunk]),
+                        |(s, buf), c| {
+                            let first = c * points::CHUNK_POINTS;
+                            let len = ((n as usize - first).min(points::CHUNK_POINTS)) * d as usize;
+                            s.fill(UVec2::ZERO, first as u32, d as u32, &mut buf[..len]);
+                            buf[..len].iter().sum::<f64>()
+                        },
+                    )
+                    .collect();
+                std::hint::black_box(sums);
+            });
+            // Materialised: the whole set written to one buffer (adds the memory bus).
+            let mut out = vec![0.0; (n * d) as usize];
+            let t_mem = best_of(b.repeats, || {
+                out.par_chunks_mut(chunk).enumerate().for_each_init(
+                    || sampler.clone(),
+                    |s, (c, o)| s.fill(UVec2::ZERO, (c * points::CHUNK_POINTS) as u32, d as u32, o),
+                );
+            });
+            std::hint::black_box(&out);
+            let values = n * d;
+            let row = BenchRow {
+                sampler: kind.id(),
+                dims: d,
+                values,
+                seconds: t_stream,
+                values_per_second: values as f64 / t_stream,
+                materialised_values_per_second: values as f64 / t_mem,
+            };
+            println!(
+                "{:<18} {:>5} {:>12} {:>10.2} {:>14.3e} {:>14.3e}",
+                row.sampler,
+                row.dims,
+                row.values,
+                row.seconds * 1e3,
+                row.values_per_second,
+                row.materialised_values_per_second
+            );
+            rows.push(row);
+        }
+    }
+    println!("\ndiscrepancy, 2D, O(n^2 d) (best of {}):", b.repeats);
+    let mut drows = Vec::new();
+    for &(n, d) in &[(1024u64, 2u64), (4096, 2), (16384, 2), (4096, 8)] {
+        let ps = points::points(&SamplerKind::Independent, n, d, 3, 0)?;
+        for m in [Method::L2Star, Method::Centered] {
+            let reps = if n > 8192 { 1 } else { b.repeats };
+            let t = best_of(reps, || {
+                std::hint::black_box(discrepancy(&ps, m));
+            });
+            println!(
+                "{:>7} points {:>2}D {:<10} {:>9.2} ms",
+                n,
+                d,
+                m.label(),
+                t * 1e3
+            );
+            drows.push(DiscRow {
+                n,
+                dims: d,
+                method: m.name().into(),
+                seconds: t,
+            });
+        }
+    }
+    let mut failed = Vec::new();
+    for id in ["independent", "halton-permute", "sobol-owen"] {
+        if let Some(r) = rows.iter().find(|r| r.sampler == id && r.dims == 2)
+            && r.values_per_second < 1e8
+        {
+            failed.push(format!("{id}: {:.3e} values/s < 1e8", r.values_per_second));
+        }
+    }
+    if let Some(r) = drows
+        .iter()
+        .find(|r| r.n == 4096 && r.dims == 2 && r.method == "l2-star")
+        && r.seconds >= 0.05
+    {
+        failed.push(format!(
+            "L2-star 4096x2: {:.1} ms >= 50 ms",
+            r.seconds * 1e3
+        ));
+    }
+    if let Some(p) = &b.json {
+        let rep = BenchReport {
+            threads: rayon::current_num_threads(),
+            generation: rows,
+            discrepancy: drows,
+        };
+        mcverify::report::write_json(p, &rep)?;
+    }
+    if failed.is_empty() {
+        println!(
+            "\ntargets met (>= 1e8 values/s for independent, halton-permute, sobol-owen in 2D; L2-star 4096x2 < 50 ms)"
+        );
+        Ok(Status::Pass)
+    } else {
+        for f in &failed {
+            println!("MISSED {f}");
+        }
+        Ok(if b.check {
+            Status::GateFailed
+        } else {
+            Status::Pass
+        })
+    }
+}
