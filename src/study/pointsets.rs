@@ -939,45 +939,81 @@ pub fn write_report(
     for s in &result.samplers {
         spectrum_image(&out(&format!("spectrum_{}.png", s.id)), &s.spectrum, 3)?;
     }
-    let mut radial = LinePlot::new(
-        "Radially averaged power spectrum (mean over replicates)",
-        "|k|",
-        "power",
-    );
-    radial.log_y = true;
-    radial.size = (1000, 640);
-    for s in &result.samplers {
-        radial.series.push(Series {
-            label: s.id.clone(),
-            points: s.radial.clone(),
-            y_err: None,
-            style: SeriesStyle::Line,
-        });
-    }
-    radial.write_png(&out("radial_spectra.png"))?;
-
-    // Convergence.
-    let mut conv = LinePlot::new(
-        format!(
-            "{} discrepancy vs n (mean over {} replicates)",
-            spec.convergence.method.label(),
-            spec.replicates
+    // Two plots (pattern samplers, low-discrepancy sequences) so each has distinct colours; values
+    // are floored at 1e-3 for display (a grid's zeros would otherwise squash the axis).
+    let qmc = |id: &str| id.starts_with("halton") || id.starts_with("sobol");
+    for (file, title, want_qmc) in [
+        (
+            "radial_spectra.png",
+            "Radial power spectrum: random and stratified patterns",
+            false,
         ),
-        "n",
-        spec.convergence.method.label(),
-    );
-    conv.log_x = true;
-    conv.log_y = true;
-    conv.size = (1000, 640);
-    for c in &result.convergence {
-        conv.series.push(Series {
-            label: format!("{} (slope {:.2})", c.sampler, c.slope),
-            points: c.points.iter().map(|&(n, v)| (n as f64, v)).collect(),
-            y_err: None,
-            style: SeriesStyle::Line,
-        });
+        (
+            "radial_spectra_qmc.png",
+            "Radial power spectrum: Halton and Sobol",
+            true,
+        ),
+    ] {
+        let mut radial = LinePlot::new(title, "|k|", "mean periodogram (1 = white noise)");
+        radial.log_y = true;
+        radial.size = (1000, 600);
+        for s in result.samplers.iter().filter(|s| qmc(&s.id) == want_qmc) {
+            radial.series.push(Series {
+                label: s.id.clone(),
+                points: s.radial.iter().map(|&(k, p)| (k, p.max(1e-3))).collect(),
+                y_err: None,
+                style: SeriesStyle::Line,
+            });
+        }
+        if !radial.series.is_empty() {
+            radial.write_png(&out(file))?;
+        }
     }
-    conv.write_png(&out("discrepancy_convergence.png"))?;
+
+    // Convergence, split the same way, with N^-1/2 and N^-1 guides through the first point.
+    for (file, want_qmc) in [
+        ("discrepancy_convergence.png", false),
+        ("discrepancy_convergence_qmc.png", true),
+    ] {
+        let mut conv = LinePlot::new(
+            format!(
+                "{} vs n (mean over {} replicates)",
+                spec.convergence.method.label(),
+                spec.replicates
+            ),
+            "n",
+            spec.convergence.method.label(),
+        );
+        conv.log_x = true;
+        conv.log_y = true;
+        conv.size = (1000, 600);
+        for c in result
+            .convergence
+            .iter()
+            .filter(|c| qmc(&c.sampler) == want_qmc)
+        {
+            conv.series.push(Series {
+                label: format!("{} (slope {:.2})", c.sampler, c.slope),
+                points: c.points.iter().map(|&(n, v)| (n as f64, v)).collect(),
+                y_err: None,
+                style: SeriesStyle::Line,
+            });
+        }
+        if let Some(&(n0, v0)) = result.convergence.first().and_then(|c| c.points.first()) {
+            let n1 = result.convergence[0].points.last().map_or(n0, |p| p.0) as f64;
+            for (label, e) in [("n^-1/2", -0.5), ("n^-1", -1.0)] {
+                conv.series.push(Series {
+                    label: label.into(),
+                    points: vec![(n0 as f64, v0), (n1, v0 * (n1 / n0 as f64).powf(e))],
+                    y_err: None,
+                    style: SeriesStyle::Guide,
+                });
+            }
+        }
+        if !conv.series.is_empty() {
+            conv.write_png(&out(file))?;
+        }
+    }
 
     // Projections.
     for p in &result.projections {
@@ -1072,14 +1108,14 @@ pub fn summary_markdown(spec: &PointsetsSpec, r: &PointsetsResult) -> String {
     let _ = writeln!(
         s,
         "\nLow-frequency power: mean periodogram over 0 < |k| <= 8 (1 for independent points). \
-         ![scatter](scatter_all.png)\n\n![radial](radial_spectra.png)\n"
+         ![scatter](scatter_all.png)\n\n![radial](radial_spectra.png)\n\n![radial qmc](radial_spectra_qmc.png)\n"
     );
     for x in &r.samplers {
         let _ = write!(s, "[{}](spectrum_{}.png) ", x.id, x.id);
     }
     let _ = writeln!(
         s,
-        "\n\n## Discrepancy vs n\n\n![convergence](discrepancy_convergence.png)\n"
+        "\n\n## Discrepancy vs n\n\n![convergence](discrepancy_convergence.png)\n\n![convergence qmc](discrepancy_convergence_qmc.png)\n"
     );
     let _ = writeln!(
         s,
