@@ -610,3 +610,56 @@ fn high_halton_pairs_are_fixed_by_permutations_and_owen_not_by_offsets() {
     );
     assert!(offset > 10.0 * permute, "offset {offset} permute {permute}");
 }
+
+#[test]
+fn neighbouring_pixels_and_dimensions_are_uncorrelated() {
+    // What decorrelation must mean for a renderer: the *estimates* of neighbouring pixels are
+    // uncorrelated. 1000 pixel pairs ((2q, 0), (2q+1, 0)), each estimating the integral of
+    // f(x, y, z) = x y + z^2 with 64 samples; Pearson r of the paired errors has sd 1/sqrt(1000)
+    // under independence, and |r| < 6 sd = 0.19 has a false-alarm rate of 2e-9 (fixed seeds).
+    // (Within one realisation, the sample sequences of two pixels scrambled by digit permutations
+    // are related digit by digit, e.g. by an XOR in base 2; that is inherent to per-pixel
+    // scrambling and harmless because the scrambles, hence the estimates, are independent.)
+    fn corr(a: &[f64], b: &[f64]) -> f64 {
+        let n = a.len() as f64;
+        let (ma, mb) = (a.iter().sum::<f64>() / n, b.iter().sum::<f64>() / n);
+        let cov: f64 = a.iter().zip(b).map(|(x, y)| (x - ma) * (y - mb)).sum();
+        let va: f64 = a.iter().map(|x| (x - ma).powi(2)).sum();
+        let vb: f64 = b.iter().map(|y| (y - mb).powi(2)).sum();
+        cov / (va * vb).sqrt()
+    }
+    let estimate = |k: &SamplerKind, pixel: u32| {
+        let ps = points(k, 64, 3, 31, pixel).unwrap();
+        ps.iter().map(|p| p[0] * p[1] + p[2] * p[2]).sum::<f64>() / 64.0
+    };
+    for k in [
+        kind("independent", None),
+        kind("stratified", None),
+        kind("lhs", None),
+        kind("cmj", None),
+        kind("halton", Some("offset")),
+        kind("halton", Some("permute")),
+        kind("halton", Some("owen")),
+        kind("sobol", Some("xor")),
+        kind("sobol", Some("owen")),
+    ] {
+        let even: Vec<f64> = (0..1000).map(|q| estimate(&k, 2 * q)).collect();
+        let odd: Vec<f64> = (0..1000).map(|q| estimate(&k, 2 * q + 1)).collect();
+        let r = corr(&even, &odd);
+        assert!(
+            r.abs() < 0.19,
+            "{}: neighbouring pixel estimates r = {r}",
+            k.id()
+        );
+        // Dimensions 0 and 2 of one pixel's 4096 points (2 starts the second 2D pair): sd 1/64.
+        let ps = points(&k, 4096, 3, 31, 0).unwrap();
+        let col = |d: usize| ps.iter().map(|p| p[d]).collect::<Vec<f64>>();
+        let r = corr(&col(0), &col(2));
+        assert!(r.abs() < 0.094, "{}: dims 0 and 2 r = {r}", k.id());
+    }
+    // The naive pattern gives every pixel the same samples: r = 1.
+    let k = kind("naive", None);
+    let even: Vec<f64> = (0..100).map(|q| estimate(&k, 2 * q)).collect();
+    let odd: Vec<f64> = (0..100).map(|q| estimate(&k, 2 * q + 1)).collect();
+    assert_eq!(even, odd);
+}

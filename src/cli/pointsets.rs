@@ -528,6 +528,18 @@ pub fn bench(a: &BenchArgs) -> anyhow::Result<Status> {
             });
         }
     }
+    if let Some(r) = drows
+        .iter()
+        .find(|r| r.n == 16384 && r.dims == 2 && r.method == "l2-star")
+    {
+        // O(n^2 d): time scales as n^2 from the largest measurement.
+        let at = |secs: f64| (secs / r.seconds).sqrt() * r.n as f64;
+        println!(
+            "L2-star is O(n^2 d) (n(n-1)/2 pair terms): 4x per doubling of n; 2D takes 1 s at n ~ {:.0} and 60 s at n ~ {:.0} on these threads",
+            at(1.0),
+            at(60.0)
+        );
+    }
     let mut failed = Vec::new();
     for id in ["independent", "halton-permute", "sobol-owen"] {
         if let Some(r) = rows.iter().find(|r| r.sampler == id && r.dims == 2)

@@ -69,7 +69,9 @@ impl HaltonRandomize {
 /// replicate is then an *independent* randomisation, which is what randomised-QMC error estimates
 /// need, and (3) every pixel gets the best-stratified prefix of the sequence. The cost: permutation
 /// tables are rebuilt when the pixel changes, lazily per dimension, `O(b * log_b(spp))` work per
-/// (pixel, dimension); `None` is identical in every pixel, by definition.
+/// (pixel, dimension); `None` is identical in every pixel, by definition. Within one realisation
+/// the sample sequences of two pixels are related digit by digit (for `Permute` in base 2, by an
+/// XOR); the scrambles are independent, so pixel *estimates* are independent (tested).
 #[derive(Clone, Debug)]
 pub struct Halton {
     spp: u32,

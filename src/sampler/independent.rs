@@ -47,6 +47,24 @@ impl Sampler for Independent {
         let x = self.next_1d();
         DVec2::new(x, self.next_1d())
     }
+
+    /// Same values as `start` + `next_1d`, with the pixel's key derived once per call.
+    fn fill(&mut self, pixel: UVec2, first: u32, dims: u32, out: &mut [f64]) {
+        let d = dims as usize;
+        if d == 0 {
+            return;
+        }
+        let p = ((pixel.y as u64) << 32) | pixel.x as u64;
+        let pixel_key = rng::derive(self.key, p);
+        for (k, point) in out.chunks_exact_mut(d).enumerate() {
+            let mut r =
+                rng::stream_from_key(rng::derive(pixel_key, first.wrapping_add(k as u32) as u64));
+            for x in point.iter_mut() {
+                *x = rng::u64_to_unit(r.next_u64());
+            }
+        }
+        self.rng = rng::stream_from_key(0);
+    }
 }
 
 #[cfg(test)]

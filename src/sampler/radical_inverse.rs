@@ -437,13 +437,19 @@ impl DigitPermutations {
 /// sampling for stochastic transparency", EGSR 2011.
 #[inline(always)]
 pub fn owen_scramble_u32(x: u32, seed: u32) -> u32 {
-    let mut v = x.reverse_bits();
+    owen_hash_reversed(x.reverse_bits(), seed).reverse_bits()
+}
+
+/// The nested hash of [`owen_scramble_u32`] on a bit-reversed input, returning the scrambled value
+/// still bit-reversed (first digit in bit 0).
+#[inline(always)]
+pub fn owen_hash_reversed(mut v: u32, seed: u32) -> u32 {
     v ^= v.wrapping_mul(0x3d20_adea);
     v = v.wrapping_add(seed);
     v = v.wrapping_mul((seed >> 16) | 1);
     v ^= v.wrapping_mul(0x0552_6c56);
     v ^= v.wrapping_mul(0x53a2_2864);
-    v.reverse_bits()
+    v
 }
 
 /// Owen-scrambled radical-inverse numerator of `i` (reduced) in `base`, keyed by `key`.

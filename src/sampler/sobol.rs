@@ -2,7 +2,7 @@
 
 use super::Sampler;
 use super::hash::{self, pixel_id};
-use super::radical_inverse::owen_scramble_u32;
+use super::radical_inverse::owen_hash_reversed;
 use crate::rng::{self, derive, mix64};
 use glam::{DVec2, UVec2};
 use std::sync::OnceLock;
@@ -249,10 +249,11 @@ impl Sobol {
     }
 }
 
-/// [`owen_scramble_u32`] for an input that is already bit-reversed (saves one reversal).
+/// [`super::radical_inverse::owen_scramble_u32`] for an input that is already bit-reversed: one
+/// reversal instead of three.
 #[inline(always)]
 fn owen_scramble_reversed(reversed: u32, seed: u32) -> u32 {
-    owen_scramble_u32(reversed.reverse_bits(), seed)
+    owen_hash_reversed(reversed, seed).reverse_bits()
 }
 
 impl Sampler for Sobol {
