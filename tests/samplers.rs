@@ -586,6 +586,39 @@ fn bad_input_names_the_value_and_the_limit() {
 }
 
 #[test]
+fn constructors_validate() {
+    use mcverify::sampler::{Cmj, Halton, Lhs, Naive, Sobol, Stratified};
+    assert_eq!(
+        Halton::new(0, HaltonRandomize::Owen, 1).unwrap_err(),
+        SamplerError::ZeroPoints
+    );
+    assert_eq!(
+        Sobol::new(0, SobolRandomize::Owen, 1).unwrap_err(),
+        SamplerError::ZeroPoints
+    );
+    assert_eq!(Lhs::new(0, 1).unwrap_err(), SamplerError::ZeroPoints);
+    assert_eq!(Naive::new(0).unwrap_err(), SamplerError::ZeroPoints);
+    let e = Naive::new(u32::MAX).unwrap_err().to_string();
+    assert!(e.contains("4294967295") && e.contains("2147483646"), "{e}");
+    assert!(matches!(
+        Stratified::new(0, 4, true, 1),
+        Err(SamplerError::ZeroStrata { .. })
+    ));
+    let e = Stratified::new(65536, 65536, true, 1)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("4294967296") && e.contains("4294967295"), "{e}");
+    assert!(matches!(
+        Cmj::new(3, 0, 1),
+        Err(SamplerError::ZeroStrata { .. })
+    ));
+    assert!(
+        Sobol::new(u32::MAX, SobolRandomize::Owen, 1).is_ok(),
+        "2^32 - 1 samples are fine"
+    );
+}
+
+#[test]
 fn digit_periods_are_documented_limits() {
     for dim in [0usize, 1, 63, 255, 1023] {
         let b = radical_inverse::base(dim);

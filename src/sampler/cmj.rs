@@ -1,8 +1,8 @@
 //! Correlated multi-jittered sampling (Kensler 2013).
 
-use super::Sampler;
 use super::hash::{dim_key, keep_in_stratum, permute, pixel_id, unit32};
 use super::stratified::stratified_1d;
+use super::{Sampler, SamplerError};
 use crate::rng::{self, derive};
 use glam::{DVec2, UVec2};
 
@@ -30,17 +30,18 @@ pub struct Cmj {
 }
 
 impl Cmj {
-    /// `m` columns by `n` rows (`spp = m n`; zero is treated as 1).
-    pub fn new(m: u32, n: u32, seed: u64) -> Cmj {
+    /// `m` columns by `n` rows (`spp = m n`): both at least 1 and `m n < 2^32`.
+    pub fn new(m: u32, n: u32, seed: u64) -> Result<Cmj, SamplerError> {
+        super::stratified::check_strata("cmj", m, n)?;
         let seed_key = rng::key(seed, "cmj", 0);
-        Cmj {
-            m: m.max(1),
-            n: n.max(1),
+        Ok(Cmj {
+            m,
+            n,
             seed_key,
             pixel_key: derive(seed_key, 0),
             index: 0,
             dim: 0,
-        }
+        })
     }
 
     #[inline]

@@ -1,10 +1,10 @@
 //! The Halton sequence with four randomisations.
 
-use super::Sampler;
 use super::hash::{self, pixel_id};
 use super::radical_inverse::{
     Base, DigitPermutations, PRIME_COUNT, bases, owen_numerator, radical_inverse_numerator, to_unit,
 };
+use super::{Sampler, SamplerError};
 use crate::rng::{self, derive};
 use glam::{DVec2, UVec2};
 
@@ -90,12 +90,14 @@ impl Halton {
     /// Maximum number of dimensions with their own prime base.
     pub const MAX_DIMS: u32 = PRIME_COUNT as u32;
 
-    /// A Halton sampler with `spp` samples per pixel. `spp >= 1` is checked by
-    /// [`super::SamplerKind::build`]; here `spp = 0` is treated as 1.
-    pub fn new(spp: u32, randomize: HaltonRandomize, seed: u64) -> Halton {
+    /// A Halton sampler with `spp >= 1` samples per pixel (error [`SamplerError::ZeroPoints`]).
+    pub fn new(spp: u32, randomize: HaltonRandomize, seed: u64) -> Result<Halton, SamplerError> {
+        if spp == 0 {
+            return Err(SamplerError::ZeroPoints);
+        }
         let seed_key = rng::key(seed, "halton", randomize as u64);
         let mut h = Halton {
-            spp: spp.max(1),
+            spp,
             randomize,
             seed_key,
             pixel_key: 0,
@@ -106,7 +108,7 @@ impl Halton {
             generation: 0,
         };
         h.set_pixel(UVec2::ZERO);
-        h
+        Ok(h)
     }
 
     /// The randomisation.
@@ -319,7 +321,7 @@ mod tests {
     #[test]
     fn plain_halton_matches_the_definition() {
         // Phi_2: 0, 1/2, 1/4, 3/4, 1/8, ...; Phi_3: 0, 1/3, 2/3, 1/9, 4/9, 7/9, 2/9, ...
-        let mut h = Halton::new(8, HaltonRandomize::None, 0);
+        let mut h = Halton::new(8, HaltonRandomize::None, 0).unwrap();
         let expect = [
             (0.0, 0.0),
             (0.5, 1.0 / 3.0),

@@ -409,24 +409,24 @@ impl SamplerKind {
         let strata = self.resolve_strata(spp)?;
         Ok(match *self {
             SamplerKind::Independent => AnySampler::Independent(Independent::new(n, seed)),
-            SamplerKind::Naive => AnySampler::Naive(Naive::new(n)),
+            SamplerKind::Naive => AnySampler::Naive(Naive::new(n)?),
             SamplerKind::Grid { .. } => {
                 let (nx, ny) = strata.expect("resolved");
-                AnySampler::Stratified(Stratified::new(nx, ny, false, seed))
+                AnySampler::Stratified(Stratified::new(nx, ny, false, seed)?)
             }
             SamplerKind::Stratified { .. } => {
                 let (nx, ny) = strata.expect("resolved");
-                AnySampler::Stratified(Stratified::new(nx, ny, true, seed))
+                AnySampler::Stratified(Stratified::new(nx, ny, true, seed)?)
             }
-            SamplerKind::Lhs => AnySampler::Lhs(Lhs::new(n, seed)),
+            SamplerKind::Lhs => AnySampler::Lhs(Lhs::new(n, seed)?),
             SamplerKind::Cmj { .. } => {
                 let (m, k) = strata.expect("resolved");
-                AnySampler::Cmj(Cmj::new(m, k, seed))
+                AnySampler::Cmj(Cmj::new(m, k, seed)?)
             }
             SamplerKind::Halton { randomize } => {
-                AnySampler::Halton(Halton::new(n, randomize, seed))
+                AnySampler::Halton(Halton::new(n, randomize, seed)?)
             }
-            SamplerKind::Sobol { randomize } => AnySampler::Sobol(Sobol::new(n, randomize, seed)),
+            SamplerKind::Sobol { randomize } => AnySampler::Sobol(Sobol::new(n, randomize, seed)?),
         })
     }
 

@@ -1,8 +1,8 @@
 //! Latin hypercube sampling.
 
-use super::Sampler;
 use super::hash::{dim_key, pixel_id};
 use super::stratified::stratified_1d;
+use super::{Sampler, SamplerError};
 use crate::rng::{self, derive};
 use glam::{DVec2, UVec2};
 
@@ -24,16 +24,19 @@ pub struct Lhs {
 }
 
 impl Lhs {
-    /// `spp` samples per pixel (0 is treated as 1).
-    pub fn new(spp: u32, seed: u64) -> Lhs {
+    /// `spp >= 1` samples per pixel ([`SamplerError::ZeroPoints`]).
+    pub fn new(spp: u32, seed: u64) -> Result<Lhs, SamplerError> {
+        if spp == 0 {
+            return Err(SamplerError::ZeroPoints);
+        }
         let seed_key = rng::key(seed, "lhs", 0);
-        Lhs {
-            spp: spp.max(1),
+        Ok(Lhs {
+            spp,
             seed_key,
             pixel_key: derive(seed_key, 0),
             index: 0,
             dim: 0,
-        }
+        })
     }
 }
 

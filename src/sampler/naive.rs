@@ -1,6 +1,6 @@
 //! The naive "one generator per dimension with fixed seeds" pattern: an example of what not to do.
 
-use super::Sampler;
+use super::{Sampler, SamplerError};
 use glam::{DVec2, UVec2};
 
 /// The modulus of `minstd_rand0`, `2^31 - 1`.
@@ -47,13 +47,24 @@ impl Naive {
     /// Period of the engines: sample indices from this on repeat earlier ones.
     pub const PERIOD: u64 = M - 1;
 
-    /// `spp` samples per pixel. There is deliberately no seed.
-    pub fn new(spp: u32) -> Naive {
-        Naive {
-            spp: spp.max(1),
+    /// `spp` samples per pixel, `1 <= spp <= 2^31 - 2` (the period). There is deliberately no seed.
+    pub fn new(spp: u32) -> Result<Naive, SamplerError> {
+        if spp == 0 {
+            return Err(SamplerError::ZeroPoints);
+        }
+        if spp as u64 > Self::PERIOD {
+            return Err(SamplerError::TooManyPoints {
+                sampler: "naive".into(),
+                n: spp as u64,
+                limit: Self::PERIOD,
+                why: "period of minstd_rand0",
+            });
+        }
+        Ok(Naive {
+            spp,
             state0: A,
             dim: 0,
-        }
+        })
     }
 }
 
@@ -88,7 +99,7 @@ mod tests {
     fn matches_minstd_rand0() {
         // minstd_rand0 seeded with 1: 16807, 282475249, 1622650073, ... (C++ [rand.predef]: the
         // 10000th output is 1043618065).
-        let mut s = Naive::new(4);
+        let mut s = Naive::new(4).unwrap();
         for (i, expect) in [16807u64, 282_475_249, 1_622_650_073].iter().enumerate() {
             s.start(UVec2::ZERO, i as u32);
             assert_eq!(s.next_1d(), *expect as f64 / 2f64.powi(31));

@@ -1,8 +1,8 @@
 //! The Sobol sequence (32-bit, Joe-Kuo direction numbers) with XOR and Owen scrambling.
 
-use super::Sampler;
 use super::hash::{self, pixel_id};
 use super::radical_inverse::owen_hash_reversed;
+use super::{Sampler, SamplerError};
 use crate::rng::{self, derive, mix64};
 use glam::{DVec2, UVec2};
 use std::sync::OnceLock;
@@ -137,18 +137,21 @@ impl Sobol {
     /// Maximum number of dimensions with direction numbers.
     pub const MAX_DIMS: u32 = SOBOL_DIMS as u32;
 
-    /// A Sobol sampler with `spp` samples per pixel (0 is treated as 1; [`super::SamplerKind::build`]
-    /// rejects it).
-    pub fn new(spp: u32, randomize: SobolRandomize, seed: u64) -> Sobol {
+    /// A Sobol sampler with `spp >= 1` samples per pixel (error [`SamplerError::ZeroPoints`]); the
+    /// `u32` count keeps every index below the 2^32 limit of the 32-bit direction numbers.
+    pub fn new(spp: u32, randomize: SobolRandomize, seed: u64) -> Result<Sobol, SamplerError> {
+        if spp == 0 {
+            return Err(SamplerError::ZeroPoints);
+        }
         let seed_key = rng::key(seed, "sobol", randomize as u64);
-        Sobol {
-            spp: spp.max(1),
+        Ok(Sobol {
+            spp,
             randomize,
             seed_key,
             pixel_key: derive(seed_key, 0),
             index: 0,
             dim: 0,
-        }
+        })
     }
 
     /// The randomisation.
@@ -318,7 +321,7 @@ mod tests {
             [0.375, 0.375, 0.625],
             [0.875, 0.875, 0.125],
         ];
-        let mut s = Sobol::new(8, SobolRandomize::None, 3);
+        let mut s = Sobol::new(8, SobolRandomize::None, 3).unwrap();
         for (i, e) in expect.iter().enumerate() {
             s.start(UVec2::new(1, 2), i as u32);
             let got = [s.next_1d(), s.next_1d(), s.next_1d()];

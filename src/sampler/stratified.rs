@@ -1,7 +1,7 @@
 //! Regular grid and stratified (jittered) sampling, padded across dimensions.
 
-use super::Sampler;
 use super::hash::{dim_key, keep_in_stratum, permute, pixel_id, unit32};
+use super::{Sampler, SamplerError};
 use crate::rng::{self, derive};
 use glam::{DVec2, UVec2};
 
@@ -17,6 +17,27 @@ pub(crate) fn stratified_1d(key: u64, index: u32, n: u32, jitter: bool) -> f64 {
         0.5
     };
     keep_in_stratum((s as f64 + j) / n as f64, n, s)
+}
+
+/// Check a strata count: both sides at least 1 and a product that fits a `u32` sample index.
+pub(crate) fn check_strata(sampler: &str, nx: u32, ny: u32) -> Result<(), SamplerError> {
+    if nx == 0 || ny == 0 {
+        return Err(SamplerError::ZeroStrata {
+            sampler: sampler.into(),
+            nx,
+            ny,
+        });
+    }
+    let n = nx as u64 * ny as u64;
+    if n > u32::MAX as u64 {
+        return Err(SamplerError::TooManyPoints {
+            sampler: sampler.into(),
+            n,
+            limit: u32::MAX as u64,
+            why: "the sample index is a u32",
+        });
+    }
+    Ok(())
 }
 
 /// Stratified sampling of `nx x ny` strata (`spp = nx * ny`): 2D requests put sample `i` in stratum
@@ -48,19 +69,21 @@ pub struct Stratified {
 }
 
 impl Stratified {
-    /// `nx x ny` strata, jittered or not. `nx, ny >= 1` and `nx * ny < 2^32` are checked by
-    /// [`super::SamplerKind::build`]; here zero is treated as 1.
-    pub fn new(nx: u32, ny: u32, jitter: bool, seed: u64) -> Stratified {
-        let seed_key = rng::key(seed, if jitter { "stratified" } else { "grid" }, 0);
-        Stratified {
-            nx: nx.max(1),
-            ny: ny.max(1),
+    /// `nx x ny` strata, jittered or not; both at least 1 ([`SamplerError::ZeroStrata`]) and
+    /// `nx * ny < 2^32` ([`SamplerError::TooManyPoints`]).
+    pub fn new(nx: u32, ny: u32, jitter: bool, seed: u64) -> Result<Stratified, SamplerError> {
+        let sampler = if jitter { "stratified" } else { "grid" };
+        check_strata(sampler, nx, ny)?;
+        let seed_key = rng::key(seed, sampler, 0);
+        Ok(Stratified {
+            nx,
+            ny,
             jitter,
             seed_key,
             pixel_key: derive(seed_key, 0),
             index: 0,
             dim: 0,
-        }
+        })
     }
 
     /// The strata `(nx, ny)`.
