@@ -101,8 +101,19 @@ fn write_out(out: Option<&Path>, text: &str) -> anyhow::Result<()> {
 pub fn points(a: &PointsArgs) -> anyhow::Result<Status> {
     let kind = a.sampler.kind()?;
     let ps = points::points(&kind, a.n, a.dims, a.seed, a.replicate)?;
-    let text = match a.format {
-        Format::Csv => ps.to_csv(),
+    match a.format {
+        Format::Csv => match a.out.as_deref() {
+            Some(p) => {
+                let f = std::fs::File::create(p)
+                    .with_context(|| format!("cannot write {}", p.display()))?;
+                ps.write_csv(std::io::BufWriter::new(f))
+                    .with_context(|| format!("cannot write {}", p.display()))?;
+            }
+            None => {
+                // A closed pipe (`| head`) ends the output quietly.
+                let _ = ps.write_csv(std::io::BufWriter::new(std::io::stdout().lock()));
+            }
+        },
         Format::Json => {
             let j = PointsJson {
                 sampler: kind.id(),
@@ -112,10 +123,9 @@ pub fn points(a: &PointsArgs) -> anyhow::Result<Status> {
                 replicate: a.replicate,
                 points: ps.iter().collect(),
             };
-            serde_json::to_string(&j)? + "\n"
+            write_out(a.out.as_deref(), &(serde_json::to_string(&j)? + "\n"))?;
         }
-    };
-    write_out(a.out.as_deref(), &text)?;
+    }
     Ok(Status::Pass)
 }
 

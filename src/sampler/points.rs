@@ -9,8 +9,8 @@ use serde::Serialize;
 /// (it would not matter anyway: every value is a pure function of its coordinates).
 pub const CHUNK_POINTS: usize = 8192;
 
-/// Largest point set held in memory, in values (`n * dims`): 2^28 doubles = 2 GiB.
-pub const MAX_VALUES: u64 = 1 << 28;
+/// Largest point set held in memory, in values (`n * dims`): 2^26 doubles = 512 MiB.
+pub const MAX_VALUES: u64 = 1 << 26;
 
 /// `n` points in `[0, 1)^dims`, row-major: coordinate `k` of point `i` is `data[i * dims + k]`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -70,17 +70,24 @@ impl PointSet {
 
     /// CSV text: one point per line, coordinates separated by commas, shortest round-trip decimals.
     pub fn to_csv(&self) -> String {
-        let mut s = String::with_capacity(self.data.len() * 20);
+        let mut out = Vec::with_capacity(self.data.len() * 20);
+        self.write_csv(&mut out)
+            .expect("writing to a Vec cannot fail");
+        String::from_utf8(out).expect("CSV is ASCII")
+    }
+
+    /// Stream the CSV text of [`PointSet::to_csv`] to `w` (no whole-file buffer).
+    pub fn write_csv<W: std::io::Write>(&self, mut w: W) -> std::io::Result<()> {
         for p in self.iter() {
             for (k, x) in p.iter().enumerate() {
                 if k > 0 {
-                    s.push(',');
+                    w.write_all(b",")?;
                 }
-                s.push_str(&x.to_string());
+                write!(w, "{x}")?;
             }
-            s.push('\n');
+            w.write_all(b"\n")?;
         }
-        s
+        w.flush()
     }
 }
 
