@@ -4,6 +4,18 @@
 //! [`run`] is pure (no printing, no files): spec in, [`PointsetsResult`] out, bit-identical for any
 //! `RAYON_NUM_THREADS`. [`write_report`] turns a result into `result.json`, PNG plots and a Markdown
 //! summary; plots read the result struct only. [`run_spec_file`] does both for `mcverify`'s `run`.
+//!
+//! Command line (see `mcverify <command> --help`):
+//! - `mcverify pointsets [experiments/pointsets.toml] [--out reports/pointsets]`: this study; exit 1
+//!   if a gate fails (a guaranteed stratification property broken, or the Halton high-pair artefact
+//!   not measured);
+//! - `mcverify points --sampler halton --randomize owen --n 1024 --dims 2 --seed 7 --format csv`:
+//!   one point set (replicate `--replicate`), CSV (one point per line) or JSON;
+//! - `mcverify discrepancy FILE --method l2-star|cd|wd|md`: the value is the last token;
+//! - `mcverify analyze FILE [--out DIR]`: test your own sampler without Rust: discrepancies, the
+//!   `(t, m, 2)`-net quality of dimensions 0-1, Latin / strata / Halton-box checks, the worst 2D
+//!   projection, and scatter, spectrum and radial-spectrum plots of a CSV point file;
+//! - `mcverify bench points [--check]`: generation throughput and discrepancy timings.
 
 use crate::report::plot::{LinePlot, PALETTE, Series, SeriesStyle, ensure_fonts, viridis};
 use crate::report::{self, Envelope, ReportError};
