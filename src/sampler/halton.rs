@@ -72,6 +72,8 @@ impl HaltonRandomize {
 /// (pixel, dimension); `None` is identical in every pixel, by definition. Within one realisation
 /// the sample sequences of two pixels are related digit by digit (for `Permute` in base 2, by an
 /// XOR); the scrambles are independent, so pixel *estimates* are independent (tested).
+/// For `Permute`, evaluate a pixel's samples together (pixel-major order, one sampler clone per
+/// thread): every switch to another pixel rebuilds the tables of the dimensions used.
 #[derive(Clone, Debug)]
 pub struct Halton {
     spp: u32,
