@@ -51,14 +51,19 @@ pub fn unit32(key: u64, i: u64) -> f64 {
 /// samplers only need the bijection (for stratification) and decorrelation between keys.
 #[inline]
 pub fn permute(i: u32, n: u32, key: u64) -> u32 {
+    permute_words(i, n, mix64(key), mix64(key ^ GOLDEN_GAMMA))
+}
+
+/// [`permute`] with the two 64-bit key words given directly (already well mixed), for callers that
+/// have a fresh hash at hand (Owen scrambling of Halton digits).
+#[inline]
+pub fn permute_words(i: u32, n: u32, a: u64, b: u64) -> u32 {
     if n <= 1 {
         return 0;
     }
     let w = 32 - (n - 1).leading_zeros();
     let mask = if w == 32 { u32::MAX } else { (1u32 << w) - 1 };
     let shift = w.div_ceil(2);
-    let a = mix64(key);
-    let b = mix64(key ^ GOLDEN_GAMMA);
     let k = [a as u32, (a >> 32) as u32, b as u32, (b >> 32) as u32];
     let mut x = i & mask;
     loop {

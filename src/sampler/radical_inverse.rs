@@ -457,8 +457,8 @@ pub fn owen_hash_reversed(mut v: u32, seed: u32) -> u32 {
 /// Base 2: [`owen_scramble_u32`] on the 32 leading digits, then random bits from a hash of
 /// `(key, i)` for the digits below 2^-32 (each such tree node is identified by `i` itself, since
 /// the index has no digits there). Other bases: for digit position `j` the node is identified by the
-/// hash chain `h_(j+1) = derive(h_j, d_j)` over the original digits above it, and the digit is
-/// permuted by the keyed permutation [`super::permute`] of `{0..b-1}` with key `h_j` (as pbrt-v4's
+/// hash chain `h_(j+1) = mix64(h_j + (d_j + 1) gamma)` over the original digits above it, and the
+/// digit is permuted by the keyed permutation [`super::permute`] of `{0..b-1}` with key `h_j` (as pbrt-v4's
 /// `OwenScrambledRadicalInverse` does with `PermutationElement`). Affine permutations `h d + g`
 /// would be cheaper but keep the first digit linear in `i` in every dimension, which leaves the
 /// lattice artefact of high Halton pairs in place; a nonlinear permutation removes it.
@@ -471,12 +471,19 @@ pub fn owen_numerator(base: &Base, i: u64, key: u64) -> u64 {
         return (top << low_bits) | low;
     }
     let mut i = i;
-    let mut node = key;
+    // Node hash of the root; each child is mix64(node + (d + 1) * gamma): two mixes per digit.
+    let mut node = mix64(key ^ 0x4f77_656e_4861_6c74);
     let mut acc = 0u64;
     for &w in &base.weight {
         let (q, d) = base.div_b.div_rem(i);
-        acc += super::hash::permute(d as u32, base.b, node) as u64 * w;
-        node = derive(node, d);
+        let perm = super::hash::permute_words(
+            d as u32,
+            base.b,
+            node,
+            mix64(node ^ crate::rng::GOLDEN_GAMMA),
+        );
+        acc += perm as u64 * w;
+        node = mix64(node.wrapping_add((d + 1).wrapping_mul(crate::rng::GOLDEN_GAMMA)));
         i = q;
     }
     acc
