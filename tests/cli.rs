@@ -57,7 +57,7 @@ fn json_interface_carries_the_promised_fields() {
         "--warp",
         "cosine_hemisphere",
         "--warp",
-        "planted_cosine*",
+        "planted_cosine_claimed_uniform",
         "--samples",
         "200000",
         "--json",

@@ -21,6 +21,8 @@ enum Target {
         #[arg(long, default_value_t = 30)]
         repeat: usize,
     },
+    /// Point generation throughput per sampler, and discrepancy timings.
+    Points(super::pointsets::BenchPointsArgs),
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -124,5 +126,6 @@ fn bench_chi2(repeat: usize) -> anyhow::Result<Status> {
 pub fn main(args: Args) -> anyhow::Result<Status> {
     match args.target {
         Target::Chi2 { repeat } => bench_chi2(repeat),
+        Target::Points(a) => super::pointsets::bench_points(&a),
     }
 }

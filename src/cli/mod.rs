@@ -5,6 +5,7 @@ use clap::{Parser, Subcommand};
 
 mod bench;
 mod chi2;
+mod pointsets;
 mod run;
 use std::process::ExitCode;
 
@@ -38,6 +39,14 @@ enum Command {
     Report(run::ReportArgs),
     /// Benchmarks (timings are printed, never asserted).
     Bench(bench::Args),
+    /// Write a point set of a sampler (CSV or JSON).
+    Points(pointsets::PointsArgs),
+    /// Discrepancy of a CSV point file (the value is the last token).
+    Discrepancy(pointsets::DiscrepancyArgs),
+    /// Discrepancies, stratification checks, scatter and spectrum of a CSV point file.
+    Analyze(pointsets::AnalyzeArgs),
+    /// Run the point-set study and write its report.
+    Pointsets(pointsets::PointsetsArgs),
 }
 
 /// Parse the command line, run, and map the outcome to an exit code (errors print and exit 2).
@@ -48,6 +57,10 @@ pub fn main() -> ExitCode {
         Command::Run(a) => run::run(a),
         Command::Report(a) => run::report(a),
         Command::Bench(a) => bench::main(a),
+        Command::Points(a) => pointsets::points(&a),
+        Command::Discrepancy(a) => pointsets::discrepancy_cmd(&a),
+        Command::Analyze(a) => pointsets::analyze(&a),
+        Command::Pointsets(a) => pointsets::pointsets(&a),
     };
     match result {
         Ok(Status::Pass) => ExitCode::SUCCESS,

@@ -98,6 +98,33 @@ pub fn run_experiment(exp: &Experiment, out: &Path) -> anyhow::Result<(Status, S
             );
             (Status::Pass, s)
         }
+        Experiment::Pointsets(spec) => {
+            let r = study::pointsets::run(spec)?;
+            study::pointsets::write_report(out, spec, &r)?;
+            let failed: Vec<&str> = r
+                .gates
+                .iter()
+                .filter(|g| !g.pass)
+                .map(|g| g.name.as_str())
+                .collect();
+            let s = format!(
+                "point sets: {} gates, {}",
+                r.gates.len(),
+                if failed.is_empty() {
+                    "PASS".to_string()
+                } else {
+                    format!("FAIL: {}", failed.join(", "))
+                }
+            );
+            (
+                if r.passed() {
+                    Status::Pass
+                } else {
+                    Status::GateFailed
+                },
+                s,
+            )
+        }
     };
     let info = report::RunInfo::collect(started, t0.elapsed().as_secs_f64());
     report::write_json(&out.join("run.json"), &info)?;
@@ -125,7 +152,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<Status> {
 }
 
 /// The experiments `mcverify report` runs, in order (spec file names in the experiments folder).
-pub const REPORT_EXPERIMENTS: &[&str] = &["chi2.toml"];
+pub const REPORT_EXPERIMENTS: &[&str] = &["chi2.toml", "pointsets.toml"];
 
 /// `mcverify report`.
 pub fn report(args: ReportArgs) -> anyhow::Result<Status> {

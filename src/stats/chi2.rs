@@ -15,8 +15,9 @@
 //! 5. accept iff every check passed and `p >= alpha`. Under the null hypothesis, p is uniform, so a
 //!    correct sampler is rejected with probability alpha: the test's false-alarm rate.
 
-use super::domain::{CellIntegrals, 
-    DensityFault, Domain, DomainError, DomainPoint, Grid, Invalid, SLOW, cell_integrals,
+use super::domain::{
+    CellIntegrals, DensityFault, Domain, DomainError, DomainPoint, Grid, Invalid, SLOW,
+    cell_integrals,
 };
 use crate::rng::{self, Counter};
 use crate::support::Support;
@@ -393,8 +394,11 @@ pub fn histogram<P: DomainPoint, S: Source<P>>(
 /// the seed, so studies that repeat a test over many seeds integrate once.
 #[derive(Debug, Default)]
 pub struct IntegralCache {
-    map: std::sync::Mutex<Vec<(String, Domain, [u32; 2], Integrals)>>,
+    map: std::sync::Mutex<Vec<CacheEntry>>,
 }
+
+/// (test name, domain, resolution) and its integrals.
+type CacheEntry = (String, Domain, [u32; 2], Integrals);
 
 /// Shared cell integrals, or the density's fault.
 type Integrals = std::sync::Arc<Result<CellIntegrals, DensityFault>>;
@@ -409,12 +413,21 @@ impl IntegralCache {
         f: impl FnOnce() -> Result<Result<CellIntegrals, DensityFault>, DomainError>,
     ) -> Result<Integrals, DomainError> {
         let res = [grid.nx, grid.ny];
-        let hit = self.map.lock().expect("cache lock").iter().find(|(n, d, r, _)| n == name && *d == grid.domain && *r == res).map(|e| e.3.clone());
+        let hit = self
+            .map
+            .lock()
+            .expect("cache lock")
+            .iter()
+            .find(|(n, d, r, _)| n == name && *d == grid.domain && *r == res)
+            .map(|e| e.3.clone());
         if let Some(hit) = hit {
             return Ok(hit);
         }
         let v = std::sync::Arc::new(f()?);
-        self.map.lock().expect("cache lock").push((name.to_string(), grid.domain, res, v.clone()));
+        self.map
+            .lock()
+            .expect("cache lock")
+            .push((name.to_string(), grid.domain, res, v.clone()));
         Ok(v)
     }
 }
@@ -706,7 +719,10 @@ where
     });
     if dof == 0 {
         note(
-            format!("too few samples for a test: after pooling cells with expected count < {}, {} cell(s) remain (dof = 0)", cfg.min_expected, pr.cells),
+            format!(
+                "too few samples for a test: after pooling cells with expected count < {}, {} cell(s) remain (dof = 0)",
+                cfg.min_expected, pr.cells
+            ),
             &mut fail,
         );
     }

@@ -375,7 +375,10 @@ where
         values.extend(row);
         unconverged += u;
     }
-    Ok(Ok(CellIntegrals { values, unconverged }))
+    Ok(Ok(CellIntegrals {
+        values,
+        unconverged,
+    }))
 }
 
 fn integrate_cell(
@@ -390,7 +393,9 @@ fn integrate_cell(
         (Support::Whole, Domain::Line { .. }) => {
             integrate_line(&mut |x| f(DVec2::new(x, 0.5)), a.x, b.x, tol)
         }
-        (Support::Whole, Domain::Sphere) => spherical_piece(f, &SphericalPiece::Band { z0: -1.0, z1: 1.0 }, a, b, tol),
+        (Support::Whole, Domain::Sphere) => {
+            spherical_piece(f, &SphericalPiece::Band { z0: -1.0, z1: 1.0 }, a, b, tol)
+        }
         (Support::Whole, _) => integrate_rect(f, a, b, tol),
         (Support::Line(iv), _) => iv
             .iter()

@@ -1,7 +1,11 @@
-//! Statistics. These modules know nothing of warps: they take closures (a sampler, a density) and
-//! geometric descriptions ([`crate::support::Support`]).
+//! Statistics. These modules know nothing of warps: they take closures (a sampler, a density),
+//! point sets and geometric descriptions ([`crate::support::Support`]).
 
 pub mod chi2;
+pub mod discrepancy;
 pub mod domain;
 pub mod fit;
+pub mod projection;
 pub mod quadrature;
+pub mod spectrum;
+pub mod stratification;

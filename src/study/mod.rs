@@ -10,6 +10,7 @@
 
 pub mod catalog;
 pub mod chi2;
+pub mod pointsets;
 
 use std::path::Path;
 
@@ -89,10 +90,12 @@ pub enum Experiment {
     Chi2FalseAlarm(chi2::FalseAlarmSpec),
     /// The chi-square power study.
     Chi2Power(chi2::PowerSpec),
+    /// The point-set study.
+    Pointsets(Box<pointsets::PointsetsSpec>),
 }
 
 /// Known experiment kinds.
-pub const KINDS: &[&str] = &["chi2", "chi2_false_alarm", "chi2_power"];
+pub const KINDS: &[&str] = &["chi2", "chi2_false_alarm", "chi2_power", "pointsets"];
 
 fn parse_as<T: serde::de::DeserializeOwned>(
     path: &str,
@@ -131,6 +134,7 @@ pub fn parse(path: &str, text: &str) -> Result<Experiment, SpecError> {
         "chi2" => Ok(Experiment::Chi2(parse_as(path, table)?)),
         "chi2_false_alarm" => Ok(Experiment::Chi2FalseAlarm(parse_as(path, table)?)),
         "chi2_power" => Ok(Experiment::Chi2Power(parse_as(path, table)?)),
+        "pointsets" => Ok(Experiment::Pointsets(Box::new(parse_as(path, table)?))),
         k => Err(SpecError::Parse {
             path: path.into(),
             msg: format!(

@@ -282,7 +282,10 @@ pub fn environment_weights_with_ground(nu: usize, nv: usize, ground: f64) -> Vec
     for iv in 0..nv {
         for iu in 0..nu {
             let (x, y) = ((iu as f64 + 0.5) / nu as f64, (iv as f64 + 0.5) / nv as f64);
-            let sky = 0.05 + 0.5 * (std::f64::consts::PI * y).sin() * (1.0 + 0.5 * (std::f64::consts::TAU * x).cos());
+            let sky = 0.05
+                + 0.5
+                    * (std::f64::consts::PI * y).sin()
+                    * (1.0 + 0.5 * (std::f64::consts::TAU * x).cos());
             let sun = 8.0 * (-((x - 0.7).powi(2) + (y - 0.3).powi(2)) / 0.005).exp();
             w.push(if y > 0.875 { ground } else { sky + sun });
         }
