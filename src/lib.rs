@@ -11,6 +11,7 @@
 #![warn(missing_docs)]
 
 pub mod math;
+pub mod render;
 pub mod report;
 pub mod rng;
 pub mod sampler;

@@ -4,6 +4,8 @@
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+mod render;
+
 /// How a successful command ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Status {
@@ -21,12 +23,27 @@ struct Cli {
 }
 
 #[derive(Subcommand)]
-enum Command {}
+enum Command {
+    /// Render a Mitsuba-XML scene with ao or direct lighting.
+    Render(render::RenderArgs),
+    /// Benchmarks.
+    #[command(subcommand)]
+    Bench(Bench),
+}
+
+#[derive(Subcommand)]
+enum Bench {
+    /// Renderer throughput (camera samples/s, rays/s) and BVH build time.
+    Render(render::BenchRenderArgs),
+}
 
 /// Parse the command line, run, and map the outcome to an exit code (errors print and exit 2).
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
-    let result: anyhow::Result<Status> = match cli.command {};
+    let result: anyhow::Result<Status> = match cli.command {
+        Command::Render(a) => render::run(a),
+        Command::Bench(Bench::Render(a)) => render::bench(a),
+    };
     match result {
         Ok(Status::Pass) => ExitCode::SUCCESS,
         Ok(Status::GateFailed) => ExitCode::from(1),

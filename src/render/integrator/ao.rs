@@ -1,0 +1,62 @@
+//! Ambient occlusion (lecture "Monte Carlo Integration II", slides 48-51).
+//!
+//! At the first surface point `x` seen through the pixel, with unit normal `n`,
+//! `AO(x) = (1 / pi) * integral over the hemisphere of V(x, x + alpha w) cos(theta) dw`,
+//! where `V = 1` if nothing is hit within distance `alpha` (unbounded alpha allowed) and `cos(theta) =
+//! n . w`. The 1/pi makes a fully open hemisphere give exactly 1. One direction per camera sample:
+//! - uniform: `w` uniform on the hemisphere, `p(w) = 1 / (2 pi)`, estimate `2 V cos(theta)`;
+//! - cosine: `w` by Malley's method, `p(w) = cos(theta) / pi`, estimate `V` (zero variance where the
+//!   hemisphere is open).
+//!
+//! AO is geometric: it ignores materials and uses the shading normal turned toward the viewer, so
+//! it is two-sided. A camera ray that hits nothing scores 1 (an open sky). With unbounded alpha, a
+//! white (reflectance 1) diffuse scene and a constant environment of radiance 1, this equals the
+//! radiance Mitsuba's `direct` integrator computes wherever the camera sees front faces:
+//! `L = integral of (1 / pi) * 1 * V cos dw`.
+
+use super::AoStrategy;
+use crate::math::{FRAC_1_PI, Frame};
+use crate::render::warp_standin as warp;
+use crate::render::world::World;
+use crate::sampler::Sampler;
+use glam::DVec3;
+
+/// One AO estimate for the camera ray `ray`; counts traced rays in `rays`.
+#[inline]
+pub fn sample<S: Sampler>(
+    world: &World,
+    strategy: AoStrategy,
+    alpha: f64,
+    ray: &crate::render::bvh::Ray,
+    sampler: &mut S,
+    rays: &mut u64,
+) -> DVec3 {
+    *rays += 1;
+    let Some(s) = world.intersect(ray) else {
+        return DVec3::ONE;
+    };
+    let wo = -ray.d;
+    let n = if s.ns.dot(wo) >= 0.0 { s.ns } else { -s.ns };
+    let frame = Frame::from_z(n);
+    let u = sampler.next_2d();
+    let (local, pdf) = match strategy {
+        AoStrategy::Uniform => {
+            let w = warp::square_to_uniform_hemisphere(u);
+            (w, warp::square_to_uniform_hemisphere_pdf(w))
+        }
+        AoStrategy::Cosine => {
+            let w = warp::square_to_cosine_hemisphere(u);
+            (w, warp::square_to_cosine_hemisphere_pdf(w))
+        }
+    };
+    let cos = local.z;
+    if !(cos > 0.0 && pdf > 0.0) {
+        return DVec3::ZERO;
+    }
+    let w = frame.to_world(local);
+    *rays += 1;
+    if world.occluded(&World::spawn(&s, w, alpha)) {
+        return DVec3::ZERO;
+    }
+    DVec3::splat(cos * FRAC_1_PI / pdf)
+}

@@ -1,0 +1,291 @@
+//! The pixel loop: each pixel value is the box-filtered integral of radiance over the pixel
+//! (lecture slides 61-63), estimated with `spp` camera samples; sample `i` of pixel `(x, y)` reads
+//! its sampler positioned by `start((x, y), i)`, takes the position inside the pixel from
+//! `next_pixel_2d` (jittered box filter) and then the integrator's dimensions.
+//!
+//! Per-pixel decorrelation is the sampler's contract: `start` keys every value by the pixel, so no
+//! two pixels share samples (for [`crate::sampler::Independent`], each `(pixel, index)` has its own
+//! PCG stream). Rendering is split into 16 x 16 tiles run with rayon; a pixel's value depends only
+//! on its own samples, summed in index order, so the image is bit-identical for any thread count.
+
+pub mod ao;
+pub mod direct;
+
+use super::film::Image;
+use super::world::World;
+use crate::sampler::Sampler;
+use glam::{DVec2, DVec3, UVec2};
+use rayon::prelude::*;
+use serde::Serialize;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::time::Instant;
+
+/// Direction sampling for ambient occlusion.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AoStrategy {
+    /// Uniform on the hemisphere.
+    Uniform,
+    /// Cosine-weighted.
+    Cosine,
+}
+
+/// MIS weighting heuristic.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Heuristic {
+    /// `p_a / (p_a + p_b)`.
+    Balance,
+    /// `p_a^2 / (p_a^2 + p_b^2)`.
+    Power,
+}
+
+/// Sampling strategy for direct lighting.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DirectStrategy {
+    /// Uniform hemisphere.
+    Uniform,
+    /// Cosine hemisphere.
+    Cosine,
+    /// Light-source sampling.
+    Light,
+    /// One light and one BSDF sample combined by MIS.
+    Mis(Heuristic),
+}
+
+/// What to estimate per camera sample.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Integrator {
+    /// Ambient occlusion within distance `alpha` (may be infinite).
+    Ao {
+        /// Direction sampling.
+        strategy: AoStrategy,
+        /// Occlusion distance.
+        alpha: f64,
+    },
+    /// Emitted plus one-bounce direct light.
+    Direct {
+        /// Sampling strategy.
+        strategy: DirectStrategy,
+    },
+}
+
+impl Integrator {
+    /// Parse `integrator` and `strategy` names as the command line and specs spell them:
+    /// `ao` with `uniform|cosine` (default cosine); `direct` with `uniform|cosine|light|mis|mis-power|
+    /// mis-balance` (default `mis` = power heuristic).
+    pub fn from_names(
+        integrator: &str,
+        strategy: Option<&str>,
+        alpha: f64,
+    ) -> Result<Integrator, String> {
+        match integrator {
+            "ao" => {
+                let strategy = match strategy.unwrap_or("cosine") {
+                    "uniform" => AoStrategy::Uniform,
+                    "cosine" => AoStrategy::Cosine,
+                    s => {
+                        return Err(format!(
+                            "unknown ao strategy '{s}' (known: uniform, cosine)"
+                        ));
+                    }
+                };
+                if alpha.is_nan() || alpha <= 0.0 {
+                    return Err(format!(
+                        "ao distance alpha must be positive (or inf), got {alpha}"
+                    ));
+                }
+                Ok(Integrator::Ao { strategy, alpha })
+            }
+            "direct" => {
+                let strategy = match strategy.unwrap_or("mis") {
+                    "uniform" => DirectStrategy::Uniform,
+                    "cosine" => DirectStrategy::Cosine,
+                    "light" => DirectStrategy::Light,
+                    "mis" | "mis-power" | "mis_power" => DirectStrategy::Mis(Heuristic::Power),
+                    "mis-balance" | "mis_balance" => DirectStrategy::Mis(Heuristic::Balance),
+                    s => {
+                        return Err(format!(
+                            "unknown direct strategy '{s}' (known: uniform, cosine, light, mis, mis-power, mis-balance)"
+                        ));
+                    }
+                };
+                Ok(Integrator::Direct { strategy })
+            }
+            s => Err(format!("unknown integrator '{s}' (known: ao, direct)")),
+        }
+    }
+
+    /// Short label, e.g. `direct-mis-power`, `ao-cosine`.
+    pub fn label(&self) -> String {
+        match self {
+            Integrator::Ao {
+                strategy: AoStrategy::Uniform,
+                ..
+            } => "ao-uniform".into(),
+            Integrator::Ao {
+                strategy: AoStrategy::Cosine,
+                ..
+            } => "ao-cosine".into(),
+            Integrator::Direct { strategy } => match strategy {
+                DirectStrategy::Uniform => "direct-uniform".into(),
+                DirectStrategy::Cosine => "direct-cosine".into(),
+                DirectStrategy::Light => "direct-light".into(),
+                DirectStrategy::Mis(Heuristic::Power) => "direct-mis-power".into(),
+                DirectStrategy::Mis(Heuristic::Balance) => "direct-mis-balance".into(),
+            },
+        }
+    }
+}
+
+/// Options of one render.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct RenderOptions {
+    /// Show a progress bar on stderr once the render has taken more than a second (hidden when
+    /// stderr is not a terminal).
+    pub progress: bool,
+}
+
+/// Counts and time of one render.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct RenderStats {
+    /// Camera samples (pixels x spp).
+    pub camera_samples: u64,
+    /// Rays traced (camera, shadow and bounce rays).
+    pub rays: u64,
+    /// Samples whose value was not finite (a bug if ever non-zero; they are counted, not added).
+    pub nonfinite_samples: u64,
+    /// Wall time in seconds (volatile).
+    pub seconds: f64,
+}
+
+/// A rendered image with its per-pixel noise estimate.
+#[derive(Debug, Clone)]
+pub struct RenderOutput {
+    /// Mean of the samples in each pixel.
+    pub image: Image,
+    /// Estimated variance of each pixel's mean (sample variance / spp; zero when spp = 1).
+    pub variance: Image,
+    /// Counts.
+    pub stats: RenderStats,
+}
+
+const TILE: u32 = 16;
+
+/// Render `world` with `integrator`, drawing samples from `sampler` (its `samples_per_pixel` is the
+/// number of camera samples per pixel).
+pub fn render<S: Sampler>(
+    world: &World,
+    integrator: &Integrator,
+    sampler: &S,
+    opts: &RenderOptions,
+) -> RenderOutput {
+    let start = Instant::now();
+    let cam = &world.camera;
+    let (w, h) = (cam.width, cam.height);
+    let spp = sampler.samples_per_pixel().max(1);
+    let (tx, ty) = (w.div_ceil(TILE), h.div_ceil(TILE));
+    let ntiles = (tx * ty) as u64;
+    let bar = indicatif::ProgressBar::with_draw_target(
+        Some(ntiles),
+        indicatif::ProgressDrawTarget::hidden(),
+    );
+    let shown = AtomicBool::new(false);
+    let done = AtomicU64::new(0);
+    let tiles: Vec<(Vec<DVec3>, Vec<DVec3>, u64, u64)> = (0..tx * ty)
+        .into_par_iter()
+        .map(|ti| {
+            let (x0, y0) = ((ti % tx) * TILE, (ti / tx) * TILE);
+            let (x1, y1) = ((x0 + TILE).min(w), (y0 + TILE).min(h));
+            let n = ((x1 - x0) * (y1 - y0)) as usize;
+            let mut mean = Vec::with_capacity(n);
+            let mut var = Vec::with_capacity(n);
+            let mut rays = 0u64;
+            let mut bad = 0u64;
+            let mut smp = sampler.clone();
+            for y in y0..y1 {
+                for x in x0..x1 {
+                    let (mut s1, mut s2) = (DVec3::ZERO, DVec3::ZERO);
+                    for i in 0..spp {
+                        smp.start(UVec2::new(x, y), i);
+                        let v = sample_pixel(world, integrator, &mut smp, x, y, &mut rays);
+                        if v.is_finite() {
+                            s1 += v;
+                            s2 += v * v;
+                        } else {
+                            bad += 1;
+                        }
+                    }
+                    let nf = spp as f64;
+                    let m = s1 / nf;
+                    let v = if spp > 1 {
+                        ((s2 / nf - m * m) * (nf / (nf - 1.0))).max(DVec3::ZERO) / nf
+                    } else {
+                        DVec3::ZERO
+                    };
+                    mean.push(m);
+                    var.push(v);
+                }
+            }
+            if opts.progress {
+                let k = done.fetch_add(1, Ordering::Relaxed) + 1;
+                if !shown.load(Ordering::Relaxed)
+                    && start.elapsed().as_secs_f64() > 1.0
+                    && !shown.swap(true, Ordering::Relaxed)
+                {
+                    bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+                }
+                bar.set_position(k);
+            }
+            (mean, var, rays, bad)
+        })
+        .collect();
+    bar.finish_and_clear();
+    let mut image = Image::new(w, h);
+    let mut variance = Image::new(w, h);
+    let (mut rays, mut bad) = (0, 0);
+    for (ti, (m, v, r, b)) in tiles.into_iter().enumerate() {
+        let ti = ti as u32;
+        let (x0, y0) = ((ti % tx) * TILE, (ti / tx) * TILE);
+        let x1 = (x0 + TILE).min(w);
+        let tw = x1 - x0;
+        for (k, (mm, vv)) in m.into_iter().zip(v).enumerate() {
+            let (x, y) = (x0 + k as u32 % tw, y0 + k as u32 / tw);
+            image.data[(y * w + x) as usize] = mm;
+            variance.data[(y * w + x) as usize] = vv;
+        }
+        rays += r;
+        bad += b;
+    }
+    let stats = RenderStats {
+        camera_samples: w as u64 * h as u64 * spp as u64,
+        rays,
+        nonfinite_samples: bad,
+        seconds: start.elapsed().as_secs_f64(),
+    };
+    RenderOutput {
+        image,
+        variance,
+        stats,
+    }
+}
+
+/// One camera sample of pixel `(x, y)`: jittered position, camera ray, integrator.
+#[inline]
+fn sample_pixel<S: Sampler>(
+    world: &World,
+    integrator: &Integrator,
+    smp: &mut S,
+    x: u32,
+    y: u32,
+    rays: &mut u64,
+) -> DVec3 {
+    let p = DVec2::new(x as f64, y as f64) + smp.next_pixel_2d();
+    let ray = world.camera.ray(p);
+    match *integrator {
+        Integrator::Ao { strategy, alpha } => ao::sample(world, strategy, alpha, &ray, smp, rays),
+        Integrator::Direct { strategy } => direct::sample(world, strategy, &ray, smp, rays),
+    }
+}

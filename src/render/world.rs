@@ -1,0 +1,526 @@
+//! The renderable form of a scene: flat primitive arrays, materials, emitters with their sampling
+//! distributions, the camera, and the BVH.
+//!
+//! Geometry conventions (Mitsuba 3): the geometric normal of a triangle is `(v1 - v0) x (v2 - v0)`
+//! normalised; the shading normal interpolates the vertex normals (or is the geometric one); a
+//! one-sided diffuse surface is black where the outgoing direction is behind the shading normal;
+//! area emitters emit only on the side the shading normal points to.
+//!
+//! Light sampling (PBRT 4th ed. §12.2; lecture "Sampling a light source", slides 53-54): an emitter
+//! is chosen uniformly; on a mesh a point `y` is chosen uniformly by area (a triangle with
+//! probability proportional to its area, then uniform barycentrics), density `1 / A` per unit area,
+//! converted to solid angle at the shading point `x` by the Jacobian `dA / dw = r^2 / |cos theta_y|`
+//! (`r = |y - x|`, `theta_y` between the light's geometric normal and `x - y`):
+//! `p_w = r^2 / (A |cos theta_y|)`. A sphere seen from outside is sampled uniformly in the cone of
+//! directions it subtends (`p_w = 1 / (2 pi (1 - cos theta_max))`, PBRT §6.2.4); the constant
+//! environment uniformly on the sphere (`1 / (4 pi)`).
+
+use super::RenderError;
+use super::bvh::{Accel, Hit, Ray};
+use super::camera::Camera;
+use super::scene::{Bsdf, Geometry, SceneDesc};
+use super::warp_standin as warp;
+use crate::math::{FRAC_1_PI, Frame, INV_4PI, TAU};
+use glam::{DVec2, DVec3};
+use std::time::Duration;
+
+/// Relative ray offset: secondary rays start `RAY_EPS (1 + max |p_i|)` off the surface along the
+/// geometric normal, which keeps them clear of f32 round-off in the BVH's triangle test.
+pub const RAY_EPS: f64 = 1e-4;
+
+#[derive(Debug, Clone)]
+struct TriData {
+    p0: DVec3,
+    e1: DVec3,
+    e2: DVec3,
+    ng: DVec3,
+    /// Index into `tri_normals`, or `u32::MAX` for flat shading.
+    normals: u32,
+    shape: u32,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct SphereData {
+    center: DVec3,
+    radius: f64,
+    shape: u32,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct ShapeInfo {
+    bsdf: Bsdf,
+    emitter: u32,
+}
+
+/// An emitter and what sampling it needs.
+#[derive(Debug, Clone)]
+pub enum Emitter {
+    /// A triangle mesh with uniform radiance on its front side.
+    Mesh {
+        /// Radiance.
+        radiance: DVec3,
+        /// Global triangle indices.
+        tris: Vec<u32>,
+        /// Cumulative area fractions (last = 1).
+        cdf: Vec<f64>,
+        /// Total area.
+        area: f64,
+    },
+    /// A sphere emitting outward.
+    Sphere {
+        /// Radiance.
+        radiance: DVec3,
+        /// Centre.
+        center: DVec3,
+        /// Radius.
+        radius: f64,
+    },
+    /// Constant environment radiance from every direction.
+    Constant {
+        /// Radiance.
+        radiance: DVec3,
+    },
+}
+
+/// A surface point hit by a ray.
+#[derive(Debug, Clone, Copy)]
+pub struct Surface {
+    /// Position (recomputed in f64 from the primitive).
+    pub p: DVec3,
+    /// Unit geometric normal.
+    pub ng: DVec3,
+    /// Unit shading normal.
+    pub ns: DVec3,
+    /// Shape index.
+    pub shape: u32,
+    /// Distance from the ray origin.
+    pub t: f64,
+}
+
+/// A direction sampled toward an emitter.
+#[derive(Debug, Clone, Copy)]
+pub struct LightSample {
+    /// Unit direction from the shading point toward the light.
+    pub wi: DVec3,
+    /// The sampled point on the light (unused for the environment).
+    pub y: DVec3,
+    /// Whether the light is at infinity (the environment).
+    pub infinite: bool,
+    /// Radiance arriving along `-wi` if unoccluded.
+    pub radiance: DVec3,
+    /// Density of `wi` per unit solid angle, including the choice of emitter.
+    pub pdf: f64,
+}
+
+/// BSDF frame at a surface point, seen from direction `wo`.
+#[derive(Debug, Clone, Copy)]
+pub struct Shading {
+    /// Frame whose `n` is the shading normal turned to the side of `wo`.
+    pub frame: Frame,
+    /// Diffuse albedo on that side.
+    pub albedo: DVec3,
+}
+
+/// A scene ready to render.
+pub struct World {
+    tris: Vec<TriData>,
+    tri_normals: Vec<[DVec3; 3]>,
+    spheres: Vec<SphereData>,
+    shapes: Vec<ShapeInfo>,
+    /// Emitters (area and environment).
+    pub emitters: Vec<Emitter>,
+    env: Option<DVec3>,
+    accel: Accel,
+    /// The camera.
+    pub camera: Camera,
+    /// BVH build time.
+    pub bvh_build_time: Duration,
+    /// Zero-area triangles dropped while loading.
+    pub dropped_degenerate: usize,
+}
+
+impl World {
+    /// Flatten a parsed scene and build its BVH.
+    pub fn new(desc: &SceneDesc) -> World {
+        let mut tris = Vec::new();
+        let mut tri_normals = Vec::new();
+        let mut spheres = Vec::new();
+        let mut shapes = Vec::new();
+        let mut emitters = Vec::new();
+        let mut dropped = 0;
+        for (si, s) in desc.shapes.iter().enumerate() {
+            let emitter = if s.emitter.is_some() {
+                emitters.len() as u32
+            } else {
+                u32::MAX
+            };
+            shapes.push(ShapeInfo {
+                bsdf: s.bsdf,
+                emitter,
+            });
+            match &s.geometry {
+                Geometry::Mesh(m) => {
+                    dropped += m.dropped_degenerate;
+                    let first = tris.len() as u32;
+                    let mut cdf = Vec::with_capacity(m.triangles.len());
+                    let mut acc = 0.0;
+                    for t in &m.triangles {
+                        let v = t.map(|i| m.positions[i as usize]);
+                        let (e1, e2) = (v[1] - v[0], v[2] - v[0]);
+                        let c = e1.cross(e2);
+                        acc += 0.5 * c.length();
+                        cdf.push(acc);
+                        let normals = if m.normals.is_empty() {
+                            u32::MAX
+                        } else {
+                            tri_normals.push(t.map(|i| m.normals[i as usize]));
+                            tri_normals.len() as u32 - 1
+                        };
+                        tris.push(TriData {
+                            p0: v[0],
+                            e1,
+                            e2,
+                            ng: c.normalize(),
+                            normals,
+                            shape: si as u32,
+                        });
+                    }
+                    if let Some(radiance) = s.emitter {
+                        for c in &mut cdf {
+                            *c /= acc;
+                        }
+                        *cdf.last_mut().expect("validated meshes have triangles") = 1.0;
+                        let ids = (first..tris.len() as u32).collect();
+                        emitters.push(Emitter::Mesh {
+                            radiance,
+                            tris: ids,
+                            cdf,
+                            area: acc,
+                        });
+                    }
+                }
+                Geometry::Sphere { center, radius } => {
+                    spheres.push(SphereData {
+                        center: *center,
+                        radius: *radius,
+                        shape: si as u32,
+                    });
+                    if let Some(radiance) = s.emitter {
+                        emitters.push(Emitter::Sphere {
+                            radiance,
+                            center: *center,
+                            radius: *radius,
+                        });
+                    }
+                }
+            }
+        }
+        if let Some(radiance) = desc.environment {
+            emitters.push(Emitter::Constant { radiance });
+        }
+        let verts: Vec<[DVec3; 3]> = tris
+            .iter()
+            .map(|t| [t.p0, t.p0 + t.e1, t.p0 + t.e2])
+            .collect();
+        let sph: Vec<(DVec3, f64)> = spheres.iter().map(|s| (s.center, s.radius)).collect();
+        let (accel, bvh_build_time) = Accel::build(&verts, &sph);
+        World {
+            tris,
+            tri_normals,
+            spheres,
+            shapes,
+            emitters,
+            env: desc.environment,
+            accel,
+            camera: Camera::new(&desc.camera, &desc.film),
+            bvh_build_time,
+            dropped_degenerate: dropped,
+        }
+    }
+
+    /// Error unless the scene has at least one emitter (the `direct` integrator needs one).
+    pub fn require_emitter(&self, file: &std::path::Path) -> Result<(), RenderError> {
+        if self.emitters.is_empty() {
+            return Err(RenderError::file(
+                file,
+                "the scene has no emitter: the direct integrator needs an <emitter type=\"area\"> inside a shape or an <emitter type=\"constant\">",
+            ));
+        }
+        Ok(())
+    }
+
+    /// Number of primitives (triangles + spheres).
+    pub fn primitive_count(&self) -> usize {
+        self.accel.len()
+    }
+
+    /// Constant environment radiance (zero if none).
+    #[inline]
+    pub fn environment(&self) -> DVec3 {
+        self.env.unwrap_or(DVec3::ZERO)
+    }
+
+    /// Closest surface along `ray`.
+    #[inline]
+    pub fn intersect(&self, ray: &Ray) -> Option<Surface> {
+        self.accel.intersect(ray).map(|h| self.surface(ray, h))
+    }
+
+    /// Whether `ray` is blocked.
+    #[inline]
+    pub fn occluded(&self, ray: &Ray) -> bool {
+        self.accel.occluded(ray)
+    }
+
+    fn surface(&self, ray: &Ray, h: Hit) -> Surface {
+        let nt = self.tris.len() as u32;
+        if h.prim < nt {
+            let t = &self.tris[h.prim as usize];
+            // Barycentrics in f64 (Möller-Trumbore without bounds: the BVH already decided the hit).
+            let pv = ray.d.cross(t.e2);
+            let inv = 1.0 / t.e1.dot(pv);
+            let s = ray.o - t.p0;
+            let b1 = (s.dot(pv) * inv).clamp(0.0, 1.0);
+            let b2 = (ray.d.dot(s.cross(t.e1)) * inv).clamp(0.0, 1.0 - b1);
+            let p = t.p0 + t.e1 * b1 + t.e2 * b2;
+            let ns = self.shading_normal(t, b1, b2);
+            Surface {
+                p,
+                ng: t.ng,
+                ns,
+                shape: t.shape,
+                t: h.t,
+            }
+        } else {
+            let s = &self.spheres[(h.prim - nt) as usize];
+            let n = (ray.o + ray.d * h.t - s.center).normalize();
+            Surface {
+                p: s.center + n * s.radius,
+                ng: n,
+                ns: n,
+                shape: s.shape,
+                t: h.t,
+            }
+        }
+    }
+
+    #[inline]
+    fn shading_normal(&self, t: &TriData, b1: f64, b2: f64) -> DVec3 {
+        if t.normals == u32::MAX {
+            return t.ng;
+        }
+        let n = self.tri_normals[t.normals as usize];
+        let ns = n[0] * (1.0 - b1 - b2) + n[1] * b1 + n[2] * b2;
+        let len2 = ns.length_squared();
+        if len2 > 1e-20 { ns / len2.sqrt() } else { t.ng }
+    }
+
+    /// The BSDF side seen from `wo`, or `None` if the surface is black from there (one-sided back).
+    #[inline]
+    pub fn shading(&self, s: &Surface, wo: DVec3) -> Option<Shading> {
+        let b = &self.shapes[s.shape as usize].bsdf;
+        if s.ns.dot(wo) > 0.0 {
+            Some(Shading {
+                frame: Frame::from_z(s.ns),
+                albedo: b.front,
+            })
+        } else {
+            b.back.map(|albedo| Shading {
+                frame: Frame::from_z(-s.ns),
+                albedo,
+            })
+        }
+    }
+
+    /// Diffuse BSDF value `albedo / pi` (times nothing: callers multiply the cosine) for `wi` on
+    /// the same side as `wo`, else zero.
+    #[inline]
+    pub fn bsdf(sh: &Shading, wi: DVec3) -> DVec3 {
+        if sh.frame.n.dot(wi) > 0.0 {
+            sh.albedo * FRAC_1_PI
+        } else {
+            DVec3::ZERO
+        }
+    }
+
+    /// Emitter index of the surface's shape, if it emits.
+    #[inline]
+    pub fn emitter_of(&self, s: &Surface) -> Option<u32> {
+        let e = self.shapes[s.shape as usize].emitter;
+        (e != u32::MAX).then_some(e)
+    }
+
+    /// Radiance emitted by surface `s` toward `wo` (front side only).
+    #[inline]
+    pub fn emitted(&self, s: &Surface, wo: DVec3) -> DVec3 {
+        match self.emitter_of(s) {
+            Some(e) if s.ns.dot(wo) > 0.0 => match &self.emitters[e as usize] {
+                Emitter::Mesh { radiance, .. } | Emitter::Sphere { radiance, .. } => *radiance,
+                Emitter::Constant { .. } => DVec3::ZERO,
+            },
+            _ => DVec3::ZERO,
+        }
+    }
+
+    /// Offset origin for a ray leaving `p` (geometric normal `ng`) in direction `d`.
+    #[inline]
+    pub fn offset(p: DVec3, ng: DVec3, d: DVec3) -> DVec3 {
+        let mag = RAY_EPS * (1.0 + p.abs().max_element());
+        p + ng * mag.copysign(ng.dot(d))
+    }
+
+    /// A ray leaving surface `s` in unit direction `d`, up to distance `tmax`.
+    #[inline]
+    pub fn spawn(s: &Surface, d: DVec3, tmax: f64) -> Ray {
+        Ray {
+            o: Self::offset(s.p, s.ng, d),
+            d,
+            tmin: 0.0,
+            tmax,
+        }
+    }
+
+    /// A shadow ray from surface `s` toward light point `y` (stopping just short of `y`).
+    #[inline]
+    pub fn shadow_ray(s: &Surface, y: DVec3) -> Ray {
+        let d0 = y - s.p;
+        let o = Self::offset(s.p, s.ng, d0);
+        let v = y - o;
+        let dist = v.length();
+        let tmax = (dist * (1.0 - 1e-6) - RAY_EPS * (1.0 + y.abs().max_element())).max(0.0);
+        Ray {
+            o,
+            d: v / dist,
+            tmin: 0.0,
+            tmax,
+        }
+    }
+
+    /// Sample a direction toward an emitter from point `x` (see the module docs). `u_sel` picks the
+    /// emitter (and then the triangle), `u` the point. `None` when the sample carries no light
+    /// (back side of the light, degenerate geometry).
+    #[inline]
+    pub fn sample_light(&self, x: DVec3, u_sel: f64, u: DVec2) -> Option<LightSample> {
+        let n = self.emitters.len();
+        if n == 0 {
+            return None;
+        }
+        let k = ((u_sel * n as f64) as usize).min(n - 1);
+        let u_rem = (u_sel * n as f64 - k as f64).clamp(0.0, 1.0);
+        let sel = 1.0 / n as f64;
+        match &self.emitters[k] {
+            Emitter::Mesh {
+                radiance,
+                tris,
+                cdf,
+                area,
+            } => {
+                let i = cdf.partition_point(|&c| c <= u_rem).min(cdf.len() - 1);
+                let t = &self.tris[tris[i] as usize];
+                let b = warp::square_to_uniform_triangle(u);
+                let y = t.p0 + t.e1 * b.y + t.e2 * b.z;
+                let d = y - x;
+                let r2 = d.length_squared();
+                let r = r2.sqrt();
+                let wi = d / r;
+                let cos_y = t.ng.dot(wi).abs();
+                let ns = self.shading_normal(t, b.y, b.z);
+                if !(cos_y > 0.0 && r > 0.0) || ns.dot(wi) >= 0.0 {
+                    return None;
+                }
+                Some(LightSample {
+                    wi,
+                    y,
+                    infinite: false,
+                    radiance: *radiance,
+                    pdf: sel * r2 / (area * cos_y),
+                })
+            }
+            Emitter::Sphere {
+                radiance,
+                center,
+                radius,
+            } => {
+                let dc = *center - x;
+                let d2 = dc.length_squared();
+                let r2 = radius * radius;
+                if d2 <= r2 {
+                    // Inside: every point of the sphere shows its back side, which does not emit.
+                    return None;
+                }
+                let sin2 = r2 / d2;
+                let one_minus_cos = sin2 / (1.0 + (1.0 - sin2).sqrt());
+                let cos_max = 1.0 - one_minus_cos;
+                let dist = d2.sqrt();
+                let frame = Frame::from_z(dc / dist);
+                let wi = frame
+                    .to_world(warp::square_to_uniform_cone(u, cos_max))
+                    .normalize();
+                let mut t =
+                    super::bvh::intersect_sphere(*center, *radius, x, wi, 0.0, f64::INFINITY);
+                if !t.is_finite() {
+                    // Grazing round-off at the cone's rim: use the tangent point.
+                    t = dc.dot(wi);
+                }
+                let y = x + wi * t;
+                Some(LightSample {
+                    wi,
+                    y,
+                    infinite: false,
+                    radiance: *radiance,
+                    pdf: sel / (TAU * one_minus_cos),
+                })
+            }
+            Emitter::Constant { radiance } => {
+                let wi = warp::square_to_uniform_sphere(u);
+                Some(LightSample {
+                    wi,
+                    y: x,
+                    infinite: true,
+                    radiance: *radiance,
+                    pdf: sel * INV_4PI,
+                })
+            }
+        }
+    }
+
+    /// Solid-angle density with which [`World::sample_light`] from `x` produces direction `wi`
+    /// hitting emitter surface `s` (its front side). Zero for a non-emitting surface.
+    #[inline]
+    pub fn light_pdf_surface(&self, x: DVec3, wi: DVec3, s: &Surface) -> f64 {
+        let Some(e) = self.emitter_of(s) else {
+            return 0.0;
+        };
+        let sel = 1.0 / self.emitters.len() as f64;
+        match &self.emitters[e as usize] {
+            Emitter::Mesh { area, .. } => {
+                let cos_y = s.ng.dot(wi).abs();
+                if cos_y > 0.0 {
+                    sel * (s.p - x).length_squared() / (area * cos_y)
+                } else {
+                    0.0
+                }
+            }
+            Emitter::Sphere { center, radius, .. } => {
+                let d2 = (*center - x).length_squared();
+                let r2 = radius * radius;
+                if d2 <= r2 {
+                    return 0.0;
+                }
+                let sin2 = r2 / d2;
+                sel / (TAU * sin2 / (1.0 + (1.0 - sin2).sqrt()))
+            }
+            Emitter::Constant { .. } => 0.0,
+        }
+    }
+
+    /// Solid-angle density of sampling the environment in any direction (0 without one).
+    #[inline]
+    pub fn light_pdf_environment(&self) -> f64 {
+        if self.env.is_some() {
+            INV_4PI / self.emitters.len() as f64
+        } else {
+            0.0
+        }
+    }
+}
