@@ -23,7 +23,6 @@ pub mod mesh;
 pub mod samplers;
 pub mod scene;
 pub mod transform;
-mod warp_standin;
 pub mod world;
 
 use std::path::PathBuf;

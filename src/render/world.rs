@@ -19,8 +19,8 @@ use super::RenderError;
 use super::bvh::{Accel, Hit, Ray};
 use super::camera::Camera;
 use super::scene::{Bsdf, Geometry, SceneDesc};
-use super::warp_standin as warp;
 use crate::math::{FRAC_1_PI, Frame, INV_4PI, TAU};
+use crate::warp;
 use glam::{DVec2, DVec3};
 use std::time::Duration;
 

@@ -16,9 +16,9 @@
 
 use super::AoStrategy;
 use crate::math::{FRAC_1_PI, Frame};
-use crate::render::warp_standin as warp;
 use crate::render::world::World;
 use crate::sampler::Sampler;
+use crate::warp;
 use glam::DVec3;
 
 /// One AO estimate for the camera ray `ray`; counts traced rays in `rays`.

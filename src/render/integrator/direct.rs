@@ -15,9 +15,9 @@
 use super::{DirectStrategy, Heuristic};
 use crate::math::{FRAC_1_PI, INV_2PI};
 use crate::render::bvh::Ray;
-use crate::render::warp_standin as warp;
 use crate::render::world::{Shading, Surface, World};
 use crate::sampler::Sampler;
+use crate::warp;
 use glam::DVec3;
 
 #[inline(always)]
