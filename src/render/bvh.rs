@@ -75,15 +75,23 @@ fn v3a(v: DVec3) -> Vec3A {
 /// the distance, or infinity on a miss. Both sides are hit.
 #[inline(always)]
 fn intersect_tri(t: &TriF32, o: Vec3A, d: Vec3A, tmin: f32, tmax: f32) -> f32 {
+    // Early exits: most candidate triangles of a BVH leaf are misses, and rejecting on u first
+    // skips the second cross product.
     let p = d.cross(t.e2);
     let det = t.e1.dot(p);
+    if det == 0.0 {
+        return f32::INFINITY;
+    }
     let inv = 1.0 / det;
     let s = o - t.v0;
     let u = s.dot(p) * inv;
+    if !(0.0..=1.0).contains(&u) {
+        return f32::INFINITY;
+    }
     let q = s.cross(t.e1);
     let v = d.dot(q) * inv;
     let dist = t.e2.dot(q) * inv;
-    let hit = det != 0.0 && u >= 0.0 && v >= 0.0 && u + v <= 1.0 && dist >= tmin && dist <= tmax;
+    let hit = v >= 0.0 && u + v <= 1.0 && dist >= tmin && dist <= tmax;
     if hit { dist } else { f32::INFINITY }
 }
 
@@ -180,6 +188,7 @@ impl Accel {
         }
     }
 
+    #[inline(always)]
     fn obvhs_ray(ray: &Ray) -> obvhs::ray::Ray {
         let tmax = if ray.tmax.is_finite() {
             ray.tmax as f32
@@ -194,7 +203,7 @@ impl Accel {
     }
 
     /// Closest hit along `ray`, if any.
-    #[inline]
+    #[inline(always)]
     pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
         if self.slots.is_empty() {
             return None;
@@ -211,7 +220,7 @@ impl Accel {
     }
 
     /// Whether anything blocks `ray` within `[tmin, tmax]`.
-    #[inline]
+    #[inline(always)]
     pub fn occluded(&self, ray: &Ray) -> bool {
         if self.slots.is_empty() {
             return false;

@@ -78,7 +78,7 @@ impl Camera {
     }
 
     /// The primary ray through film position `p` (pixel units).
-    #[inline]
+    #[inline(always)]
     pub fn ray(&self, p: DVec2) -> Ray {
         let s = p * self.inv_res;
         let local = DVec3::new(

@@ -53,11 +53,18 @@ impl Image {
             std::fs::create_dir_all(parent).map_err(|e| RenderError::file(path, e.to_string()))?;
         }
         let w = self.width as usize;
-        exr::prelude::write_rgb_file(path, w, self.height as usize, |x, y| {
+        use exr::prelude::*;
+        let channels = SpecificChannels::rgb(|Vec2(x, y): Vec2<usize>| {
             let v = self.data[y * w + x];
             (v.x as f32, v.y as f32, v.z as f32)
-        })
-        .map_err(|e| RenderError::file(path, format!("cannot write EXR: {e}")))
+        });
+        // Sequential compression: parallel writing emits blocks in completion order, which makes
+        // the bytes of the file vary from run to run.
+        Image::from_channels((w, self.height as usize), channels)
+            .write()
+            .non_parallel()
+            .to_file(path)
+            .map_err(|e| RenderError::file(path, format!("cannot write EXR: {e}")))
     }
 
     /// Read the first RGB(A) layer of an OpenEXR file (alpha is dropped).

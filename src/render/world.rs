@@ -261,13 +261,31 @@ impl World {
     }
 
     /// Closest surface along `ray`.
-    #[inline]
+    #[inline(always)]
     pub fn intersect(&self, ray: &Ray) -> Option<Surface> {
         self.accel.intersect(ray).map(|h| self.surface(ray, h))
     }
 
+    /// Closest surface along `ray` if it belongs to an emitter; `Err(true)` if the ray hit a
+    /// non-emitting surface, `Err(false)` if it escaped. Skips computing the surface point for
+    /// the common case of a non-emitter.
+    #[inline(always)]
+    pub fn intersect_emitter(&self, ray: &Ray) -> Result<Surface, bool> {
+        let h = self.accel.intersect(ray).ok_or(false)?;
+        let nt = self.tris.len() as u32;
+        let shape = if h.prim < nt {
+            self.tris[h.prim as usize].shape
+        } else {
+            self.spheres[(h.prim - nt) as usize].shape
+        };
+        if self.shapes[shape as usize].emitter == u32::MAX {
+            return Err(true);
+        }
+        Ok(self.surface(ray, h))
+    }
+
     /// Whether `ray` is blocked.
-    #[inline]
+    #[inline(always)]
     pub fn occluded(&self, ray: &Ray) -> bool {
         self.accel.occluded(ray)
     }
@@ -399,7 +417,7 @@ impl World {
     /// Sample a direction toward an emitter from point `x` (see the module docs). `u_sel` picks the
     /// emitter (and then the triangle), `u` the point. `None` when the sample carries no light
     /// (back side of the light, degenerate geometry).
-    #[inline]
+    #[inline(always)]
     pub fn sample_light(&self, x: DVec3, u_sel: f64, u: DVec2) -> Option<LightSample> {
         let n = self.emitters.len();
         if n == 0 {

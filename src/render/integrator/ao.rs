@@ -22,7 +22,7 @@ use crate::warp;
 use glam::DVec3;
 
 /// One AO estimate for the camera ray `ray`; counts traced rays in `rays`.
-#[inline]
+#[inline(always)]
 pub fn sample<S: Sampler>(
     world: &World,
     strategy: AoStrategy,

@@ -36,8 +36,8 @@ fn weight(h: Heuristic, a: f64, b: f64) -> f64 {
 #[inline(always)]
 fn trace_light(world: &World, s: &Surface, wi: DVec3, rays: &mut u64) -> (DVec3, f64) {
     *rays += 1;
-    match world.intersect(&World::spawn(s, wi, f64::INFINITY)) {
-        Some(h) => {
+    match world.intersect_emitter(&World::spawn(s, wi, f64::INFINITY)) {
+        Ok(h) => {
             let le = world.emitted(&h, -wi);
             if le == DVec3::ZERO {
                 (le, 0.0)
@@ -45,7 +45,8 @@ fn trace_light(world: &World, s: &Surface, wi: DVec3, rays: &mut u64) -> (DVec3,
                 (le, world.light_pdf_surface(s.p, wi, &h))
             }
         }
-        None => (world.environment(), world.light_pdf_environment()),
+        Err(true) => (DVec3::ZERO, 0.0),
+        Err(false) => (world.environment(), world.light_pdf_environment()),
     }
 }
 
@@ -79,7 +80,7 @@ fn light_sample<S: Sampler>(
 }
 
 /// One direct-lighting estimate for the camera ray `ray`; counts traced rays in `rays`.
-#[inline]
+#[inline(always)]
 pub fn sample<S: Sampler>(
     world: &World,
     strategy: DirectStrategy,

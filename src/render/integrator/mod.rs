@@ -194,41 +194,13 @@ pub fn render<S: Sampler>(
     );
     let shown = AtomicBool::new(false);
     let done = AtomicU64::new(0);
-    let tiles: Vec<(Vec<DVec3>, Vec<DVec3>, u64, u64)> = (0..tx * ty)
+    let tiles: Vec<Tile> = (0..tx * ty)
         .into_par_iter()
         .map(|ti| {
             let (x0, y0) = ((ti % tx) * TILE, (ti / tx) * TILE);
             let (x1, y1) = ((x0 + TILE).min(w), (y0 + TILE).min(h));
-            let n = ((x1 - x0) * (y1 - y0)) as usize;
-            let mut mean = Vec::with_capacity(n);
-            let mut var = Vec::with_capacity(n);
-            let mut rays = 0u64;
-            let mut bad = 0u64;
-            let mut smp = sampler.clone();
-            for y in y0..y1 {
-                for x in x0..x1 {
-                    let (mut s1, mut s2) = (DVec3::ZERO, DVec3::ZERO);
-                    for i in 0..spp {
-                        smp.start(UVec2::new(x, y), i);
-                        let v = sample_pixel(world, integrator, &mut smp, x, y, &mut rays);
-                        if v.is_finite() {
-                            s1 += v;
-                            s2 += v * v;
-                        } else {
-                            bad += 1;
-                        }
-                    }
-                    let nf = spp as f64;
-                    let m = s1 / nf;
-                    let v = if spp > 1 {
-                        ((s2 / nf - m * m) * (nf / (nf - 1.0))).max(DVec3::ZERO) / nf
-                    } else {
-                        DVec3::ZERO
-                    };
-                    mean.push(m);
-                    var.push(v);
-                }
-            }
+            let (mean, var, rays, bad) =
+                render_tile(world, integrator, sampler, [x0, y0, x1, y1], spp);
             if opts.progress {
                 let k = done.fetch_add(1, Ordering::Relaxed) + 1;
                 if !shown.load(Ordering::Relaxed)
@@ -272,8 +244,59 @@ pub fn render<S: Sampler>(
     }
 }
 
+type Tile = (Vec<DVec3>, Vec<DVec3>, u64, u64);
+
+/// Render the pixels `[x0, x1) x [y0, y1)`: per-pixel mean and variance of the mean, rays traced,
+/// non-finite samples. Compiled for the baseline and, picked at run time, for AVX2 (popcnt and
+/// wider vectors speed up the BVH traversal inlined here); Rust never contracts `a * b + c` into
+/// an FMA on its own, so every version computes the same bits.
+#[multiversion::multiversion(targets(
+    "x86_64+avx2+fma+bmi1+bmi2+lzcnt+popcnt",
+    "x86_64+sse4.2+popcnt"
+))]
+fn render_tile<S: Sampler>(
+    world: &World,
+    integrator: &Integrator,
+    sampler: &S,
+    rect: [u32; 4],
+    spp: u32,
+) -> Tile {
+    let [x0, y0, x1, y1] = rect;
+    let n = ((x1 - x0) * (y1 - y0)) as usize;
+    let mut mean = Vec::with_capacity(n);
+    let mut var = Vec::with_capacity(n);
+    let mut rays = 0u64;
+    let mut bad = 0u64;
+    let mut smp = sampler.clone();
+    for y in y0..y1 {
+        for x in x0..x1 {
+            let (mut s1, mut s2) = (DVec3::ZERO, DVec3::ZERO);
+            for i in 0..spp {
+                smp.start(UVec2::new(x, y), i);
+                let v = sample_pixel(world, integrator, &mut smp, x, y, &mut rays);
+                if v.is_finite() {
+                    s1 += v;
+                    s2 += v * v;
+                } else {
+                    bad += 1;
+                }
+            }
+            let nf = spp as f64;
+            let m = s1 / nf;
+            let v = if spp > 1 {
+                ((s2 / nf - m * m) * (nf / (nf - 1.0))).max(DVec3::ZERO) / nf
+            } else {
+                DVec3::ZERO
+            };
+            mean.push(m);
+            var.push(v);
+        }
+    }
+    (mean, var, rays, bad)
+}
+
 /// One camera sample of pixel `(x, y)`: jittered position, camera ray, integrator.
-#[inline]
+#[inline(always)]
 fn sample_pixel<S: Sampler>(
     world: &World,
     integrator: &Integrator,
