@@ -15,5 +15,6 @@ pub mod render;
 pub mod report;
 pub mod rng;
 pub mod sampler;
+pub mod study;
 pub mod support;
 pub mod warp;

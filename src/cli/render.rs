@@ -280,3 +280,49 @@ pub fn bench(a: BenchRenderArgs) -> Result<Status> {
     }
     Ok(Status::Pass)
 }
+
+/// `mcverify run SPEC.toml` for `kind = "render"` specs: writes `OUT/render-<name>/`.
+pub fn run_study(spec_path: &Path, out_root: &Path) -> Result<Status> {
+    use mcverify::study::render as study;
+    let started = std::time::SystemTime::now();
+    let t0 = std::time::Instant::now();
+    let spec = study::Spec::load(spec_path)?;
+    let dir = out_root.join(format!("render-{}", spec.name));
+    let spec_dir = spec_path.parent().unwrap_or(Path::new("."));
+    let (outcome, facts) = study::run(&spec, spec_dir, &dir)?;
+    let env = mcverify::report::Envelope::new("render", spec.seed, &spec, &outcome);
+    mcverify::report::write_json(&dir.join("result.json"), &env)?;
+    let mut info = mcverify::report::RunInfo::collect(started, t0.elapsed().as_secs_f64());
+    info.timings = facts.timings.clone();
+    info.timings.insert(
+        "reference_reused".into(),
+        if facts.reference_reused { 1.0 } else { 0.0 },
+    );
+    mcverify::report::write_json(&dir.join("run.json"), &info)?;
+    println!(
+        "{}: reference {} spp ({}), {:.1} s",
+        dir.display(),
+        outcome.reference_spp,
+        if facts.reference_reused {
+            "reused"
+        } else {
+            "rendered"
+        },
+        t0.elapsed().as_secs_f64()
+    );
+    for c in &outcome.curves {
+        let first = c.points.first().map_or(f64::NAN, |p| p.rmse);
+        let last = c.points.last().map_or(f64::NAN, |p| p.rmse);
+        println!(
+            "  {:<20} {:<12} RMSE {:.4} @1 -> {:.5} @{}  slope {:.3} ± {:.3}",
+            c.strategy,
+            c.sampler,
+            first,
+            last,
+            c.points.last().map_or(0, |p| p.spp),
+            c.slope,
+            c.slope_se
+        );
+    }
+    Ok(Status::Pass)
+}
