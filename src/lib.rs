@@ -15,6 +15,12 @@ pub mod render;
 pub mod report;
 pub mod rng;
 pub mod sampler;
+pub mod stats;
 pub mod study;
 pub mod support;
 pub mod warp;
+
+/// The README's examples, compiled and run as doctests.
+#[doc = include_str!("../README.md")]
+#[cfg(doctest)]
+pub struct ReadmeDoctests;

@@ -735,7 +735,7 @@ fn render_study_is_reproducible_and_caches_its_reference() {
             "{}",
             String::from_utf8_lossy(&o.stderr)
         );
-        base.join(out).join("render-tiny")
+        base.join(out)
     };
     let a = run("1", "a");
     for f in [

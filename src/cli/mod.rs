@@ -2,9 +2,11 @@
 //! the work and never prints or exits.
 
 use clap::{Parser, Subcommand};
-use std::process::ExitCode;
 
+mod chi2;
 mod render;
+mod run;
+use std::process::ExitCode;
 
 /// How a successful command ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -16,7 +18,11 @@ pub enum Status {
 }
 
 #[derive(Parser)]
-#[command(name = "mcverify", version, about = "Proves Monte Carlo sampling code right and measures how well it converges")]
+#[command(
+    name = "mcverify",
+    version,
+    about = "Proves Monte Carlo sampling code right and measures how well it converges"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -24,19 +30,17 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Chi-square test of every registered warp against its claimed PDF, and of planted bugs (the gate).
+    Chi2(chi2::Args),
+    /// Run one experiment described by a TOML spec file.
+    Run(run::RunArgs),
+    /// The main job: run the default experiments and write reports/ with an index.html.
+    Report(run::ReportArgs),
     /// Render a Mitsuba-XML scene with ao or direct lighting.
     Render(render::RenderArgs),
     /// Benchmarks.
     #[command(subcommand)]
     Bench(Bench),
-    /// Run an experiment spec (experiments/*.toml) and write its report.
-    Run {
-        /// The spec file.
-        spec: std::path::PathBuf,
-        /// Where reports go.
-        #[arg(long, default_value = "reports")]
-        out: std::path::PathBuf,
-    },
 }
 
 #[derive(Subcommand)]
@@ -45,23 +49,15 @@ enum Bench {
     Render(render::BenchRenderArgs),
 }
 
-/// Dispatch a spec on its `kind` field.
-fn run_spec(spec: &std::path::Path, out: &std::path::Path) -> anyhow::Result<Status> {
-    let text = std::fs::read_to_string(spec).map_err(|e| anyhow::anyhow!("{}: cannot read: {e}", spec.display()))?;
-    let value: toml::Value = toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", spec.display()))?;
-    match value.get("kind").and_then(|k| k.as_str()) {
-        Some("render") => render::run_study(spec, out),
-        other => anyhow::bail!("{}: field 'kind': unknown experiment kind {other:?} (known: \"render\")", spec.display()),
-    }
-}
-
 /// Parse the command line, run, and map the outcome to an exit code (errors print and exit 2).
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result: anyhow::Result<Status> = match cli.command {
+        Command::Chi2(a) => chi2::main(a),
+        Command::Run(a) => run::run(a),
+        Command::Report(a) => run::report(a),
         Command::Render(a) => render::run(a),
         Command::Bench(Bench::Render(a)) => render::bench(a),
-        Command::Run { spec, out } => run_spec(&spec, &out),
     };
     match result {
         Ok(Status::Pass) => ExitCode::SUCCESS,

@@ -32,14 +32,9 @@ use std::path::{Path, PathBuf};
 /// Errors of the render study.
 #[derive(Debug, thiserror::Error)]
 pub enum StudyError {
-    /// The spec file cannot be read or parsed (the message names the field).
-    #[error("{path}: {msg}")]
-    Spec {
-        /// The spec file.
-        path: PathBuf,
-        /// What is wrong.
-        msg: String,
-    },
+    /// A spec field has an invalid value (the message names the field).
+    #[error("render spec: {0}")]
+    Spec(String),
     /// The scene or an image failed.
     #[error(transparent)]
     Render(#[from] RenderError),
@@ -64,15 +59,15 @@ fn default_fit_from() -> u32 {
     4
 }
 
-/// `experiments/render-<name>.toml`.
+/// `experiments/render-<name>.toml` (with `kind = "render"`, which [`crate::study::parse`]
+/// consumes).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Spec {
-    /// Must be `"render"`.
-    pub kind: String,
     /// Name: the report goes to `reports/render-<name>/`.
     pub name: String,
-    /// Scene file, relative to the spec file.
+    /// Scene file (relative paths are relative to the working directory, like every path on
+    /// the command line; run from the repository root).
     pub scene: PathBuf,
     /// `ao` or `direct`.
     pub integrator: String,
@@ -107,25 +102,8 @@ pub struct Spec {
 }
 
 impl Spec {
-    /// Read and validate a spec; errors name the file and the field.
-    pub fn load(path: &Path) -> Result<Spec, StudyError> {
-        let err = |msg: String| StudyError::Spec {
-            path: path.into(),
-            msg,
-        };
-        let text = std::fs::read_to_string(path).map_err(|e| err(format!("cannot read: {e}")))?;
-        let spec: Spec = toml::from_str(&text).map_err(|e| err(e.to_string()))?;
-        spec.validate().map_err(err)?;
-        Ok(spec)
-    }
-
-    fn validate(&self) -> Result<(), String> {
-        if self.kind != "render" {
-            return Err(format!(
-                "field 'kind': expected \"render\", got {:?}",
-                self.kind
-            ));
-        }
+    /// Check the values serde cannot (errors name the field).
+    pub fn validate(&self) -> Result<(), String> {
         if self.name.is_empty()
             || !self
                 .name
@@ -254,16 +232,13 @@ fn hash_hex(parts: &[String]) -> String {
     format!("{h:016x}")
 }
 
-/// Run the study and write `out_dir` (result.json, run.json, images, plots). Pure apart from the
-/// files it writes: no printing, no exit.
-pub fn run(
-    spec: &Spec,
-    spec_dir: &Path,
-    out_dir: &Path,
-) -> Result<(Outcome, RunFacts), StudyError> {
+/// Run the study and write `out_dir` (reference, images, plots; the caller writes result.json
+/// and run.json). Pure apart from the files it writes: no printing, no exit.
+pub fn run(spec: &Spec, out_dir: &Path) -> Result<(Outcome, RunFacts), StudyError> {
+    spec.validate().map_err(StudyError::Spec)?;
     let mut facts = RunFacts::default();
     let t0 = std::time::Instant::now();
-    let scene_path = spec_dir.join(&spec.scene);
+    let scene_path = spec.scene.clone();
     let desc = SceneDesc::load(&scene_path, &[("res".into(), spec.res.to_string())])?;
     let world = World::new(&desc);
     let alpha = spec.alpha.unwrap_or(f64::INFINITY);
@@ -524,27 +499,24 @@ mod tests {
     #[test]
     fn spec_errors_name_the_field() {
         let base = "kind = \"render\"\nname = \"x\"\nscene = \"s.xml\"\nintegrator = \"direct\"\nstrategies = [\"mis\"]\nseed = 1\n";
-        let dir = std::env::temp_dir().join(format!("mcverify-spec-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let p = dir.join("render-x.toml");
-        std::fs::write(&p, base).unwrap();
-        assert!(Spec::load(&p).is_ok());
+        let spec = |text: &str| match crate::study::parse("x.toml", text) {
+            Ok(crate::study::Experiment::Render(s)) => s.validate(),
+            Ok(_) => panic!("not a render spec"),
+            Err(e) => Err(e.to_string()),
+        };
+        assert!(spec(base).is_ok());
         for (extra, needle) in [
             ("colour = 1\n", "colour"),
             ("max_spp = 1000\n", "max_spp"),
             ("samplers = [\"magic\"]\n", "samplers"),
         ] {
-            std::fs::write(&p, format!("{base}{extra}")).unwrap();
-            let e = Spec::load(&p).unwrap_err().to_string();
+            let e = spec(&format!("{base}{extra}")).unwrap_err();
             assert!(e.contains(needle), "{e}");
         }
-        std::fs::write(&p, base.replace("[\"mis\"]", "[\"magic\"]")).unwrap();
         assert!(
-            Spec::load(&p)
+            spec(&base.replace("[\"mis\"]", "[\"magic\"]"))
                 .unwrap_err()
-                .to_string()
                 .contains("strategies")
         );
-        std::fs::remove_dir_all(dir).ok();
     }
 }
