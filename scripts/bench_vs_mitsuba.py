@@ -24,16 +24,16 @@ def mitsuba_rate(variant, spp, res):
     mi.set_variant(variant)
     scene = mi.load_file(SCENE, res=res, spp=spp)
     mi.render(scene, spp=spp, seed=99)  # warm-up (JIT for llvm)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     img = mi.render(scene, spp=spp, seed=1)
     _ = float(img.numpy().sum()) if hasattr(img, "numpy") else img  # force evaluation
-    dt = time.perf_counter() - t0
-    return res * res * spp / dt, dt
+    dt, cpu = time.perf_counter() - t0, time.process_time() - c0
+    return res * res * spp / dt, res * res * spp / cpu
 
 
 def mcverify_rates(spp, res):
     out = subprocess.run(
-        ["target/release/mcverify", "bench", "render", "--scene", SCENE, "--res", str(res), "--spp", str(spp), "--repeat", "1", "--json", "/tmp/mcverify-bench.json"],
+        ["target/release/mcverify", "bench", "render", "--scene", SCENE, "--res", str(res), "--spp", str(spp), "--repeat", "1", "--big-mesh", "1000000", "--json", "/tmp/mcverify-bench.json"],
         check=True, capture_output=True, text=True,
     )
     rep = json.load(open("/tmp/mcverify-bench.json"))
@@ -49,9 +49,9 @@ def main():
     a = ap.parse_args()
     best = {}
 
-    def keep(name, rate, extra=None):
+    def keep(name, rate, per_cpu, extra=None):
         if name not in best or rate > best[name]["camera_samples_per_s"]:
-            best[name] = {"camera_samples_per_s": rate, **(extra or {})}
+            best[name] = {"camera_samples_per_s": rate, "camera_samples_per_cpu_s": per_cpu, **(extra or {})}
 
     variants = ["scalar_rgb"]
     try:
@@ -65,17 +65,22 @@ def main():
     for _ in range(a.rounds):
         for v in variants:
             # Each Mitsuba variant in its own process, so variants and JITs do not interfere.
-            code = f"import sys; sys.path.insert(0, 'scripts'); import bench_vs_mitsuba as b; r, dt = b.mitsuba_rate('{v}', {a.spp}, {a.res}); print(r)"
-            r = float(subprocess.run(["python3", "-c", code], check=True, capture_output=True, text=True).stdout.split()[-1])
-            keep("mitsuba " + v, r)
+            code = f"import sys; sys.path.insert(0, 'scripts'); import bench_vs_mitsuba as b; r, c = b.mitsuba_rate('{v}', {a.spp}, {a.res}); print(r, c)"
+            r, c = map(float, subprocess.run(["python3", "-c", code], check=True, capture_output=True, text=True).stdout.split()[-2:])
+            keep("mitsuba " + v, r, c)
         ours, bvh = mcverify_rates(a.spp, a.res)
         for k, r in ours.items():
-            keep("mcverify " + k, r["camera_samples_per_s"], {"rays_per_s": r["rays_per_s"]})
+            keep("mcverify " + k, r["camera_samples_per_s"], r["camera_samples_per_cpu_s"], {"rays_per_s": r["rays_per_s"]})
     base = best["mitsuba scalar_rgb"]["camera_samples_per_s"]
+    base_cpu = best["mitsuba scalar_rgb"]["camera_samples_per_cpu_s"]
     print(f"Cornell box {a.res}x{a.res}, {a.spp} spp, {os.cpu_count()} cores, best of {a.rounds}")
+    print("  (wall-clock rate; per CPU-second rate, which other load on the machine disturbs less)")
     for k, v in best.items():
-        rays = f"  {v['rays_per_s'] / 1e6:7.2f} M rays/s" if "rays_per_s" in v else ""
-        print(f"  {k:<28} {v['camera_samples_per_s'] / 1e6:7.2f} M camera samples/s  ({v['camera_samples_per_s'] / base:4.2f}x scalar_rgb){rays}")
+        rays = f"  {v['rays_per_s'] / 1e6:6.2f} M rays/s" if "rays_per_s" in v else ""
+        print(
+            f"  {k:<28} {v['camera_samples_per_s'] / 1e6:6.2f} M camera samples/s ({v['camera_samples_per_s'] / base:4.2f}x scalar_rgb)"
+            f"  {v['camera_samples_per_cpu_s'] / 1e6:6.2f} M per CPU-s ({v['camera_samples_per_cpu_s'] / base_cpu:4.2f}x){rays}"
+        )
     for name, prims, secs in bvh:
         print(f"  BVH build {name}: {prims} primitives, {secs * 1e3:.2f} ms")
     if a.json:

@@ -909,3 +909,57 @@ fn light_direction_sampling_passes_chi_square() {
         );
     }
 }
+
+/// The emitter shortcut of `World::intersect_emitter` (test the few emissive primitives, then
+/// an any-hit query in front of the nearest) answers exactly as a closest-hit query would, on
+/// scenes with a mesh light, a sphere light, and an environment.
+#[test]
+fn emitter_shortcut_agrees_with_closest_hit() {
+    for (scene, origin) in [
+        (CORNELL, DVec3::new(0.0, 0.0, 0.0)),
+        (
+            "experiments/scenes/small-light/small_light.xml",
+            DVec3::new(0.0, 0.3, 0.8),
+        ),
+        (CORNELL_AO, DVec3::new(0.0, 0.0, 0.5)),
+    ] {
+        let w = World::new(&load(scene, 8));
+        let c = mcverify::rng::Counter::new(4, "shortcut", 0);
+        let (mut hits, mut rays) = (0, 0u64);
+        for i in 0..200_000u64 {
+            let d = mcverify::warp::square_to_uniform_sphere(DVec2::new(
+                c.f64_at(2 * i),
+                c.f64_at(2 * i + 1),
+            ));
+            let ray = Ray {
+                o: origin,
+                d,
+                tmin: 0.0,
+                tmax: f64::INFINITY,
+            };
+            let full = match w.intersect(&ray) {
+                Some(s) if w.emitter_of(&s).is_some() => Some(s.p),
+                Some(_) => None,
+                // Escaping counts as reaching the environment only if there is one.
+                None if w.environment() != DVec3::ZERO => Some(DVec3::INFINITY),
+                None => None,
+            };
+            let fast = match w.intersect_emitter(&ray, &mut rays) {
+                Ok(s) => Some(s.p),
+                Err(true) => None,
+                Err(false) => Some(DVec3::INFINITY),
+            };
+            match (full, fast) {
+                (Some(a), Some(b)) if a.is_finite() => {
+                    assert!((a - b).length() < 1e-6, "{scene}: {a} vs {b}");
+                    hits += 1;
+                }
+                (a, b) => assert_eq!(a, b, "{scene}: ray {i} {d}"),
+            }
+        }
+        assert!(
+            hits > 0 || scene == CORNELL_AO,
+            "{scene}: the light is never hit"
+        );
+    }
+}

@@ -172,6 +172,9 @@ pub struct BenchRenderArgs {
     /// Timed repetitions (the best is reported).
     #[arg(long, default_value_t = 3)]
     pub repeat: u32,
+    /// Also time the BVH build of a procedural mesh of this many triangles (0: skip).
+    #[arg(long, default_value_t = 1_000_000)]
+    pub big_mesh: usize,
     /// Write the figures as JSON here.
     #[arg(long)]
     pub json: Option<PathBuf>,
@@ -188,6 +191,20 @@ struct BenchLine {
     seconds: f64,
     camera_samples_per_s: f64,
     rays_per_s: f64,
+    /// CPU seconds (all threads) of the timed render; robust to other load on the machine.
+    cpu_seconds: f64,
+    camera_samples_per_cpu_s: f64,
+}
+
+/// CPU time of this process (user + system, all threads) from /proc/self/stat, in seconds
+/// (Linux; clock ticks of 1/100 s). `None` elsewhere.
+fn process_cpu_seconds() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // Fields after the parenthesised command name; utime and stime are fields 14 and 15.
+    let rest = &s[s.rfind(')')? + 2..];
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks = f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?;
+    Some(ticks / 100.0)
 }
 
 #[derive(serde::Serialize)]
@@ -230,9 +247,14 @@ pub fn bench(a: BenchRenderArgs) -> Result<Status> {
             &AnySampler::new("independent", 1, 0).map_err(anyhow::Error::msg)?,
             &RenderOptions::default(),
         );
-        let best = (0..a.repeat.max(1))
-            .map(|_| integrator::render(&world, &integ, &sampler, &RenderOptions::default()).stats)
-            .min_by(|x, y| x.seconds.total_cmp(&y.seconds))
+        let (best, cpu) = (0..a.repeat.max(1))
+            .map(|_| {
+                let c0 = process_cpu_seconds().unwrap_or(f64::NAN);
+                let st =
+                    integrator::render(&world, &integ, &sampler, &RenderOptions::default()).stats;
+                (st, process_cpu_seconds().unwrap_or(f64::NAN) - c0)
+            })
+            .min_by(|x, y| x.0.seconds.total_cmp(&y.0.seconds))
             .expect("one run");
         let line = BenchLine {
             scene: a.scene.display().to_string(),
@@ -244,9 +266,11 @@ pub fn bench(a: BenchRenderArgs) -> Result<Status> {
             seconds: best.seconds,
             camera_samples_per_s: best.camera_samples as f64 / best.seconds,
             rays_per_s: best.rays as f64 / best.seconds,
+            cpu_seconds: cpu,
+            camera_samples_per_cpu_s: best.camera_samples as f64 / cpu,
         };
         println!(
-            "{:<20} {}x{} {:>4} spp {} threads: {:>8.3} s  {:>7.2} M camera samples/s  {:>7.2} M rays/s",
+            "{:<20} {}x{} {:>4} spp {} threads: {:>8.3} s  {:>7.2} M camera samples/s  {:>7.2} M rays/s  {:>7.2} M camera samples per CPU-second",
             line.integrator,
             line.width,
             line.height,
@@ -254,7 +278,8 @@ pub fn bench(a: BenchRenderArgs) -> Result<Status> {
             threads,
             line.seconds,
             line.camera_samples_per_s / 1e6,
-            line.rays_per_s / 1e6
+            line.rays_per_s / 1e6,
+            line.camera_samples_per_cpu_s / 1e6
         );
         rep.renders.push(line);
     }
@@ -273,6 +298,32 @@ pub fn bench(a: BenchRenderArgs) -> Result<Status> {
             p.display().to_string(),
             w.primitive_count(),
             w.bvh_build_time.as_secs_f64(),
+        ));
+    }
+    // A procedural height field of `big_mesh` triangles: BVH build time at scale.
+    if a.big_mesh > 0 {
+        let n = ((a.big_mesh as f64 / 2.0).sqrt().ceil() as usize).max(1);
+        let h = |i: usize, j: usize| {
+            let (x, y) = (i as f64 / n as f64, j as f64 / n as f64);
+            glam::DVec3::new(x, y, 0.05 * (13.0 * x).sin() * (17.0 * y).cos())
+        };
+        let mut tris = Vec::with_capacity(2 * n * n);
+        for j in 0..n {
+            for i in 0..n {
+                tris.push([h(i, j), h(i + 1, j), h(i + 1, j + 1)]);
+                tris.push([h(i, j), h(i + 1, j + 1), h(i, j + 1)]);
+            }
+        }
+        let (_, t) = mcverify::render::bvh::Accel::build(&tris, &[]);
+        println!(
+            "BVH build procedural height field: {} triangles in {:.1} ms",
+            tris.len(),
+            t.as_secs_f64() * 1e3
+        );
+        rep.bvh.push((
+            "procedural height field".into(),
+            tris.len(),
+            t.as_secs_f64(),
         ));
     }
     if let Some(j) = &a.json {

@@ -8,8 +8,8 @@
 //! box epsilon), so secondary rays must start offset from their surface (they do, see `World`),
 //! and geometry closer than 1e-4 to a ray origin is not seen.
 
-use glam::{DVec3, Vec3A};
-use obvhs::{Boundable, BvhBuildParams, aabb::Aabb, cwbvh::CwBvh, ray::RayHit};
+use glam::{DVec3, UVec2, Vec3A};
+use obvhs::{Boundable, BvhBuildParams, aabb::Aabb, cwbvh::CwBvh};
 use std::time::{Duration, Instant};
 
 /// A ray `o + t d`, `tmin <= t <= tmax`, `d` of unit length (so `t` is a distance).
@@ -64,6 +64,8 @@ pub struct Accel {
     slots: Vec<Slot>,
     /// BVH order -> caller's primitive index.
     original: Vec<u32>,
+    /// Caller's primitive index -> BVH order.
+    slot_of: Vec<u32>,
 }
 
 fn v3a(v: DVec3) -> Vec3A {
@@ -157,12 +159,17 @@ impl Accel {
             )
         };
         let original = bvh.primitive_indices.clone();
+        let mut slot_of = vec![0u32; original.len()];
+        for (slot, &orig) in original.iter().enumerate() {
+            slot_of[orig as usize] = slot as u32;
+        }
         let slots = original.iter().map(|&i| all[i as usize]).collect();
         (
             Accel {
                 bvh,
                 slots,
                 original,
+                slot_of,
             },
             start.elapsed(),
         )
@@ -203,33 +210,105 @@ impl Accel {
     }
 
     /// Closest hit along `ray`, if any.
+    ///
+    /// The traversal loop is obvhs's `traverse!` macro expanded here (the same loop as its
+    /// `ray_traverse`), so that it is inlined into the caller and compiled with the caller's
+    /// target features (the AVX2 version of the render loop).
     #[inline(always)]
     pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
         if self.slots.is_empty() {
             return None;
         }
-        let r = Self::obvhs_ray(ray);
-        let mut hit = RayHit::none();
-        let found = self.bvh.ray_traverse(r, &mut hit, |rr, id| {
-            self.slot_hit(id, rr.origin, rr.direction, rr.tmin, rr.tmax, ray)
-        });
-        found.then(|| Hit {
-            prim: self.original[hit.primitive_id as usize],
-            t: hit.t as f64,
+        let mut r = Self::obvhs_ray(ray);
+        let mut state = self.bvh.new_traversal(r.direction);
+        let mut node;
+        let mut best = u32::MAX;
+        obvhs::traverse!(
+            self.bvh,
+            node,
+            state,
+            node.intersect_ray(&r, state.oct_inv4),
+            {
+                let t = self.slot_hit(
+                    state.primitive_id as usize,
+                    r.origin,
+                    r.direction,
+                    r.tmin,
+                    r.tmax,
+                    ray,
+                );
+                if t < r.tmax {
+                    best = state.primitive_id;
+                    r.tmax = t;
+                }
+            }
+        );
+        (best != u32::MAX).then(|| Hit {
+            prim: self.original[best as usize],
+            t: r.tmax as f64,
         })
     }
 
-    /// Whether anything blocks `ray` within `[tmin, tmax]`.
+    /// Closest hit along `ray` among the listed primitives only (caller's indices), by testing
+    /// each: for a handful of primitives (the emitters) this is cheaper than a traversal.
+    #[inline(always)]
+    pub fn intersect_subset(&self, ray: &Ray, prims: &[u32]) -> Option<Hit> {
+        let r = Self::obvhs_ray(ray);
+        let (mut best, mut tmax) = (u32::MAX, r.tmax);
+        for &p in prims {
+            let t = self.slot_hit(
+                self.slot_of[p as usize] as usize,
+                r.origin,
+                r.direction,
+                r.tmin,
+                tmax,
+                ray,
+            );
+            if t < tmax {
+                best = p;
+                tmax = t;
+            }
+        }
+        (best != u32::MAX).then_some(Hit {
+            prim: best,
+            t: tmax as f64,
+        })
+    }
+
+    /// Whether anything blocks `ray` within `[tmin, tmax]` (any hit ends the traversal).
     #[inline(always)]
     pub fn occluded(&self, ray: &Ray) -> bool {
         if self.slots.is_empty() {
             return false;
         }
         let r = Self::obvhs_ray(ray);
-        // `ray_traverse_miss` returns true when the ray missed everything.
-        !self.bvh.ray_traverse_miss(r, |rr, id| {
-            self.slot_hit(id, rr.origin, rr.direction, rr.tmin, rr.tmax, ray)
-        })
+        let mut state = self.bvh.new_traversal(r.direction);
+        let mut node;
+        let mut blocked = false;
+        // A labelled block: a plain `break` would only leave the macro's inner primitive loop.
+        'traversal: {
+            obvhs::traverse!(
+                self.bvh,
+                node,
+                state,
+                node.intersect_ray(&r, state.oct_inv4),
+                {
+                    if self.slot_hit(
+                        state.primitive_id as usize,
+                        r.origin,
+                        r.direction,
+                        r.tmin,
+                        r.tmax,
+                        ray,
+                    ) < r.tmax
+                    {
+                        blocked = true;
+                        break 'traversal;
+                    }
+                }
+            );
+        }
+        blocked
     }
 }
 

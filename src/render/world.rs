@@ -28,6 +28,10 @@ use std::time::Duration;
 /// geometric normal, which keeps them clear of f32 round-off in the BVH's triangle test.
 pub const RAY_EPS: f64 = 1e-4;
 
+/// Scenes with at most this many emissive primitives test them directly in
+/// [`World::intersect_emitter`].
+pub const SMALL_EMITTER_SET: usize = 64;
+
 #[derive(Debug, Clone)]
 struct TriData {
     p0: DVec3,
@@ -131,6 +135,8 @@ pub struct World {
     pub emitters: Vec<Emitter>,
     env: Option<DVec3>,
     accel: Accel,
+    /// Primitive indices of all emitters, if there are at most [`SMALL_EMITTER_SET`].
+    emitter_prims: Option<Vec<u32>>,
     /// The camera.
     pub camera: Camera,
     /// BVH build time.
@@ -224,6 +230,17 @@ impl World {
             .collect();
         let sph: Vec<(DVec3, f64)> = spheres.iter().map(|s| (s.center, s.radius)).collect();
         let (accel, bvh_build_time) = Accel::build(&verts, &sph);
+        let nt = tris.len() as u32;
+        let emissive = |shape: u32| shapes[shape as usize].emitter != u32::MAX;
+        let list: Vec<u32> = (0..nt)
+            .filter(|&i| emissive(tris[i as usize].shape))
+            .chain(
+                (0..spheres.len() as u32)
+                    .filter(|&i| emissive(spheres[i as usize].shape))
+                    .map(|i| nt + i),
+            )
+            .collect();
+        let emitter_prims = (list.len() <= SMALL_EMITTER_SET).then_some(list);
         World {
             tris,
             tri_normals,
@@ -232,6 +249,7 @@ impl World {
             emitters,
             env: desc.environment,
             accel,
+            emitter_prims,
             camera: Camera::new(&desc.camera, &desc.film),
             bvh_build_time,
             dropped_degenerate: dropped,
@@ -266,11 +284,45 @@ impl World {
         self.accel.intersect(ray).map(|h| self.surface(ray, h))
     }
 
-    /// Closest surface along `ray` if it belongs to an emitter; `Err(true)` if the ray hit a
-    /// non-emitting surface, `Err(false)` if it escaped. Skips computing the surface point for
-    /// the common case of a non-emitter.
+    /// The first surface along `ray` if it is an emitter; `Err(false)` if the ray escaped to the
+    /// environment; `Err(true)` otherwise: it hit a non-emitting surface, or it escaped from a
+    /// scene without an environment (the two carry no light and are not told apart). Counts BVH
+    /// queries in `rays`.
+    ///
+    /// When the scene has few emissive primitives (at most [`SMALL_EMITTER_SET`]), it tests them
+    /// directly and then asks the BVH only whether anything lies in front of the nearest one (an
+    /// any-hit query, cheaper than a closest hit); a ray that misses every emitter needs no BVH
+    /// query at all unless an environment could be seen. The answer is the same as a closest-hit
+    /// query's: the first hit is an emitter exactly when an emitter is hit and nothing is nearer.
     #[inline(always)]
-    pub fn intersect_emitter(&self, ray: &Ray) -> Result<Surface, bool> {
+    pub fn intersect_emitter(&self, ray: &Ray, rays: &mut u64) -> Result<Surface, bool> {
+        if let Some(list) = &self.emitter_prims {
+            return match self.accel.intersect_subset(ray, list) {
+                Some(h) => {
+                    // Stop just short of the emitter so that it does not block itself.
+                    let front = Ray {
+                        tmax: h.t * (1.0 - 1e-5),
+                        ..*ray
+                    };
+                    *rays += 1;
+                    if self.accel.occluded(&front) {
+                        Err(true)
+                    } else {
+                        Ok(self.surface(ray, h))
+                    }
+                }
+                None if self.env.is_none() => Err(true),
+                None => {
+                    *rays += 1;
+                    if self.accel.occluded(ray) {
+                        Err(true)
+                    } else {
+                        Err(false)
+                    }
+                }
+            };
+        }
+        *rays += 1;
         let h = self.accel.intersect(ray).ok_or(false)?;
         let nt = self.tris.len() as u32;
         let shape = if h.prim < nt {

@@ -35,8 +35,7 @@ fn weight(h: Heuristic, a: f64, b: f64) -> f64 {
 /// surface it hits, or the environment. Also returns the light-sampling density of that direction.
 #[inline(always)]
 fn trace_light(world: &World, s: &Surface, wi: DVec3, rays: &mut u64) -> (DVec3, f64) {
-    *rays += 1;
-    match world.intersect_emitter(&World::spawn(s, wi, f64::INFINITY)) {
+    match world.intersect_emitter(&World::spawn(s, wi, f64::INFINITY), rays) {
         Ok(h) => {
             let le = world.emitted(&h, -wi);
             if le == DVec3::ZERO {
