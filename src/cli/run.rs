@@ -128,7 +128,12 @@ pub fn run(args: RunArgs) -> anyhow::Result<Status> {
 }
 
 /// The experiments `mcverify report` runs, in order (spec file names in the experiments folder).
-pub const REPORT_EXPERIMENTS: &[&str] = &["chi2.toml"];
+pub const REPORT_EXPERIMENTS: &[&str] = &[
+    "chi2.toml",
+    "render-cornell.toml",
+    "render-small-light.toml",
+    "render-ao-detail.toml",
+];
 
 /// `mcverify report`.
 pub fn report(args: ReportArgs) -> anyhow::Result<Status> {

@@ -10,7 +10,7 @@
     <sensor type="perspective">
         <float name="fov" value="40"/>
         <transform name="to_world">
-            <lookat origin="3.2, -3.6, 2.6" target="0, 0, 0.1" up="0, 0, 1"/>
+            <lookat origin="2.3, -2.6, 1.7" target="0, 0, 0.1" up="0, 0, 1"/>
         </transform>
         <sampler type="independent">
             <integer name="sample_count" value="$spp"/>

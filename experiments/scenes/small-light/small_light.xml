@@ -1,6 +1,7 @@
 <?xml version="1.0" encoding="utf-8"?>
-<!-- A small, bright spherical light (radius 0.03, 1/2500 of the sky it would need to fill) over a
-     floor with a box and a ball: hemisphere sampling almost never finds the light, light-source
+<!-- A small, bright spherical light (radius 0.03, about 1e-4 sr seen from the floor), above the
+     camera's view so that pixel errors measure the lighting estimators only, over a floor with a
+     box and a ball: hemisphere sampling almost never finds the light, light-source
      sampling always does (lecture "Monte Carlo Integration II", slide 54, 100 spp comparison). -->
 <scene version="3.0.0">
     <default name="res" value="256"/>
@@ -51,13 +52,13 @@
         </bsdf>
     </shape>
     <shape type="sphere">
-        <point name="center" x="0.2" y="1.7" z="0.6"/>
+        <point name="center" x="0.2" y="2.6" z="0.6"/>
         <float name="radius" value="0.03"/>
         <bsdf type="diffuse">
             <rgb name="reflectance" value="0"/>
         </bsdf>
         <emitter type="area">
-            <rgb name="radiance" value="2500, 2300, 2000"/>
+            <rgb name="radiance" value="6000, 5500, 4800"/>
         </emitter>
     </shape>
 </scene>
