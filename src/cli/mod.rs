@@ -3,6 +3,7 @@
 
 use clap::{Parser, Subcommand};
 
+mod bench;
 mod chi2;
 mod render;
 mod run;
@@ -36,17 +37,10 @@ enum Command {
     Run(run::RunArgs),
     /// The main job: run the default experiments and write reports/ with an index.html.
     Report(run::ReportArgs),
+    /// Benchmarks (timings are printed, never asserted).
+    Bench(bench::Args),
     /// Render a Mitsuba-XML scene with ao or direct lighting.
     Render(render::RenderArgs),
-    /// Benchmarks.
-    #[command(subcommand)]
-    Bench(Bench),
-}
-
-#[derive(Subcommand)]
-enum Bench {
-    /// Renderer throughput (camera samples/s, rays/s) and BVH build time.
-    Render(render::BenchRenderArgs),
 }
 
 /// Parse the command line, run, and map the outcome to an exit code (errors print and exit 2).
@@ -57,7 +51,7 @@ pub fn main() -> ExitCode {
         Command::Run(a) => run::run(a),
         Command::Report(a) => run::report(a),
         Command::Render(a) => render::run(a),
-        Command::Bench(Bench::Render(a)) => render::bench(a),
+        Command::Bench(a) => bench::main(a),
     };
     match result {
         Ok(Status::Pass) => ExitCode::SUCCESS,
