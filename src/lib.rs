@@ -6,6 +6,7 @@
 //! - [`math`], [`rng`], [`support`]: numeric helpers, the one owner of randomness, support geometry;
 //! - [`warp`], [`sampler`]: pure maps from the unit square and sample generators;
 //! - [`stats`]: chi-square goodness of fit and other statistics; takes closures, not warps;
+//! - [`render`]: a small ray tracer (Mitsuba-XML scenes, AO and direct lighting) driven by any sampler;
 //! - [`study`]: turns an experiment spec into a result struct;
 //! - [`report`]: writes result structs as JSON and plots.
 #![warn(missing_docs)]

@@ -192,6 +192,11 @@ pub fn render<S: Sampler>(
         Some(ntiles),
         indicatif::ProgressDrawTarget::hidden(),
     );
+    if let Ok(style) = indicatif::ProgressStyle::with_template(
+        "rendering {bar:40} {pos}/{len} tiles, {elapsed} elapsed, eta {eta}",
+    ) {
+        bar.set_style(style);
+    }
     let shown = AtomicBool::new(false);
     let done = AtomicU64::new(0);
     let tiles: Vec<Tile> = (0..tx * ty)
