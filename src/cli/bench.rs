@@ -23,6 +23,8 @@ enum Target {
     },
     /// Point generation throughput per sampler, and discrepancy timings.
     Points(super::pointsets::BenchPointsArgs),
+    /// Renderer: camera samples/s and rays/s for ao and direct, and BVH build times.
+    Render(super::render::BenchRenderArgs),
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -127,5 +129,6 @@ pub fn main(args: Args) -> anyhow::Result<Status> {
     match args.target {
         Target::Chi2 { repeat } => bench_chi2(repeat),
         Target::Points(a) => super::pointsets::bench_points(&a),
+        Target::Render(a) => super::render::bench(a),
     }
 }

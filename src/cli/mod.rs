@@ -6,6 +6,7 @@ use clap::{Parser, Subcommand};
 mod bench;
 mod chi2;
 mod pointsets;
+mod render;
 mod run;
 use std::process::ExitCode;
 
@@ -47,6 +48,8 @@ enum Command {
     Analyze(pointsets::AnalyzeArgs),
     /// Run the point-set study and write its report.
     Pointsets(pointsets::PointsetsArgs),
+    /// Render a Mitsuba-XML scene with ao or direct lighting.
+    Render(render::RenderArgs),
 }
 
 /// Parse the command line, run, and map the outcome to an exit code (errors print and exit 2).
@@ -56,6 +59,7 @@ pub fn main() -> ExitCode {
         Command::Chi2(a) => chi2::main(a),
         Command::Run(a) => run::run(a),
         Command::Report(a) => run::report(a),
+        Command::Render(a) => render::run(a),
         Command::Bench(a) => bench::main(a),
         Command::Points(a) => pointsets::points(&a),
         Command::Discrepancy(a) => pointsets::discrepancy_cmd(&a),

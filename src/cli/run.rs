@@ -32,6 +32,7 @@ pub struct ReportArgs {
 pub fn run_experiment(exp: &Experiment, out: &Path) -> anyhow::Result<(Status, String)> {
     let started = SystemTime::now();
     let t0 = Instant::now();
+    let mut timings = std::collections::BTreeMap::new();
     let (status, summary) = match exp {
         Experiment::Chi2(spec) => {
             let r = study::chi2::run(spec)?;
@@ -125,8 +126,10 @@ pub fn run_experiment(exp: &Experiment, out: &Path) -> anyhow::Result<(Status, S
                 s,
             )
         }
+        Experiment::Render(spec) => super::render::run_study(spec, out, &mut timings)?,
     };
-    let info = report::RunInfo::collect(started, t0.elapsed().as_secs_f64());
+    let mut info = report::RunInfo::collect(started, t0.elapsed().as_secs_f64());
+    info.timings.extend(timings);
     report::write_json(&out.join("run.json"), &info)?;
     Ok((status, summary))
 }
@@ -152,7 +155,13 @@ pub fn run(args: RunArgs) -> anyhow::Result<Status> {
 }
 
 /// The experiments `mcverify report` runs, in order (spec file names in the experiments folder).
-pub const REPORT_EXPERIMENTS: &[&str] = &["chi2.toml", "pointsets.toml"];
+pub const REPORT_EXPERIMENTS: &[&str] = &[
+    "chi2.toml",
+    "pointsets.toml",
+    "render-cornell.toml",
+    "render-small-light.toml",
+    "render-ao-detail.toml",
+];
 
 /// `mcverify report`.
 pub fn report(args: ReportArgs) -> anyhow::Result<Status> {

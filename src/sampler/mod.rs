@@ -44,6 +44,16 @@ pub use points::{PointSet, points};
 pub use sobol::{SOBOL_DIMS, Sobol, SobolRandomize, sobol_u32};
 pub use stratified::Stratified;
 
+/// The most nearly square factorisation `nx * ny = n` with `nx <= ny` (for stratified-type
+/// samplers at an arbitrary sample count; a prime n gives `1 x n`).
+pub fn square_strata(n: u64) -> [u32; 2] {
+    let mut nx = n.isqrt().max(1);
+    while nx > 1 && !n.is_multiple_of(nx) {
+        nx -= 1;
+    }
+    [nx as u32, (n / nx) as u32]
+}
+
 /// A generator of sample values in [0, 1).
 pub trait Sampler: Clone + Send + Sync {
     /// Descriptive name with parameters, e.g. `"independent"`.

@@ -11,6 +11,7 @@
 pub mod catalog;
 pub mod chi2;
 pub mod pointsets;
+pub mod render;
 
 use std::path::Path;
 
@@ -92,10 +93,18 @@ pub enum Experiment {
     Chi2Power(chi2::PowerSpec),
     /// The point-set study.
     Pointsets(Box<pointsets::PointsetsSpec>),
+    /// Renderer convergence (RMSE vs spp per strategy x sampler).
+    Render(render::Spec),
 }
 
 /// Known experiment kinds.
-pub const KINDS: &[&str] = &["chi2", "chi2_false_alarm", "chi2_power", "pointsets"];
+pub const KINDS: &[&str] = &[
+    "chi2",
+    "chi2_false_alarm",
+    "chi2_power",
+    "pointsets",
+    "render",
+];
 
 fn parse_as<T: serde::de::DeserializeOwned>(
     path: &str,
@@ -135,6 +144,7 @@ pub fn parse(path: &str, text: &str) -> Result<Experiment, SpecError> {
         "chi2_false_alarm" => Ok(Experiment::Chi2FalseAlarm(parse_as(path, table)?)),
         "chi2_power" => Ok(Experiment::Chi2Power(parse_as(path, table)?)),
         "pointsets" => Ok(Experiment::Pointsets(Box::new(parse_as(path, table)?))),
+        "render" => Ok(Experiment::Render(parse_as(path, table)?)),
         k => Err(SpecError::Parse {
             path: path.into(),
             msg: format!(

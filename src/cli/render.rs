@@ -1,0 +1,375 @@
+//! `mcverify render` and `mcverify bench render`.
+
+use super::Status;
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use mcverify::render::film::{self, Image};
+use mcverify::render::integrator::{self, Integrator, RenderOptions};
+use mcverify::render::samplers;
+use mcverify::render::scene::SceneDesc;
+use mcverify::render::world::World;
+use std::path::{Path, PathBuf};
+
+/// Arguments of `mcverify render`.
+#[derive(Args, Debug)]
+pub struct RenderArgs {
+    /// Scene file (Mitsuba 3 XML subset).
+    pub scene: PathBuf,
+    /// Estimator: ao or direct.
+    #[arg(long, default_value = "direct")]
+    pub integrator: String,
+    /// Strategy: ao: uniform|cosine (default cosine); direct: uniform|cosine|light|mis|mis-power|mis-balance (default mis = power heuristic).
+    #[arg(long)]
+    pub strategy: Option<String>,
+    /// Sampler name (default: the scene's).
+    #[arg(long)]
+    pub sampler: Option<String>,
+    /// Samples per pixel (default: the scene's sample_count).
+    #[arg(long)]
+    pub spp: Option<u32>,
+    /// Seed (default: the scene's sampler seed, else 0).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// AO occlusion distance (default unbounded).
+    #[arg(long, default_value_t = f64::INFINITY)]
+    pub alpha: f64,
+    /// Override a scene <default>: -D name=value (repeatable).
+    #[arg(short = 'D', value_name = "NAME=VALUE")]
+    pub define: Vec<String>,
+    /// Output image (.exr linear float, .png sRGB).
+    #[arg(short = 'o', long)]
+    pub output: PathBuf,
+    /// Also write the per-pixel variance of the estimate (EXR).
+    #[arg(long)]
+    pub variance_out: Option<PathBuf>,
+    /// Compare with a converged reference EXR rendered with the same estimator (e.g. by Mitsuba).
+    #[arg(long)]
+    pub reference: Option<PathBuf>,
+    /// Samples per pixel of the reference: its per-pixel variance is taken as ours x spp / this.
+    #[arg(long, requires = "reference")]
+    pub reference_spp: Option<u64>,
+    /// Gate: fail (exit 1) if a channel mean differs from the reference by more than this fraction.
+    #[arg(long, default_value_t = 0.005)]
+    pub max_mean_rel_diff: f64,
+}
+
+pub(crate) fn parse_defines(d: &[String]) -> Result<Vec<(String, String)>> {
+    d.iter()
+        .map(|s| match s.split_once('=') {
+            Some((k, v)) if !k.is_empty() => Ok((k.to_string(), v.to_string())),
+            _ => bail!("-D expects NAME=VALUE, got '{s}'"),
+        })
+        .collect()
+}
+
+/// `mcverify render`.
+pub fn run(a: RenderArgs) -> Result<Status> {
+    let defines = parse_defines(&a.define)?;
+    let desc = SceneDesc::load(&a.scene, &defines)?;
+    let integ = Integrator::from_names(&a.integrator, a.strategy.as_deref(), a.alpha)
+        .map_err(anyhow::Error::msg)?;
+    if !matches!(
+        a.output.extension().and_then(|e| e.to_str()),
+        Some("exr" | "png")
+    ) {
+        bail!("{}: output must end in .exr or .png", a.output.display());
+    }
+    let world = World::new(&desc);
+    if matches!(integ, Integrator::Direct { .. }) {
+        world.require_emitter(&a.scene)?;
+    }
+    let spp = a.spp.unwrap_or(desc.sampler.sample_count);
+    if spp == 0 {
+        bail!("--spp must be positive");
+    }
+    let seed = a.seed.or(desc.sampler.seed).unwrap_or(0);
+    let name = a.sampler.clone().unwrap_or(desc.sampler.kind.clone());
+    let sampler = samplers::build(&name, spp, seed).map_err(anyhow::Error::msg)?;
+    let out = integrator::render(&world, &integ, &sampler, &RenderOptions { progress: true });
+    out.image.write(&a.output)?;
+    if let Some(v) = &a.variance_out {
+        out.variance.write_exr(v)?;
+    }
+    let s = &out.stats;
+    eprintln!(
+        "{}: {}x{} {} {} spp seed {} in {:.3} s: {:.2} M camera samples/s, {:.2} M rays/s{}",
+        a.output.display(),
+        desc.film.width,
+        desc.film.height,
+        integ.label(),
+        spp,
+        seed,
+        s.seconds,
+        s.camera_samples as f64 / s.seconds / 1e6,
+        s.rays as f64 / s.seconds / 1e6,
+        if world.dropped_degenerate > 0 {
+            format!(
+                " ({} zero-area triangles dropped)",
+                world.dropped_degenerate
+            )
+        } else {
+            String::new()
+        }
+    );
+    if s.nonfinite_samples > 0 {
+        bail!(
+            "{} samples were not finite (a bug): the image is not trustworthy",
+            s.nonfinite_samples
+        );
+    }
+    let Some(rp) = &a.reference else {
+        return Ok(Status::Pass);
+    };
+    let reference = Image::read_exr(rp)?;
+    if (reference.width, reference.height) != (out.image.width, out.image.height) {
+        bail!(
+            "{}: reference is {}x{}, the render {}x{}",
+            rp.display(),
+            reference.width,
+            reference.height,
+            out.image.width,
+            out.image.height
+        );
+    }
+    let ref_spp = a
+        .reference_spp
+        .context("--reference needs --reference-spp")?;
+    let scale = spp as f64 / ref_spp as f64;
+    let ref_var = Image {
+        width: reference.width,
+        height: reference.height,
+        data: out.variance.data.iter().map(|v| *v * scale).collect(),
+    };
+    let ag = film::agreement(&out.image, &out.variance, &reference, &ref_var);
+    println!("{}", serde_json::to_string_pretty(&ag)?);
+    let worst = ag.mean_rel_diff.iter().fold(0.0f64, |m, d| m.max(d.abs()));
+    if worst > a.max_mean_rel_diff {
+        eprintln!(
+            "gate failed: channel mean differs by {:.3} % > {:.3} %",
+            worst * 100.0,
+            a.max_mean_rel_diff * 100.0
+        );
+        return Ok(Status::GateFailed);
+    }
+    Ok(Status::Pass)
+}
+
+/// Arguments of `mcverify bench render`.
+#[derive(Args, Debug)]
+pub struct BenchRenderArgs {
+    /// The scene to time (default: the shipped Cornell box).
+    #[arg(long, default_value = "experiments/scenes/cornell-box/cornell_box.xml")]
+    pub scene: PathBuf,
+    /// A large mesh scene whose BVH build is timed too.
+    #[arg(long, default_value = "experiments/scenes/ao-detail/ao_detail.xml")]
+    pub mesh_scene: PathBuf,
+    /// Film size (square).
+    #[arg(long, default_value_t = 256)]
+    pub res: u32,
+    /// Samples per pixel per timed render.
+    #[arg(long, default_value_t = 64)]
+    pub spp: u32,
+    /// Timed repetitions (the best is reported).
+    #[arg(long, default_value_t = 3)]
+    pub repeat: u32,
+    /// Also time the BVH build of a procedural mesh of this many triangles (0: skip).
+    #[arg(long, default_value_t = 1_000_000)]
+    pub big_mesh: usize,
+    /// Write the figures as JSON here.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+}
+
+#[derive(serde::Serialize)]
+struct BenchLine {
+    scene: String,
+    integrator: String,
+    width: u32,
+    height: u32,
+    spp: u32,
+    threads: usize,
+    seconds: f64,
+    camera_samples_per_s: f64,
+    rays_per_s: f64,
+    /// CPU seconds (all threads) of the timed render; robust to other load on the machine.
+    cpu_seconds: f64,
+    camera_samples_per_cpu_s: f64,
+}
+
+/// CPU time of this process (user + system, all threads) from /proc/self/stat, in seconds
+/// (Linux; clock ticks of 1/100 s). `None` elsewhere.
+fn process_cpu_seconds() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // Fields after the parenthesised command name; utime and stime are fields 14 and 15.
+    let rest = &s[s.rfind(')')? + 2..];
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks = f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?;
+    Some(ticks / 100.0)
+}
+
+#[derive(serde::Serialize)]
+struct BenchReport {
+    renders: Vec<BenchLine>,
+    bvh: Vec<(String, usize, f64)>,
+}
+
+fn bench_scene(path: &Path, res: u32, spp: u32) -> Result<(SceneDesc, World)> {
+    let defines = vec![
+        ("res".to_string(), res.to_string()),
+        ("spp".to_string(), spp.to_string()),
+    ];
+    let desc = SceneDesc::load(path, &defines)?;
+    let world = World::new(&desc);
+    Ok((desc, world))
+}
+
+/// `mcverify bench render`: camera samples/s and rays/s for ao and direct, and BVH build times.
+pub fn bench(a: BenchRenderArgs) -> Result<Status> {
+    let (_, world) = bench_scene(&a.scene, a.res, a.spp)?;
+    let mut rep = BenchReport {
+        renders: vec![],
+        bvh: vec![],
+    };
+    let threads = rayon::current_num_threads();
+    for integ in [
+        Integrator::from_names("ao", Some("cosine"), f64::INFINITY),
+        Integrator::from_names("direct", Some("mis"), 0.0),
+    ] {
+        let integ = integ.map_err(anyhow::Error::msg)?;
+        if matches!(integ, Integrator::Direct { .. }) && world.emitters.is_empty() {
+            continue;
+        }
+        let sampler = samplers::build("independent", a.spp, 1).map_err(anyhow::Error::msg)?;
+        // Warm-up, then the best of `repeat` timed runs.
+        integrator::render(
+            &world,
+            &integ,
+            &samplers::build("independent", 1, 0).map_err(anyhow::Error::msg)?,
+            &RenderOptions::default(),
+        );
+        let (best, cpu) = (0..a.repeat.max(1))
+            .map(|_| {
+                let c0 = process_cpu_seconds().unwrap_or(f64::NAN);
+                let st =
+                    integrator::render(&world, &integ, &sampler, &RenderOptions::default()).stats;
+                (st, process_cpu_seconds().unwrap_or(f64::NAN) - c0)
+            })
+            .min_by(|x, y| x.0.seconds.total_cmp(&y.0.seconds))
+            .expect("one run");
+        let line = BenchLine {
+            scene: a.scene.display().to_string(),
+            integrator: integ.label(),
+            width: world.camera.width,
+            height: world.camera.height,
+            spp: a.spp,
+            threads,
+            seconds: best.seconds,
+            camera_samples_per_s: best.camera_samples as f64 / best.seconds,
+            rays_per_s: best.rays as f64 / best.seconds,
+            cpu_seconds: cpu,
+            camera_samples_per_cpu_s: best.camera_samples as f64 / cpu,
+        };
+        println!(
+            "{:<20} {}x{} {:>4} spp {} threads: {:>8.3} s  {:>7.2} M camera samples/s  {:>7.2} M rays/s  {:>7.2} M camera samples per CPU-second",
+            line.integrator,
+            line.width,
+            line.height,
+            line.spp,
+            threads,
+            line.seconds,
+            line.camera_samples_per_s / 1e6,
+            line.rays_per_s / 1e6,
+            line.camera_samples_per_cpu_s / 1e6
+        );
+        rep.renders.push(line);
+    }
+    for p in [&a.scene, &a.mesh_scene] {
+        if !p.is_file() {
+            continue;
+        }
+        let (_, w) = bench_scene(p, a.res, 1)?;
+        println!(
+            "BVH build {}: {} primitives in {:.2} ms",
+            p.display(),
+            w.primitive_count(),
+            w.bvh_build_time.as_secs_f64() * 1e3
+        );
+        rep.bvh.push((
+            p.display().to_string(),
+            w.primitive_count(),
+            w.bvh_build_time.as_secs_f64(),
+        ));
+    }
+    // A procedural height field of `big_mesh` triangles: BVH build time at scale.
+    if a.big_mesh > 0 {
+        let n = ((a.big_mesh as f64 / 2.0).sqrt().ceil() as usize).max(1);
+        let h = |i: usize, j: usize| {
+            let (x, y) = (i as f64 / n as f64, j as f64 / n as f64);
+            glam::DVec3::new(x, y, 0.05 * (13.0 * x).sin() * (17.0 * y).cos())
+        };
+        let mut tris = Vec::with_capacity(2 * n * n);
+        for j in 0..n {
+            for i in 0..n {
+                tris.push([h(i, j), h(i + 1, j), h(i + 1, j + 1)]);
+                tris.push([h(i, j), h(i + 1, j + 1), h(i, j + 1)]);
+            }
+        }
+        let (_, t) = mcverify::render::bvh::Accel::build(&tris, &[]);
+        println!(
+            "BVH build procedural height field: {} triangles in {:.1} ms",
+            tris.len(),
+            t.as_secs_f64() * 1e3
+        );
+        rep.bvh.push((
+            "procedural height field".into(),
+            tris.len(),
+            t.as_secs_f64(),
+        ));
+    }
+    if let Some(j) = &a.json {
+        mcverify::report::write_json(j, &rep)?;
+    }
+    Ok(Status::Pass)
+}
+
+/// The render arm of `mcverify run`: runs the study into `out` (result.json, images, plots) and
+/// adds its volatile facts to the run's timings.
+pub fn run_study(
+    spec: &mcverify::study::render::Spec,
+    out: &Path,
+    timings: &mut std::collections::BTreeMap<String, f64>,
+) -> Result<(Status, String)> {
+    use mcverify::study::render as study;
+    let (outcome, facts) = study::run(spec, out)?;
+    let env = mcverify::report::Envelope::new("render", spec.seed, spec, &outcome);
+    mcverify::report::write_json(&out.join("result.json"), &env)?;
+    timings.extend(facts.timings.clone());
+    timings.insert(
+        "reference_reused".into(),
+        if facts.reference_reused { 1.0 } else { 0.0 },
+    );
+    let curves: Vec<String> = outcome
+        .curves
+        .iter()
+        .map(|c| {
+            let last = c.points.last().expect("ladder is non-empty");
+            format!(
+                "{}/{} RMSE {:.4} @{} slope {:.3}±{:.3}",
+                c.strategy, c.sampler, last.rmse, last.spp, c.slope, c.slope_se
+            )
+        })
+        .collect();
+    let summary = format!(
+        "render {} ({} reference {} spp, {}): {}",
+        spec.name,
+        outcome.reference_strategy,
+        outcome.reference_spp,
+        if facts.reference_reused {
+            "reused"
+        } else {
+            "rendered"
+        },
+        curves.join("; ")
+    );
+    Ok((Status::Pass, summary))
+}
