@@ -5,6 +5,7 @@ use clap::{Parser, Subcommand};
 
 mod bench;
 mod chi2;
+mod converge;
 mod pointsets;
 mod render;
 mod run;
@@ -34,6 +35,8 @@ struct Cli {
 enum Command {
     /// Chi-square test of every registered warp against its claimed PDF, and of planted bugs (the gate).
     Chi2(chi2::Args),
+    /// Convergence study of every sampler on integrands with known answers (--gate: the CI-scale gate).
+    Converge(converge::Args),
     /// Run one experiment described by a TOML spec file.
     Run(run::RunArgs),
     /// The main job: run the default experiments and write reports/ with an index.html.
@@ -57,6 +60,7 @@ pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result: anyhow::Result<Status> = match cli.command {
         Command::Chi2(a) => chi2::main(a),
+        Command::Converge(a) => converge::main(a),
         Command::Run(a) => run::run(a),
         Command::Report(a) => run::report(a),
         Command::Render(a) => render::run(a),

@@ -99,6 +99,27 @@ pub fn run_experiment(exp: &Experiment, out: &Path) -> anyhow::Result<(Status, S
             );
             (Status::Pass, s)
         }
+        Experiment::Convergence(spec) => {
+            let r = study::convergence::run(spec)?;
+            report::convergence::write(out, spec, &r, true)?;
+            let s = format!(
+                "convergence: {} series, {}",
+                r.series.len(),
+                if r.passed {
+                    "PASS".to_string()
+                } else {
+                    format!("FAIL: {}", r.failures.join("; "))
+                }
+            );
+            (
+                if r.passed {
+                    Status::Pass
+                } else {
+                    Status::GateFailed
+                },
+                s,
+            )
+        }
         Experiment::Pointsets(spec) => {
             let r = study::pointsets::run(spec)?;
             study::pointsets::write_report(out, spec, &r)?;
@@ -158,6 +179,8 @@ pub fn run(args: RunArgs) -> anyhow::Result<Status> {
 pub const REPORT_EXPERIMENTS: &[&str] = &[
     "chi2.toml",
     "pointsets.toml",
+    "convergence.toml",
+    "convergence-lecture.toml",
     "render-cornell.toml",
     "render-small-light.toml",
     "render-ao-detail.toml",

@@ -21,8 +21,16 @@ use statrs::function::erf::erf;
 pub enum Smoothness {
     /// Infinitely differentiable.
     Smooth,
-    /// Discontinuous along a curve.
+    /// Discontinuous along a curve in general position.
     Discontinuous,
+    /// Discontinuous along a line parallel to a coordinate axis: a sampler that stratifies each
+    /// coordinate to 1/N (Latin hypercube, CMJ, Halton, Sobol) integrates it like a 1D step, at
+    /// the 1D stratified rate N^-1.
+    AxisAlignedStep,
+    /// Discontinuous along the diagonal y = x, which lines up with the digit structure of digital
+    /// nets: a random digital shift (XOR) of Sobol's points gives no reliable rate there (Owen's
+    /// nested scrambling does).
+    DiagonalStep,
 }
 
 /// An integrand over the unit square (a family is instantiated per replicate).
@@ -97,6 +105,8 @@ impl Square {
     pub fn smoothness(self) -> Smoothness {
         match self {
             Square::Gaussian | Square::Bilinear | Square::RandomGaussian => Smoothness::Smooth,
+            Square::Step => Smoothness::AxisAlignedStep,
+            Square::Triangle => Smoothness::DiagonalStep,
             _ => Smoothness::Discontinuous,
         }
     }

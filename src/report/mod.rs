@@ -12,6 +12,7 @@ use std::path::{Path, PathBuf};
 
 pub mod chi2;
 pub mod chi2_studies;
+pub mod convergence;
 pub mod plot;
 
 /// Errors while writing reports.

@@ -10,6 +10,7 @@
 
 pub mod catalog;
 pub mod chi2;
+pub mod convergence;
 pub mod pointsets;
 pub mod render;
 
@@ -91,6 +92,8 @@ pub enum Experiment {
     Chi2FalseAlarm(chi2::FalseAlarmSpec),
     /// The chi-square power study.
     Chi2Power(chi2::PowerSpec),
+    /// The convergence study.
+    Convergence(convergence::Spec),
     /// The point-set study.
     Pointsets(Box<pointsets::PointsetsSpec>),
     /// Renderer convergence (RMSE vs spp per strategy x sampler).
@@ -143,6 +146,7 @@ pub fn parse(path: &str, text: &str) -> Result<Experiment, SpecError> {
         "chi2" => Ok(Experiment::Chi2(parse_as(path, table)?)),
         "chi2_false_alarm" => Ok(Experiment::Chi2FalseAlarm(parse_as(path, table)?)),
         "chi2_power" => Ok(Experiment::Chi2Power(parse_as(path, table)?)),
+        "convergence" => Ok(Experiment::Convergence(parse_as(path, table)?)),
         "pointsets" => Ok(Experiment::Pointsets(Box::new(parse_as(path, table)?))),
         "render" => Ok(Experiment::Render(parse_as(path, table)?)),
         k => Err(SpecError::Parse {

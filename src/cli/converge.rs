@@ -1,0 +1,104 @@
+//! `mcverify converge`: the convergence study, and with `--gate` its CI-scale gate.
+
+use super::Status;
+use mcverify::report;
+use mcverify::study::convergence::{Spec, run};
+use std::path::PathBuf;
+use std::time::{Instant, SystemTime};
+
+/// Arguments of `mcverify converge`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Run the CI-scale gate (every default sampler on a smooth and a discontinuous integrand, 96
+    /// replicates, N up to 16384) instead of the default study.
+    #[arg(long)]
+    gate: bool,
+    /// Master seed.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Output directory.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Print every record and series as JSON on stdout.
+    #[arg(long)]
+    json: bool,
+    /// Skip the plots.
+    #[arg(long)]
+    no_plots: bool,
+}
+
+/// Run the study.
+pub fn main(args: Args) -> anyhow::Result<Status> {
+    let started = SystemTime::now();
+    let t0 = Instant::now();
+    let spec = Spec {
+        seed: args.seed,
+        ..if args.gate {
+            Spec::gate()
+        } else {
+            Spec::default()
+        }
+    };
+    let r = run(&spec)?;
+    let out = args.out.unwrap_or_else(|| {
+        PathBuf::from(if args.gate {
+            "reports/convergence-gate"
+        } else {
+            "reports/convergence"
+        })
+    });
+    let elapsed = t0.elapsed().as_secs_f64();
+    report::convergence::write(&out, &spec, &r, !args.no_plots)?;
+    let mut info = report::RunInfo::collect(started, t0.elapsed().as_secs_f64());
+    info.timings.insert("study".into(), elapsed);
+    report::write_json(&out.join("run.json"), &info)?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&r)?);
+    } else {
+        println!(
+            "{:<16} {:<18} {:>8} {:>18} {:>8} {:>16}  verdict",
+            "sampler", "integrand", "slope", "99% interval", "theory", "band"
+        );
+        for s in &r.series {
+            println!(
+                "{:<16} {:<18} {:>8} {:>18} {:>8} {:>16}  {}",
+                s.sampler,
+                s.integrand,
+                s.slope.map_or("-".into(), |v| format!("{v:.3}")),
+                s.slope_interval
+                    .map_or("-".into(), |[a, b]| format!("[{a:.2}, {b:.2}]")),
+                s.expected.map_or("-".into(), |v| format!("{v}")),
+                s.band.map_or("-".into(), |[a, b]| format!("[{a}, {b}]")),
+                if s.slope_ok && s.bias_ok {
+                    "ok"
+                } else {
+                    "FAIL"
+                }
+            );
+        }
+        for c in &r.exact_checks {
+            println!(
+                "exact check {}: RMSE sqrt(N) should be {:.4}; pooled z = {:.2} ({})",
+                c.integrand,
+                c.expected,
+                c.z,
+                if c.ok { "ok" } else { "FAIL" }
+            );
+        }
+        println!(
+            "{} series in {:.2} s: {}",
+            r.series.len(),
+            elapsed,
+            if r.passed {
+                "PASS".to_string()
+            } else {
+                format!("FAIL: {}", r.failures.join("; "))
+            }
+        );
+    }
+    Ok(if r.passed {
+        Status::Pass
+    } else {
+        Status::GateFailed
+    })
+}

@@ -1,0 +1,228 @@
+//! The convergence study: exact checks of the harness, bias detection, fitted rates, and the gate's
+//! failure on deliberately broken samplers.
+
+use glam::{DVec2, UVec2};
+use mcverify::sampler::{Sampler, SamplerKind, SobolRandomize, sobol_u32};
+use mcverify::study::convergence::{Integrand, Spec, StudySampler, run, run_with};
+
+fn spec(
+    integrands: &[&str],
+    samplers: &[(&str, Option<&str>)],
+    n: &[u64],
+    replicates: u32,
+) -> Spec {
+    Spec {
+        samplers: samplers
+            .iter()
+            .map(|(s, r)| mcverify::sampler::SamplerSpec {
+                sampler: s.to_string(),
+                randomize: r.map(str::to_string),
+                strata: None,
+            })
+            .collect(),
+        integrands: integrands.iter().map(|s| s.to_string()).collect(),
+        n: n.to_vec(),
+        replicates,
+        seed: 1,
+        fit_min_n: 64,
+        bootstrap: 100,
+    }
+}
+
+/// The independent sampler on indicators: RMSE sqrt(N) = sqrt(p(1-p)) exactly in expectation; the
+/// pooled z-score uses the exact variance of a binomial's squared error (two-sided 0.1 % level,
+/// fixed seed).
+#[test]
+fn independent_sampler_matches_the_binomial_exactly() {
+    let r = run(&spec(
+        &["quarter_disk", "step", "triangle"],
+        &[("independent", None)],
+        &[4, 16, 64, 256, 1024, 4096],
+        512,
+    ))
+    .unwrap();
+    assert_eq!(r.exact_checks.len(), 3);
+    for c in &r.exact_checks {
+        assert!(c.ok, "{}: z = {}", c.integrand, c.z);
+        for &(n, v) in &c.measured {
+            assert!(
+                (v / c.expected - 1.0).abs() < 0.15,
+                "{} at N = {n}: {v} vs {}",
+                c.integrand,
+                c.expected
+            );
+        }
+    }
+    // And the slope is -1/2.
+    for s in &r.series {
+        assert!(
+            s.slope_ok && (s.slope.unwrap() + 0.5).abs() < 0.08,
+            "{}: {:?}",
+            s.integrand,
+            s.slope
+        );
+    }
+}
+
+/// The bias check flags the lecture's mistake (naive polar samples weighted as uniform) and passes
+/// the correct estimators; cosine sampling of cos/pi has zero variance.
+#[test]
+fn bias_is_detected_and_importance_sampling_measured() {
+    let ids = [
+        "disk/naive_polar_claimed_uniform",
+        "disk/naive_polar",
+        "disk/concentric",
+        "disk/square_rejection",
+        "hemisphere/cos_over_pi/cosine",
+        "hemisphere/cos_over_pi/uniform",
+    ];
+    let r = run(&spec(
+        &ids,
+        &[("independent", None)],
+        &[16, 64, 256, 1024],
+        128,
+    ))
+    .unwrap();
+    let s = |id: &str| r.series.iter().find(|s| s.integrand == id).unwrap();
+    // Detected (tiny p) and therefore the series' verdict is "ok": that estimator is biased by design.
+    let biased = s("disk/naive_polar_claimed_uniform");
+    assert!(
+        biased.bias_p < r.bias_alpha && biased.bias_ok,
+        "the biased estimator was not found biased: p = {}",
+        biased.bias_p
+    );
+    assert!(r.passed, "{:?}", r.failures);
+    for id in &ids[1..] {
+        assert!(s(id).bias_ok, "{id}: p = {}", s(id).bias_p);
+    }
+    let var = |id: &str| {
+        r.variance_per_sample
+            .iter()
+            .find(|v| v.integrand == id)
+            .unwrap()
+            .variance_per_sample
+    };
+    assert!(
+        var("hemisphere/cos_over_pi/cosine") < 1e-25,
+        "cosine sampling of cos/pi must have zero variance"
+    );
+    // Uniform sampling of cos/pi: f/p = 2 cos(theta) with cos uniform on [0, 1]: variance 1/3.
+    assert!((var("hemisphere/cos_over_pi/uniform") - 1.0 / 3.0).abs() < 0.05);
+}
+
+/// The CI-scale gate passes with every default sampler (fixed seed; bands are theory +- 0.1-0.2 and
+/// the bias checks are at 1 % family-wise).
+#[test]
+fn the_gate_passes() {
+    let r = run(&Spec::gate()).unwrap();
+    assert!(r.passed, "{:#?}", r.failures);
+}
+
+/// Owen scrambling that is not nested (here: an XOR digital shift, i.e. a broken "owen"
+/// implementation) converges at N^-1 on a smooth integrand, not N^-1.5: the gate fails.
+#[test]
+fn the_gate_fails_on_a_non_nested_scramble() {
+    let mut s = Spec::gate();
+    s.integrands = vec!["gaussian".into()];
+    let broken = StudySampler::custom(
+        "sobol-owen (really xor)",
+        SamplerKind::Sobol {
+            randomize: SobolRandomize::Owen,
+        },
+        |n, seed| {
+            SamplerKind::Sobol {
+                randomize: SobolRandomize::Xor,
+            }
+            .build(n, seed)
+            .unwrap()
+        },
+    );
+    let r = run_with(&s, &[broken], &[Integrand::parse("gaussian").unwrap()]).unwrap();
+    assert!(!r.passed);
+    let slope = r.series[0].slope.unwrap();
+    assert!(slope > -1.3, "slope {slope}");
+}
+
+/// Owen-scrambled Sobol padded across dimension pairs the wrong way: every 2D pair reuses Sobol
+/// dimensions 0 and 1 with the same scramble seed (Burley's hash-based nested scramble, "Practical
+/// Hash-based Owen Scrambling", JCGT 2020), so pairs repeat and a 6D integrand sees x2 = x0, ...
+#[derive(Clone)]
+struct SamePairOwen {
+    spp: u32,
+    base: u64,
+    seed: u32,
+    index: u32,
+    dim: usize,
+}
+
+fn nested_scramble(x: u32, seed: u32) -> u32 {
+    let mut v = x.reverse_bits();
+    v ^= v.wrapping_mul(0x3d20_adea);
+    v = v.wrapping_add(seed);
+    v = v.wrapping_mul((seed >> 16) | 1);
+    v ^= v.wrapping_mul(0x0552_6c56);
+    v ^= v.wrapping_mul(0x53a2_2864);
+    v.reverse_bits()
+}
+
+impl Sampler for SamePairOwen {
+    fn name(&self) -> String {
+        "sobol-owen-same-pair".into()
+    }
+    fn samples_per_pixel(&self) -> u32 {
+        self.spp
+    }
+    fn start(&mut self, pixel: UVec2, index: u32) {
+        self.seed = (mcverify::rng::derive(self.base, pixel.x as u64) >> 32) as u32;
+        self.index = index;
+        self.dim = 0;
+    }
+    fn next_1d(&mut self) -> f64 {
+        // The bug: the dimension index wraps at 2, with one seed for all.
+        let v = nested_scramble(sobol_u32(self.dim % 2, self.index), self.seed);
+        self.dim += 1;
+        v as f64 / 4_294_967_296.0
+    }
+    fn next_2d(&mut self) -> DVec2 {
+        let x = self.next_1d();
+        DVec2::new(x, self.next_1d())
+    }
+}
+
+/// The bias check catches it on the 6D integrand (and the same sampler is fine in 2D, where it is
+/// a correct Owen-scrambled Sobol: the gate holds it to the Owen band there).
+#[test]
+fn the_gate_fails_on_repeated_dimension_pairs() {
+    let s = Spec::gate();
+    let broken = StudySampler::custom(
+        "sobol-owen-same-pair",
+        SamplerKind::Sobol {
+            randomize: SobolRandomize::Owen,
+        },
+        |n, seed| SamePairOwen {
+            spp: n as u32,
+            base: seed,
+            seed: 0,
+            index: 0,
+            dim: 0,
+        },
+    );
+    let r = run_with(
+        &s,
+        &[broken],
+        &[
+            Integrand::parse("gaussian").unwrap(),
+            Integrand::parse("exponential_6d").unwrap(),
+        ],
+    )
+    .unwrap();
+    let g = r.series.iter().find(|x| x.integrand == "gaussian").unwrap();
+    assert!(g.slope_ok && g.bias_ok, "2D: {g:?}");
+    let h = r
+        .series
+        .iter()
+        .find(|x| x.integrand == "exponential_6d")
+        .unwrap();
+    assert!(!h.bias_ok, "repeated pairs were not caught: {h:?}");
+    assert!(!r.passed);
+}
