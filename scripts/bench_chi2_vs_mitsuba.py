@@ -15,19 +15,7 @@ import subprocess
 import time
 
 
-def time_mcverify(exe, repeat, threads):
-    env = dict(os.environ, RAYON_NUM_THREADS=str(threads))
-    cmd = [exe, "chi2", "--warp", "cosine_hemisphere", "--samples", "1000000", "--out", "/tmp/mcverify-bench-chi2"]
-    subprocess.run(cmd, env=env, check=True, capture_output=True)  # warm the page cache
-    times = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        subprocess.run(cmd, env=env, check=True, capture_output=True)
-        times.append(time.perf_counter() - t)
-    return times
-
-
-def time_mitsuba(variant, repeat, threads):
+def make_mitsuba_test(variant, threads):
     import drjit as dr
     import mitsuba as mi
 
@@ -51,13 +39,28 @@ def time_mitsuba(variant, repeat, threads):
     t = make()
     if not t.run():  # also compiles and caches the kernels
         raise SystemExit("Mitsuba's own test failed:\n" + t.messages)
-    times = []
+    return make, tuple(int(v) for v in t.res)
+
+
+def bench(exe, variant, repeat, threads):
+    """mcverify's runs first, then Mitsuba's, each back to back (warm, the way Mitsuba's numbers
+    are quoted). They are not interleaved: Dr.Jit's worker threads keep spinning for a while after
+    a kernel and would slow whatever runs next on this 2-core machine."""
+    env = dict(os.environ, RAYON_NUM_THREADS=str(threads))
+    cmd = [exe, "chi2", "--warp", "cosine_hemisphere", "--samples", "1000000", "--out", "/tmp/mcverify-bench-chi2"]
+    subprocess.run(cmd, env=env, check=True, capture_output=True)  # warm the page cache
+    ours, theirs = [], []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        subprocess.run(cmd, env=env, check=True, capture_output=True)
+        ours.append(time.perf_counter() - t)
+    make, res = make_mitsuba_test(variant, threads)
     for _ in range(repeat):
         test = make()
-        start = time.perf_counter()
+        t = time.perf_counter()
         test.run()
-        times.append(time.perf_counter() - start)
-    return times, tuple(int(v) for v in make().res)
+        theirs.append(time.perf_counter() - t)
+    return ours, theirs, res
 
 
 def main():
@@ -67,8 +70,7 @@ def main():
     ap.add_argument("--exe", default=os.path.join(os.path.dirname(__file__), "..", "target", "release", "mcverify"))
     ap.add_argument("--variant", default="llvm_ad_rgb")
     a = ap.parse_args()
-    ours = time_mcverify(a.exe, a.repeat, a.threads)
-    theirs, res = time_mitsuba(a.variant, a.repeat, a.threads)
+    ours, theirs, res = bench(a.exe, a.variant, a.repeat, a.threads)
     print(f"threads: {a.threads}, repetitions: {a.repeat}")
     print(f"mcverify chi2 --warp cosine_hemisphere --samples 1000000 (whole process, 101 x 50 cells): "
           f"median {statistics.median(ours) * 1e3:.2f} ms, min {min(ours) * 1e3:.2f} ms")

@@ -54,6 +54,19 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     let q = t.to_bits() & 3;
     let k = t - ROUNDER;
     let r = ((x - k * PIO2_1) - k * PIO2_2) - k * PIO2_3;
+    let (s, c) = sin_cos_quarter(r);
+    // Quadrant q = k mod 4: (s, c), (c, -s), (-s, -c), (-c, s), as selects.
+    let swap = q & 1 != 0;
+    let (s0, c0) = if swap { (c, s) } else { (s, c) };
+    let sin_v = if q & 2 != 0 { -s0 } else { s0 };
+    let cos_v = if (q + 1) & 2 != 0 { -c0 } else { c0 };
+    (sin_v, cos_v)
+}
+
+/// `sin` and `cos` of `r` for |r| <= pi/4 (no range reduction): the minimax polynomials of
+/// fdlibm's `__kernel_sin`/`__kernel_cos`, about 1 ulp. [`sin_cos`] reduces to this range first.
+#[inline(always)]
+pub fn sin_cos_quarter(r: f64) -> (f64, f64) {
     let z = r * r;
     // fdlibm __kernel_sin coefficients (minimax on [-pi/4, pi/4]).
     const S1: f64 = -0.16666666666666632;
@@ -76,12 +89,7 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     let hz = 0.5 * z;
     let w = 1.0 - hz;
     let c = w + (((1.0 - w) - hz) + z * pc);
-    // Quadrant q = k mod 4: (s, c), (c, -s), (-s, -c), (-c, s), as selects.
-    let swap = q & 1 != 0;
-    let (s0, c0) = if swap { (c, s) } else { (s, c) };
-    let sin_v = if q & 2 != 0 { -s0 } else { s0 };
-    let cos_v = if (q + 1) & 2 != 0 { -c0 } else { c0 };
-    (sin_v, cos_v)
+    (s, c)
 }
 
 /// `atan2(y, x)` in [-pi, pi], with absolute error below 1.2e-5 rad (Abramowitz & Stegun 4.4.49); branch-free so that loops

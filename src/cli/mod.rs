@@ -58,7 +58,24 @@ enum Command {
 /// Parse the command line, run, and map the outcome to an exit code (errors print and exit 2).
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
-    let result: anyhow::Result<Status> = match cli.command {
+    // The main thread is one of the RAYON_NUM_THREADS workers: the command's serial parts then do
+    // not compete for a core with idle workers spinning beside it, and one thread fewer starts.
+    let _ = rayon::ThreadPoolBuilder::new()
+        .use_current_thread()
+        .build_global();
+    let result = dispatch(cli.command);
+    match result {
+        Ok(Status::Pass) => ExitCode::SUCCESS,
+        Ok(Status::GateFailed) => ExitCode::from(1),
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn dispatch(command: Command) -> anyhow::Result<Status> {
+    match command {
         Command::Chi2(a) => chi2::main(a),
         Command::Converge(a) => converge::main(a),
         Command::Run(a) => run::run(a),
@@ -69,13 +86,5 @@ pub fn main() -> ExitCode {
         Command::Discrepancy(a) => pointsets::discrepancy_cmd(&a),
         Command::Analyze(a) => pointsets::analyze(&a),
         Command::Pointsets(a) => pointsets::pointsets(&a),
-    };
-    match result {
-        Ok(Status::Pass) => ExitCode::SUCCESS,
-        Ok(Status::GateFailed) => ExitCode::from(1),
-        Err(e) => {
-            eprintln!("error: {e:#}");
-            ExitCode::from(2)
-        }
     }
 }

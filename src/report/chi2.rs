@@ -99,30 +99,52 @@ pub fn write(
     result: &SuiteResult,
     plots: bool,
 ) -> Result<(), ReportError> {
-    write_json(
-        &dir.join("result.json"),
-        &Envelope::new("chi2", spec.seed, spec, result),
-    )?;
     if !plots {
-        return Ok(());
+        return write_json(
+            &dir.join("result.json"),
+            &Envelope::new("chi2", spec.seed, spec, result),
+        );
     }
     use rayon::prelude::*;
-    // Plots of an earlier run (other cases, other indices) must not linger next to this one.
-    let plots = dir.join("plots");
-    if plots.is_dir() {
-        std::fs::remove_dir_all(&plots).map_err(|source| ReportError::Io {
-            path: plots.clone(),
-            source,
-        })?;
-    }
-    result
+    let plot_dir = dir.join("plots");
+    super::ensure_dir(&plot_dir)?;
+    // Plots of an earlier run (other cases, other indices) must not linger next to this one; only
+    // stale files are removed, so a repeated run touches nothing it does not rewrite.
+    let names: Vec<String> = result
         .cases
-        .par_iter()
+        .iter()
         .enumerate()
-        .try_for_each(|(i, c)| match draw_case(&c.outcome) {
-            Some(canvas) => canvas.write_png(&dir.join(plot_name(i, &c.id))),
-            None => Ok(()),
-        })?;
+        .map(|(i, c)| plot_name(i, &c.id))
+        .collect();
+    if let Ok(entries) = std::fs::read_dir(&plot_dir) {
+        for e in entries.flatten() {
+            let rel = format!("plots/{}", e.file_name().to_string_lossy());
+            if !names.contains(&rel) {
+                let _ = std::fs::remove_file(e.path());
+            }
+        }
+    }
+    // The files are independent: write them in parallel (file creation dominates small writes).
+    let (json, pngs) = rayon::join(
+        || {
+            write_json(
+                &dir.join("result.json"),
+                &Envelope::new("chi2", spec.seed, spec, result),
+            )
+        },
+        || {
+            result
+                .cases
+                .par_iter()
+                .zip(&names)
+                .try_for_each(|(c, name)| match draw_case(&c.outcome) {
+                    Some(canvas) => canvas.write_png(&dir.join(name)),
+                    None => Ok(()),
+                })
+        },
+    );
+    json?;
+    pngs?;
     let mut html = String::from(
         "<!doctype html><meta charset=utf-8><title>mcverify chi-square</title>\n<style>body{font-family:sans-serif;margin:2em}td{padding:2px 8px;vertical-align:top}.fail{color:#b00}.pass{color:#070}</style>\n",
     );

@@ -177,6 +177,18 @@ pub fn iso8601(t: std::time::SystemTime) -> String {
     )
 }
 
+/// Create `path` for writing, unlinking an existing file first: overwriting a file in place
+/// (truncate, then write) makes ext4 flush its data to disk on close (`auto_da_alloc`), which
+/// costs milliseconds per file; a fresh file is written back lazily like any other.
+pub fn create_fresh(path: &Path) -> std::io::Result<std::fs::File> {
+    match std::fs::remove_file(path) {
+        Ok(()) => {}
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+        Err(e) => return Err(e),
+    }
+    std::fs::File::create(path)
+}
+
 fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> ReportError + '_ {
     move |source| ReportError::Io {
         path: path.to_path_buf(),
@@ -196,7 +208,9 @@ pub fn write_json<T: Serialize + ?Sized>(path: &Path, value: &T) -> Result<(), R
     }
     let mut text = serde_json::to_string_pretty(value).expect("result structs always serialise");
     text.push('\n');
-    std::fs::write(path, text).map_err(io_err(path))
+    create_fresh(path)
+        .and_then(|mut f| f.write_all(text.as_bytes()))
+        .map_err(io_err(path))
 }
 
 /// Write `text` to `path`, creating parent directories.
@@ -204,7 +218,9 @@ pub fn write_text(path: &Path, text: &str) -> Result<(), ReportError> {
     if let Some(parent) = path.parent() {
         ensure_dir(parent)?;
     }
-    std::fs::write(path, text).map_err(io_err(path))
+    create_fresh(path)
+        .and_then(|mut f| f.write_all(text.as_bytes()))
+        .map_err(io_err(path))
 }
 
 /// Encode an 8-bit RGB image (`rgb.len() == 3 * width * height`) as PNG.
@@ -217,7 +233,7 @@ pub fn write_png_rgb(path: &Path, width: u32, height: u32, rgb: &[u8]) -> Result
     if let Some(parent) = path.parent() {
         ensure_dir(parent)?;
     }
-    let file = std::fs::File::create(path).map_err(io_err(path))?;
+    let file = create_fresh(path).map_err(io_err(path))?;
     let mut w = std::io::BufWriter::new(file);
     let png_err = |e: png::EncodingError| ReportError::Png {
         path: path.to_path_buf(),
@@ -227,7 +243,8 @@ pub fn write_png_rgb(path: &Path, width: u32, height: u32, rgb: &[u8]) -> Result
         let mut enc = png::Encoder::new(&mut w, width, height);
         enc.set_color(png::ColorType::Rgb);
         enc.set_depth(png::BitDepth::Eight);
-        enc.set_compression(png::Compression::Fast);
+        // Report images are small and written often (every gate run): speed over size.
+        enc.set_compression(png::Compression::Fastest);
         let mut writer = enc.write_header().map_err(png_err)?;
         writer.write_image_data(rgb).map_err(png_err)?;
     }

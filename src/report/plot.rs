@@ -182,7 +182,12 @@ impl LinePlot {
                     .draw()
                     .map_err(e)?;
                 for (i, s) in self.series.iter().enumerate() {
-                    let color = PALETTE[i % PALETTE.len()];
+                    // Guides (theory slopes) are grey so that they never share a sampler's colour.
+                    let color = if s.style == SeriesStyle::Guide {
+                        RGBColor(110, 110, 110)
+                    } else {
+                        PALETTE[i % PALETTE.len()]
+                    };
                     let pts: Vec<(f64, f64)> = s
                         .points
                         .iter()
@@ -387,11 +392,11 @@ pub struct Canvas {
 impl Canvas {
     /// A canvas filled with `color`.
     pub fn new(width: u32, height: u32, color: [u8; 3]) -> Canvas {
-        let mut rgb = Vec::with_capacity(3 * (width * height) as usize);
-        for _ in 0..width * height {
-            rgb.extend_from_slice(&color);
+        Canvas {
+            width,
+            height,
+            rgb: color.repeat((width * height) as usize),
         }
-        Canvas { width, height, rgb }
     }
 
     /// Set one pixel (ignored outside the canvas).
@@ -423,15 +428,36 @@ impl Canvas {
     ) {
         let [x0, y0, w, h] = rect;
         let ny = grid.len() / nx.max(1);
-        if nx == 0 || ny == 0 {
+        if nx == 0 || ny == 0 || w <= 0 || h <= 0 {
             return;
         }
+        // One colour per cell and one cell column per pixel column, then rows are copied: the
+        // colour map runs nx * ny times, not once per pixel.
+        let colors: Vec<[u8; 3]> = grid.iter().map(|&v| color(v)).collect();
+        let cols: Vec<usize> = (0..w).map(|px| (px * nx as i64 / w) as usize).collect();
+        let mut line = vec![0u8; 3 * w as usize];
+        let mut last_row = usize::MAX;
         for py in 0..h {
-            let row = ((h - 1 - py) * ny as i64 / h) as usize;
-            for px in 0..w {
-                let col = (px * nx as i64 / w) as usize;
-                self.put(x0 + px, y0 + py, color(grid[row * nx + col]));
+            let y = y0 + py;
+            if y < 0 || y >= self.height as i64 {
+                continue;
             }
+            let row = ((h - 1 - py) * ny as i64 / h) as usize;
+            if row != last_row {
+                for (px, &c) in cols.iter().enumerate() {
+                    line[3 * px..3 * px + 3].copy_from_slice(&colors[row * nx + c]);
+                }
+                last_row = row;
+            }
+            // Clip the line to the canvas.
+            let (a, b) = (x0.max(0), (x0 + w).min(self.width as i64));
+            if a >= b {
+                continue;
+            }
+            let dst = 3 * (y as usize * self.width as usize + a as usize);
+            let src = 3 * (a - x0) as usize;
+            let len = 3 * (b - a) as usize;
+            self.rgb[dst..dst + len].copy_from_slice(&line[src..src + len]);
         }
     }
 

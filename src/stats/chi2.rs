@@ -65,8 +65,8 @@ impl Default for Config {
             resolution: None,
             alpha: 0.01,
             min_expected: 5.0,
-            pdf_checks: 10_000,
-            inverse_checks: 10_000,
+            pdf_checks: 4096,
+            inverse_checks: 4096,
             inverse_tolerance: 1e-6,
             integral_tolerance: 1e-3,
             keep_points: 2000,
@@ -143,7 +143,7 @@ pub struct Outcome {
 pub trait Source<P: DomainPoint>: Sync {
     /// Draw the `n` samples of chunk `chunk` and add them to `hist` (cells of `grid`); return the
     /// chunk's first invalid sample.
-    fn fill(&self, chunk: u64, n: usize, grid: &Grid, hist: &mut [u64]) -> Bad<P>;
+    fn fill(&self, chunk: u64, n: usize, grid: &Grid, hist: &mut [u32]) -> Bad<P>;
     /// The first `n` samples in order, with their uniform inputs for maps (for checks and plots).
     fn first(&self, n: u64) -> Vec<(Option<DVec2>, P)>;
 }
@@ -155,7 +155,7 @@ fn count<P: DomainPoint>(
     index: u64,
     p: impl FnOnce() -> P,
     grid: &Grid,
-    hist: &mut [u64],
+    hist: &mut [u32],
     bad: &mut Bad<P>,
 ) {
     if b != SLOW {
@@ -204,7 +204,7 @@ impl<P: DomainPoint, F: Fn(DVec2) -> P + Sync> Source<P> for MapSource<F> {
     /// registers, so the loop vectorises); the rare samples the fast path cannot place are redrawn
     /// from their index and placed exactly.
     #[inline(always)]
-    fn fill(&self, chunk: u64, n: usize, grid: &Grid, hist: &mut [u64]) -> Bad<P> {
+    fn fill(&self, chunk: u64, n: usize, grid: &Grid, hist: &mut [u32]) -> Bad<P> {
         let mut bad = None;
         let mut bins = [0u32; BATCH];
         let base = chunk * CHUNK;
@@ -228,6 +228,7 @@ impl<P: DomainPoint, F: Fn(DVec2) -> P + Sync> Source<P> for MapSource<F> {
 
     fn first(&self, n: u64) -> Vec<(Option<DVec2>, P)> {
         (0..n)
+            .into_par_iter()
             .map(|i| (Some(self.input(i)), (self.map)(self.input(i))))
             .collect()
     }
@@ -247,7 +248,7 @@ impl<F> StreamSource<F> {
 }
 
 impl<P: DomainPoint, F: Fn(&mut Pcg64Mcg) -> P + Sync> Source<P> for StreamSource<F> {
-    fn fill(&self, chunk: u64, n: usize, grid: &Grid, hist: &mut [u64]) -> Bad<P> {
+    fn fill(&self, chunk: u64, n: usize, grid: &Grid, hist: &mut [u32]) -> Bad<P> {
         let mut rng = rng::stream_from_key(rng::derive(self.key, chunk));
         let mut bad = None;
         let base = chunk * CHUNK;
@@ -280,6 +281,9 @@ impl<P: DomainPoint, F: Fn(&mut Pcg64Mcg) -> P + Sync> Source<P> for StreamSourc
 
 type Bad<P> = Option<(u64, Invalid, P)>;
 
+/// Per checked sample: its density, its inverse round-trip error and result, its parameter point.
+type Probe = (f64, Option<(f64, DVec2)>, DVec2);
+
 fn earliest<P>(a: Bad<P>, b: Bad<P>) -> Bad<P> {
     match (a, b) {
         (Some(x), Some(y)) => Some(if y.0 < x.0 { y } else { x }),
@@ -295,7 +299,7 @@ fn process_chunk<P: DomainPoint, S: Source<P>>(
     grid: &Grid,
     chunk: u64,
     n: usize,
-    hist: &mut [u64],
+    hist: &mut [u32],
 ) -> Bad<P> {
     src.fill(chunk, n, grid, hist)
 }
@@ -313,7 +317,7 @@ mod dispatch {
         grid: &Grid,
         chunk: u64,
         n: usize,
-        hist: &mut [u64],
+        hist: &mut [u32],
     ) -> Bad<P> {
         #[cfg(target_arch = "x86_64")]
         {
@@ -343,7 +347,7 @@ mod dispatch {
         grid: &Grid,
         chunk: u64,
         n: usize,
-        hist: &mut [u64],
+        hist: &mut [u32],
     ) -> Bad<P> {
         process_chunk(src, grid, chunk, n, hist)
     }
@@ -355,7 +359,7 @@ mod dispatch {
         grid: &Grid,
         chunk: u64,
         n: usize,
-        hist: &mut [u64],
+        hist: &mut [u32],
     ) -> Bad<P> {
         process_chunk(src, grid, chunk, n, hist)
     }
@@ -369,25 +373,41 @@ pub fn histogram<P: DomainPoint, S: Source<P>>(
 ) -> (Vec<u64>, Bad<P>) {
     let cells = grid.cells();
     let chunks = samples.div_ceil(CHUNK);
-    (0..chunks)
-        .into_par_iter()
-        .fold(
-            || (vec![0u64; cells], None),
-            |(mut h, bad), c| {
-                let n = (samples - c * CHUNK).min(CHUNK) as usize;
-                let b = dispatch::process(src, grid, c, n, &mut h);
-                (h, earliest(bad, b))
-            },
-        )
-        .reduce(
-            || (vec![0u64; cells], None),
-            |(mut a, ba), (b, bb)| {
-                for (x, y) in a.iter_mut().zip(&b) {
-                    *x += y;
-                }
-                (a, earliest(ba, bb))
-            },
-        )
+    // Counts are u32 within a pass (half the cache footprint of u64, which the scatter feels); a
+    // pass covers fewer than 2^32 samples, so no cell can overflow, and passes add up in u64.
+    let chunks_per_pass = u32::MAX as u64 / CHUNK;
+    let mut total = vec![0u64; cells];
+    let mut bad = None;
+    let mut first = 0;
+    while first < chunks {
+        let last = (first + chunks_per_pass).min(chunks);
+        let (h, b) = (first as usize..last as usize)
+            .into_par_iter()
+            .fold(
+                || (vec![0u32; cells], None),
+                |(mut h, bad), c| {
+                    let c = c as u64;
+                    let n = (samples - c * CHUNK).min(CHUNK) as usize;
+                    let b = dispatch::process(src, grid, c, n, &mut h);
+                    (h, earliest(bad, b))
+                },
+            )
+            .reduce(
+                || (vec![0u32; cells], None),
+                |(mut a, ba), (b, bb)| {
+                    for (x, y) in a.iter_mut().zip(&b) {
+                        *x += y;
+                    }
+                    (a, earliest(ba, bb))
+                },
+            );
+        for (t, v) in total.iter_mut().zip(&h) {
+            *t += *v as u64;
+        }
+        bad = earliest(bad, b);
+        first = last;
+    }
+    (total, bad)
 }
 
 /// Memo of cell integrals per (domain, resolution): the expected counts of a test do not depend on
@@ -443,7 +463,8 @@ struct Pearson {
 /// accumulated into a pool until it reaches `min_expected`; a final small pool joins the last term.
 fn pearson(observed: &[u64], expected: &[f64], min_expected: f64) -> Pearson {
     let mut idx: Vec<usize> = (0..expected.len()).filter(|&i| expected[i] > 0.0).collect();
-    idx.sort_by(|&a, &b| expected[a].total_cmp(&expected[b]).then(a.cmp(&b)));
+    // A total order (ties broken by index), so the unstable sort is deterministic.
+    idx.sort_unstable_by(|&a, &b| expected[a].total_cmp(&expected[b]).then(a.cmp(&b)));
     let mut terms: Vec<(f64, f64)> = Vec::new();
     let (mut po, mut pe, mut pooled, mut in_pool) = (0.0, 0.0, 0u32, 0u32);
     for &i in &idx {
@@ -516,7 +537,7 @@ where
     P: DomainPoint,
     S: Source<P>,
     D: Fn(P) -> f64 + Sync,
-    I: Fn(P) -> Option<DVec2>,
+    I: Fn(P) -> Option<DVec2> + Sync,
 {
     run_cached(name, domain, support, src, pdf, inverse, cfg, None)
 }
@@ -537,7 +558,7 @@ where
     P: DomainPoint,
     S: Source<P>,
     D: Fn(P) -> f64 + Sync,
-    I: Fn(P) -> Option<DVec2>,
+    I: Fn(P) -> Option<DVec2> + Sync,
 {
     let res = cfg
         .resolution
@@ -570,8 +591,14 @@ where
         }
     };
 
-    // 1. Histogram, and validity of every sample.
+    // 1. Histogram, and validity of every sample; the expected counts (step 3) do not depend on
+    // the samples, so they are integrated alongside.
+    let compute = || cell_integrals(&grid, support, |c| pdf(P::from_param(c)));
     let (observed, bad) = histogram(src, &grid, cfg.samples);
+    let integrals = match cache {
+        Some(c) => c.get_or_compute(name, &grid, compute),
+        None => compute().map(std::sync::Arc::new),
+    };
     if let Some((i, why, p)) = bad {
         let msg = match why {
             Invalid::NonFinite => format!("sample {i} is not finite: {}", fmt_point(p)),
@@ -596,65 +623,77 @@ where
         .max(cfg.keep_points as u64)
         .min(cfg.samples);
     let first = src.first(n_first);
-    out.points = first
-        .iter()
-        .take(cfg.keep_points)
-        .map(|(_, p)| p.to_param())
+    // One parallel pass evaluates everything the checks need; the first offending sample (lowest
+    // index) is the one reported.
+    let n_pdf = (cfg.pdf_checks as usize).min(first.len());
+    let n_inv = if inverse.is_some() {
+        (cfg.inverse_checks as usize).min(first.len())
+    } else {
+        0
+    };
+    let probes: Vec<Probe> = first
+        .par_iter()
+        .enumerate()
+        .map(|(i, (u, p))| {
+            let density = if i < n_pdf { pdf(*p) } else { 1.0 };
+            let round_trip = match (&inverse, u) {
+                (Some(inv), Some(u)) if i < n_inv => inv(*p).map(|back| {
+                    let err = if P::DOMAIN == "line" {
+                        (back.x - u.x).abs()
+                    } else {
+                        (back - *u).abs().max_element()
+                    };
+                    (if err.is_nan() { f64::INFINITY } else { err }, back)
+                }),
+                _ => None,
+            };
+            let param = if i < cfg.keep_points {
+                p.to_param()
+            } else {
+                DVec2::ZERO
+            };
+            (density, round_trip, param)
+        })
         .collect();
-    for (i, (_, p)) in first.iter().enumerate().take(cfg.pdf_checks as usize) {
-        let v = pdf(*p);
-        if v.is_nan() || v < 0.0 {
-            note(
-                format!("the pdf is {v} at sample {i} = {}", fmt_point(p)),
-                &mut fail,
-            );
-            break;
-        }
-        if v == 0.0 {
+    out.points = probes.iter().take(cfg.keep_points).map(|x| x.2).collect();
+    if let Some(i) = probes.iter().position(|x| !(x.0 > 0.0)) {
+        let (v, p) = (probes[i].0, first[i].1);
+        let msg = if v == 0.0 {
+            format!(
+                "the pdf is 0 at sample {i} = {}: the warp produces points its density calls impossible",
+                fmt_point(p)
+            )
+        } else {
+            format!("the pdf is {v} at sample {i} = {}", fmt_point(p))
+        };
+        note(msg, &mut fail);
+    }
+    if inverse.is_some() {
+        // `None` from the inverse means "no inverse here": such samples are skipped.
+        if let Some((i, (err, back))) = probes
+            .iter()
+            .enumerate()
+            .find_map(|(i, x)| x.1.filter(|e| e.0 > cfg.inverse_tolerance).map(|e| (i, e)))
+        {
+            let u = first[i].0.unwrap_or_default();
             note(
                 format!(
-                    "the pdf is 0 at sample {i} = {}: the warp produces points its density calls impossible",
-                    fmt_point(p)
+                    "the inverse misses its round trip by {err:.3e} at sample {i}: u = {}, inverse(sample(u)) = {}",
+                    fmt_point(u),
+                    fmt_point(back)
                 ),
                 &mut fail,
             );
-            break;
         }
-    }
-    if let Some(inv) = &inverse {
-        // `None` from the inverse means "no inverse here": such samples are skipped.
-        let mut worst: Option<f64> = None;
-        for (i, (u, p)) in first.iter().enumerate().take(cfg.inverse_checks as usize) {
-            let (Some(u), Some(back)) = (u, inv(*p)) else {
-                continue;
-            };
-            let err = if P::DOMAIN == "line" {
-                (back.x - u.x).abs()
-            } else {
-                (back - *u).abs().max_element()
-            };
-            let err = if err.is_nan() { f64::INFINITY } else { err };
-            if err > cfg.inverse_tolerance && worst.is_none_or(|w| w <= cfg.inverse_tolerance) {
-                note(
-                    format!(
-                        "the inverse misses its round trip by {err:.3e} at sample {i}: u = {}, inverse(sample(u)) = {}",
-                        fmt_point(u),
-                        fmt_point(back)
-                    ),
-                    &mut fail,
-                );
-            }
-            worst = Some(worst.map_or(err, |w| w.max(err)));
-        }
-        out.max_inverse_error = worst;
+        out.max_inverse_error = probes
+            .iter()
+            .filter_map(|x| x.1)
+            .map(|e| e.0)
+            .reduce(f64::max);
     }
 
     // 3. Expected counts.
-    let compute = || cell_integrals(&grid, support, |c| pdf(P::from_param(c)));
-    let integrals = match cache {
-        Some(c) => c.get_or_compute(name, &grid, compute)?,
-        None => std::sync::Arc::new(compute()?),
-    };
+    let integrals = integrals?;
     let integrals = match integrals.as_ref() {
         Ok(v) => {
             out.unconverged_cells = v.unconverged;

@@ -259,7 +259,8 @@ impl DomainPoint for DVec3 {
         let frac = fx - fl;
         let near_edge = frac < grid.phi_eps || frac > 1.0 - grid.phi_eps;
         let (_, iz) = floor_u32(((self.z + 1.0) * grid.inv_d.y).max(0.0).min(grid.last.y));
-        let ok = unit && !near_edge && self.z >= -1.0 && self.z <= 1.0 && ix < grid.nx;
+        // A unit vector's z is within [-1, 1] up to the unit tolerance, and iz is clamped.
+        let ok = unit && !near_edge && ix < grid.nx;
         if ok { iz * grid.nx + ix } else { SLOW }
     }
     fn bin_exact(self, grid: &Grid) -> Result<u32, Invalid> {

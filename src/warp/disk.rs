@@ -2,7 +2,7 @@
 //! map, and rejection from the square.
 
 use super::{Support, Warp};
-use crate::math::{FRAC_PI_2, FRAC_PI_4, INV_2PI, TAU, sin_cos};
+use crate::math::{FRAC_PI_2, FRAC_PI_4, INV_2PI, TAU, sin_cos, sin_cos_quarter};
 use glam::DVec2;
 use std::f64::consts::FRAC_1_PI;
 
@@ -91,13 +91,12 @@ pub fn square_to_uniform_disk_concentric(u: DVec2) -> DVec2 {
     let r = if first { a } else { b };
     let num = if first { b } else { a };
     let q = if r == 0.0 { 0.0 } else { num / r };
-    let theta = if first {
-        FRAC_PI_4 * q
-    } else {
-        FRAC_PI_2 - FRAC_PI_4 * q
-    };
-    let (s, c) = sin_cos(theta);
-    DVec2::new(r * c, r * s)
+    // theta = phi in the first wedge and pi/2 - phi in the second, with phi = (pi/4) q in
+    // [-pi/4, pi/4]: so (cos theta, sin theta) is (cos phi, sin phi) or (sin phi, cos phi), and
+    // no range reduction is needed.
+    let (s, c) = sin_cos_quarter(FRAC_PI_4 * q);
+    let (cos_t, sin_t) = if first { (c, s) } else { (s, c) };
+    DVec2::new(r * cos_t, r * sin_t)
 }
 
 /// Density of [`square_to_uniform_disk_concentric`] (= [`square_to_uniform_disk_pdf`]).
