@@ -477,27 +477,23 @@ fn check_against(out: &integrator::RenderOutput, reference: &str, spp: u64, ref_
         data: out.variance.data.iter().map(|v| *v * scale).collect(),
     };
     let ag = film::agreement(&out.image, &out.variance, &r, &rv);
-    for c in 0..3 {
-        assert!(ag.mean_rel_diff[c].abs() < 0.005, "{ag:?}");
-    }
-    // For n ~ 10^4 Gaussian z-scores: mean z^2 has sd 0.014, median |z| sd ~0.01; the bounds are
-    // > 10 sd wide and allow for the heavier tails of 256-sample means.
-    assert!((0.8..1.3).contains(&ag.z2_mean), "{ag:?}");
-    assert!((0.6..0.75).contains(&ag.median_abs_z), "{ag:?}");
-    assert!(ag.frac_abs_z_gt_4 < 0.003, "{ag:?}");
-    assert!(ag.zero_variance_max_abs_diff < 0.02, "{ag:?}");
+    // The same judgement the render study's `[mitsuba]` check makes.
+    assert!(ag.failures().is_empty(), "{:?}: {ag:?}", ag.failures());
 }
 
 /// mcverify's `direct` (MIS, power heuristic) on the Cornell box against Mitsuba 3's converged
-/// image (committed 64 x 64 reference rendered by scripts/mitsuba_reference.py).
+/// image (committed 64 x 64 reference rendered by scripts/mitsuba_reference.py). At 4096 spp: the
+/// image mean's relative sd is 0.34 % at 256 spp (64 seeds) and so 0.085 % here, which puts the
+/// 0.5 % bound 5.9 sd away (false-alarm rate < 1e-8 if Gaussian); 8 seeds at 4096 spp gave mean
+/// diffs within 0.2 % and mean z^2 in [0.97, 1.03].
 #[test]
 fn direct_agrees_with_mitsuba_reference() {
     let w = World::new(&load(CORNELL, 64));
-    let out = render(&w, "direct", "mis", 256, 5);
+    let out = render(&w, "direct", "mis", 4096, 5);
     check_against(
         &out,
         "tests/data/cornell_direct_mitsuba_64px.exr",
-        256,
+        4096,
         65536,
     );
 }

@@ -359,8 +359,26 @@ pub fn run_study(
             )
         })
         .collect();
+    let mitsuba = outcome.mitsuba.as_ref().map_or(String::new(), |m| {
+        let a = &m.agreement;
+        format!(
+            "; vs Mitsuba 3 ({} {} spp): channel mean diffs {:+.2e} {:+.2e} {:+.2e}, mean z^2 {:.3}, median |z| {:.3}: {}",
+            m.strategy,
+            m.spp,
+            a.mean_rel_diff[0],
+            a.mean_rel_diff[1],
+            a.mean_rel_diff[2],
+            a.z2_mean,
+            a.median_abs_z,
+            if m.passed {
+                "AGREE".to_string()
+            } else {
+                format!("DISAGREE: {}", m.failures.join(", "))
+            }
+        )
+    });
     let summary = format!(
-        "render {} ({} reference {} spp, {}): {}",
+        "render {} ({} reference {} spp, {}): {}{mitsuba}",
         spec.name,
         outcome.reference_strategy,
         outcome.reference_spp,
@@ -371,5 +389,10 @@ pub fn run_study(
         },
         curves.join("; ")
     );
-    Ok((Status::Pass, summary))
+    let status = if outcome.passed() {
+        Status::Pass
+    } else {
+        Status::GateFailed
+    };
+    Ok((status, summary))
 }

@@ -15,6 +15,9 @@ pub struct RunArgs {
     /// Output directory (default: `reports/<spec file stem>`).
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Which of the spec's `[scale.*]` overrides to apply.
+    #[arg(long, default_value = "quick")]
+    scale: study::Scale,
 }
 
 /// Arguments of `mcverify report`.
@@ -26,6 +29,9 @@ pub struct ReportArgs {
     /// Root directory of the reports.
     #[arg(long, default_value = "reports")]
     out: PathBuf,
+    /// Which of the specs' `[scale.*]` overrides to apply (quick: CI and the committed report).
+    #[arg(long, default_value = "quick")]
+    scale: study::Scale,
 }
 
 /// Run one experiment into `out`; returns its status and a one-line summary.
@@ -148,6 +154,30 @@ pub fn run_experiment(exp: &Experiment, out: &Path) -> anyhow::Result<(Status, S
             )
         }
         Experiment::Render(spec) => super::render::run_study(spec, out, &mut timings)?,
+        Experiment::Lecture(spec) => {
+            let r = study::lecture::run(spec)?;
+            report::lecture::write(out, spec, &r)?;
+            let s = format!(
+                "lecture figures: naive polar {:.3} inside r < 1/2 (uniform 0.25), rejection acceptance {:.4} (pi/4 = 0.7854), mean cos uniform {:.3} / cosine {:.3}: {}",
+                r.disks[0].inner_fraction.measured,
+                r.rejection.acceptance.measured,
+                r.hemispheres[0].mean_cos[0],
+                r.hemispheres[1].mean_cos[0],
+                if r.passed {
+                    "PASS".to_string()
+                } else {
+                    format!("FAIL: {}", r.failures.join("; "))
+                }
+            );
+            (
+                if r.passed {
+                    Status::Pass
+                } else {
+                    Status::GateFailed
+                },
+                s,
+            )
+        }
     };
     let mut info = report::RunInfo::collect(started, t0.elapsed().as_secs_f64());
     info.timings.extend(timings);
@@ -165,7 +195,7 @@ fn default_out(spec: &Path, root: &Path) -> PathBuf {
 
 /// `mcverify run`.
 pub fn run(args: RunArgs) -> anyhow::Result<Status> {
-    let exp = study::load(&args.spec)?;
+    let exp = study::load_scaled(&args.spec, args.scale)?;
     let out = args
         .out
         .unwrap_or_else(|| default_out(&args.spec, Path::new("reports")));
@@ -175,54 +205,96 @@ pub fn run(args: RunArgs) -> anyhow::Result<Status> {
     Ok(status)
 }
 
-/// The experiments `mcverify report` runs, in order (spec file names in the experiments folder).
-pub const REPORT_EXPERIMENTS: &[&str] = &[
+/// The order in which `mcverify report` runs and lists the experiments it finds (spec file names);
+/// any other spec in the folder follows, alphabetically.
+pub const REPORT_ORDER: &[&str] = &[
+    "lecture.toml",
     "chi2.toml",
+    "chi2-false-alarm.toml",
+    "chi2-power.toml",
     "pointsets.toml",
     "convergence.toml",
     "convergence-lecture.toml",
     "render-cornell.toml",
     "render-small-light.toml",
     "render-ao-detail.toml",
+    "bench.toml",
 ];
+
+/// The spec files of `dir` in report order.
+fn report_specs(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
+    let rd = std::fs::read_dir(dir)
+        .map_err(|e| anyhow::anyhow!("cannot read experiments folder {}: {e}", dir.display()))?;
+    let mut names: Vec<String> = rd
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name().to_string_lossy().to_string())
+        .filter(|n| n.ends_with(".toml"))
+        .collect();
+    let rank = |n: &String| {
+        REPORT_ORDER
+            .iter()
+            .position(|o| o == n)
+            .unwrap_or(REPORT_ORDER.len())
+    };
+    names.sort_by(|a, b| rank(a).cmp(&rank(b)).then(a.cmp(b)));
+    if names.is_empty() {
+        anyhow::bail!("no experiment specs (*.toml) in {}", dir.display());
+    }
+    Ok(names.into_iter().map(|n| dir.join(n)).collect())
+}
 
 /// `mcverify report`.
 pub fn report(args: ReportArgs) -> anyhow::Result<Status> {
+    let specs = report_specs(&args.experiments)?;
+    // Parse every spec first: a typo in the last one is reported before an hour of work.
+    let exps = specs
+        .iter()
+        .map(|p| study::load_scaled(p, args.scale))
+        .collect::<Result<Vec<_>, _>>()?;
     let mut status = Status::Pass;
     let mut rows = Vec::new();
-    for name in REPORT_EXPERIMENTS {
-        let path = args.experiments.join(name);
-        let exp = study::load(&path)?;
-        let out = default_out(&path, &args.out);
+    let t_all = Instant::now();
+    for (k, (path, exp)) in specs.iter().zip(&exps).enumerate() {
+        let out = default_out(path, &args.out);
+        println!(
+            "[{}/{}] {} ({} scale) ...",
+            k + 1,
+            specs.len(),
+            path.display(),
+            args.scale.name()
+        );
         let t0 = Instant::now();
-        let (s, summary) = run_experiment(&exp, &out)?;
-        println!("{summary} ({:.1} s)", t0.elapsed().as_secs_f64());
+        let (s, summary) = run_experiment(exp, &out)?;
+        let seconds = t0.elapsed().as_secs_f64();
+        println!("      {summary} ({seconds:.1} s)");
         if s == Status::GateFailed {
             status = Status::GateFailed;
         }
-        let dir = out
-            .strip_prefix(&args.out)
-            .unwrap_or(&out)
-            .display()
-            .to_string();
-        rows.push((dir, summary));
+        rows.push(report::index::Row {
+            dir: out
+                .strip_prefix(&args.out)
+                .unwrap_or(&out)
+                .display()
+                .to_string(),
+            spec: path.display().to_string(),
+            kind: exp.kind().to_string(),
+            passed: s == Status::Pass,
+            summary,
+            seconds,
+        });
     }
-    let mut html = String::from(
-        "<!doctype html><meta charset=utf-8><title>mcverify reports</title><style>body{font-family:sans-serif;margin:2em}</style>\n<h1>mcverify reports</h1>\n<ul>\n",
-    );
-    for (dir, summary) in &rows {
-        let target = if Path::new(&args.out).join(dir).join("index.html").exists() {
-            format!("{dir}/index.html")
+    let index = args.out.join("index.html");
+    report::index::write(&args.out, args.scale.name(), &rows)?;
+    println!(
+        "wrote {} ({} experiments in {:.1} s): {}",
+        index.display(),
+        rows.len(),
+        t_all.elapsed().as_secs_f64(),
+        if status == Status::Pass {
+            "PASS"
         } else {
-            format!("{dir}/result.json")
-        };
-        html.push_str(&format!(
-            "<li><a href=\"{target}\">{dir}</a>: {}</li>\n",
-            summary.replace('<', "&lt;")
-        ));
-    }
-    html.push_str("</ul>\n");
-    report::write_text(&args.out.join("index.html"), &html)?;
-    println!("wrote {}", args.out.join("index.html").display());
+            "FAIL"
+        }
+    );
     Ok(status)
 }

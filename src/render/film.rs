@@ -201,6 +201,43 @@ pub struct Agreement {
     pub zero_variance_max_abs_diff: f64,
 }
 
+impl Agreement {
+    /// What disagrees, judged as for two independent estimates of one image: channel means within
+    /// 0.5 %, and per-pixel z-scores consistent with noise. For ~10^4 Gaussian z-scores the mean
+    /// of z^2 has sd 0.014 and the median |z| sd ~0.01: the bounds are > 10 sd wide and allow for
+    /// the heavier tails of means of a few hundred samples. Empty when they agree.
+    pub fn failures(&self) -> Vec<String> {
+        let mut f = Vec::new();
+        for (c, d) in self.mean_rel_diff.iter().enumerate() {
+            if !(d.abs() < 0.005) {
+                f.push(format!("channel {c} mean differs by {:.3} %", 100.0 * d));
+            }
+        }
+        if !(0.8..1.3).contains(&self.z2_mean) {
+            f.push(format!("mean z^2 {:.3} outside [0.8, 1.3)", self.z2_mean));
+        }
+        if !(0.6..0.75).contains(&self.median_abs_z) {
+            f.push(format!(
+                "median |z| {:.3} outside [0.6, 0.75)",
+                self.median_abs_z
+            ));
+        }
+        if !(self.frac_abs_z_gt_4 < 0.003) {
+            f.push(format!(
+                "{:.4} of values with |z| > 4",
+                self.frac_abs_z_gt_4
+            ));
+        }
+        if !(self.zero_variance_max_abs_diff < 0.02) {
+            f.push(format!(
+                "zero-variance pixels differ by up to {:.4}",
+                self.zero_variance_max_abs_diff
+            ));
+        }
+        f
+    }
+}
+
 /// Relative round-off floor added to the variance in [`agreement`]: f32 accumulation over many
 /// samples (Mitsuba's films are f32) differs from an f64 sum by ~1e-6 relative.
 pub const AGREEMENT_REL_FLOOR: f64 = 1e-5;

@@ -378,6 +378,57 @@ pub fn diverging(t: f64) -> [u8; 3] {
     ]
 }
 
+/// Draw titled scatter panels into one PNG (`cols` panels per row, `cell` pixels each), every
+/// panel over the same `[x0, x1, y0, y1]` range.
+pub fn scatter_panels(
+    path: &Path,
+    panels: &[(String, &[(f64, f64)])],
+    range: [f64; 4],
+    cols: usize,
+    cell: u32,
+) -> Result<(), ReportError> {
+    ensure_fonts();
+    let cols = cols.max(1).min(panels.len().max(1));
+    let rows = panels.len().div_ceil(cols).max(1);
+    let (w, h) = (cell * cols as u32, (cell + 10) * rows as u32);
+    let mut buf = vec![0u8; 3 * w as usize * h as usize];
+    let err = |msg: String| ReportError::Plot {
+        path: path.to_path_buf(),
+        msg,
+    };
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+        let areas = root.split_evenly((rows, cols));
+        for ((title, pts), area) in panels.iter().zip(areas) {
+            let mut chart = ChartBuilder::on(&area)
+                .caption(title, ("sans-serif", 15))
+                .margin(8)
+                .x_label_area_size(22)
+                .y_label_area_size(30)
+                .build_cartesian_2d(range[0]..range[1], range[2]..range[3])
+                .map_err(|e| err(e.to_string()))?;
+            chart
+                .configure_mesh()
+                .x_labels(3)
+                .y_labels(3)
+                .disable_mesh()
+                .label_style(("sans-serif", 11))
+                .draw()
+                .map_err(|e| err(e.to_string()))?;
+            let size = if pts.len() > 2000 { 1 } else { 2 };
+            chart
+                .draw_series(
+                    pts.iter()
+                        .map(|&p| Circle::new(p, size, PALETTE[0].filled())),
+                )
+                .map_err(|e| err(e.to_string()))?;
+        }
+        root.present().map_err(|e| err(e.to_string()))?;
+    }
+    write_png_rgb(path, w, h, &buf)
+}
+
 /// An RGB raster canvas for heat maps and scatters that need no axes or text (fast: no fonts).
 #[derive(Debug, Clone)]
 pub struct Canvas {

@@ -7,10 +7,21 @@
 //! seed = 7
 //! ```
 //! Unknown fields are errors that name the field.
+//!
+//! A spec may carry overrides per [`Scale`] in `[scale.quick]` and `[scale.full]` tables: the
+//! chosen scale's table is merged over the top-level fields (tables merge key by key), so one file
+//! gives both the CI-sized run and the publication-sized one:
+//! ```toml
+//! kind = "convergence"
+//! replicates = 128
+//! [scale.full]
+//! replicates = 1024
+//! ```
 
 pub mod catalog;
 pub mod chi2;
 pub mod convergence;
+pub mod lecture;
 pub mod pointsets;
 pub mod render;
 
@@ -98,6 +109,23 @@ pub enum Experiment {
     Pointsets(Box<pointsets::PointsetsSpec>),
     /// Renderer convergence (RMSE vs spp per strategy x sampler).
     Render(render::Spec),
+    /// The lecture's sampling figures with their numbers.
+    Lecture(lecture::Spec),
+}
+
+impl Experiment {
+    /// The spec's `kind`.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Experiment::Chi2(_) => "chi2",
+            Experiment::Chi2FalseAlarm(_) => "chi2_false_alarm",
+            Experiment::Chi2Power(_) => "chi2_power",
+            Experiment::Convergence(_) => "convergence",
+            Experiment::Pointsets(_) => "pointsets",
+            Experiment::Render(_) => "render",
+            Experiment::Lecture(_) => "lecture",
+        }
+    }
 }
 
 /// Known experiment kinds.
@@ -105,9 +133,93 @@ pub const KINDS: &[&str] = &[
     "chi2",
     "chi2_false_alarm",
     "chi2_power",
+    "convergence",
+    "lecture",
     "pointsets",
     "render",
 ];
+
+/// How big a run is: `quick` for CI and the committed report, `full` for publication-quality
+/// numbers. Selects the `[scale.quick]` or `[scale.full]` overrides of a spec.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Scale {
+    /// CI-sized (the default).
+    #[default]
+    Quick,
+    /// Publication-sized.
+    Full,
+}
+
+impl Scale {
+    /// The name used in spec files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Scale::Quick => "quick",
+            Scale::Full => "full",
+        }
+    }
+}
+
+impl std::str::FromStr for Scale {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Scale, String> {
+        match s {
+            "quick" => Ok(Scale::Quick),
+            "full" => Ok(Scale::Full),
+            _ => Err(format!("unknown scale `{s}` (quick or full)")),
+        }
+    }
+}
+
+/// Merge `over` into `base`: tables merge key by key, anything else replaces.
+fn merge_into(base: &mut toml::Table, over: toml::Table) {
+    for (k, v) in over {
+        match (base.get_mut(&k), v) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(o)) => merge_into(b, o),
+            (_, v) => {
+                base.insert(k, v);
+            }
+        }
+    }
+}
+
+/// Take the `scale` table out of `table` and apply the overrides of `scale`.
+fn apply_scale(path: &str, table: &mut toml::Table, scale: Scale) -> Result<(), SpecError> {
+    let Some(v) = table.remove("scale") else {
+        return Ok(());
+    };
+    let err = |msg: String| SpecError::Parse {
+        path: path.into(),
+        msg,
+    };
+    let toml::Value::Table(scales) = v else {
+        return Err(err(format!(
+            "field `scale` must be a table of `[scale.quick]` / `[scale.full]` overrides, found {v}"
+        )));
+    };
+    let mut chosen = None;
+    for (name, over) in scales {
+        let s: Scale = name
+            .parse()
+            .map_err(|e: String| err(format!("in `[scale.{name}]`: {e}")))?;
+        let toml::Value::Table(over) = over else {
+            return Err(err(format!("`scale.{name}` must be a table of overrides")));
+        };
+        if over.contains_key("kind") || over.contains_key("scale") {
+            return Err(err(format!(
+                "`[scale.{name}]` may not override `kind` or `scale`"
+            )));
+        }
+        if s == scale {
+            chosen = Some(over);
+        }
+    }
+    if let Some(over) = chosen {
+        merge_into(table, over);
+    }
+    Ok(())
+}
 
 fn parse_as<T: serde::de::DeserializeOwned>(
     path: &str,
@@ -119,8 +231,13 @@ fn parse_as<T: serde::de::DeserializeOwned>(
     })
 }
 
-/// Parse an experiment from TOML text (`path` is only used in messages).
+/// Parse an experiment from TOML text at the quick scale (`path` is only used in messages).
 pub fn parse(path: &str, text: &str) -> Result<Experiment, SpecError> {
+    parse_scaled(path, text, Scale::Quick)
+}
+
+/// Parse an experiment from TOML text, applying the overrides of `scale`.
+pub fn parse_scaled(path: &str, text: &str, scale: Scale) -> Result<Experiment, SpecError> {
     let mut table: toml::Table = text
         .parse()
         .map_err(|e: toml::de::Error| SpecError::Parse {
@@ -142,6 +259,7 @@ pub fn parse(path: &str, text: &str) -> Result<Experiment, SpecError> {
             });
         }
     };
+    apply_scale(path, &mut table, scale)?;
     match kind.as_str() {
         "chi2" => Ok(Experiment::Chi2(parse_as(path, table)?)),
         "chi2_false_alarm" => Ok(Experiment::Chi2FalseAlarm(parse_as(path, table)?)),
@@ -149,6 +267,7 @@ pub fn parse(path: &str, text: &str) -> Result<Experiment, SpecError> {
         "convergence" => Ok(Experiment::Convergence(parse_as(path, table)?)),
         "pointsets" => Ok(Experiment::Pointsets(Box::new(parse_as(path, table)?))),
         "render" => Ok(Experiment::Render(parse_as(path, table)?)),
+        "lecture" => Ok(Experiment::Lecture(parse_as(path, table)?)),
         k => Err(SpecError::Parse {
             path: path.into(),
             msg: format!(
@@ -159,14 +278,19 @@ pub fn parse(path: &str, text: &str) -> Result<Experiment, SpecError> {
     }
 }
 
-/// Read and parse an experiment file.
+/// Read and parse an experiment file at the quick scale.
 pub fn load(path: &Path) -> Result<Experiment, SpecError> {
+    load_scaled(path, Scale::Quick)
+}
+
+/// Read and parse an experiment file, applying the overrides of `scale`.
+pub fn load_scaled(path: &Path, scale: Scale) -> Result<Experiment, SpecError> {
     let p = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|e| SpecError::Read {
         path: p.clone(),
         msg: e.to_string(),
     })?;
-    parse(&p, &text)
+    parse_scaled(&p, &text, scale)
 }
 
 #[cfg(test)]
@@ -184,5 +308,25 @@ mod tests {
         assert!(
             matches!(parse("x.toml", "kind = \"chi2\"\nseed = 3\n").unwrap(), Experiment::Chi2(s) if s.seed == 3)
         );
+    }
+
+    #[test]
+    fn scale_overrides_merge_over_the_top_level() {
+        let text = "kind = \"chi2\"\nseed = 3\nsamples = 1000\n[scale.full]\nsamples = 5000\n[scale.quick]\nseed = 4\n";
+        let Experiment::Chi2(q) = parse_scaled("x.toml", text, Scale::Quick).unwrap() else {
+            panic!()
+        };
+        assert_eq!((q.seed, q.samples), (4, 1000));
+        let Experiment::Chi2(f) = parse_scaled("x.toml", text, Scale::Full).unwrap() else {
+            panic!()
+        };
+        assert_eq!((f.seed, f.samples), (3, 5000));
+        // Unknown scales and unknown fields inside an override are named.
+        let e = parse("x.toml", "kind = \"chi2\"\n[scale.huge]\nseed = 1\n").unwrap_err();
+        assert!(e.to_string().contains("huge"), "{e}");
+        let e = parse("x.toml", "kind = \"chi2\"\n[scale.quick]\nsede = 1\n").unwrap_err();
+        assert!(e.to_string().contains("sede"), "{e}");
+        let e = parse("x.toml", "kind = \"chi2\"\nscale = \"quick\"\n").unwrap_err();
+        assert!(e.to_string().contains("scale"), "{e}");
     }
 }

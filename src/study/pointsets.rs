@@ -17,14 +17,13 @@
 //!   projection, and scatter, spectrum and radial-spectrum plots of a CSV point file;
 //! - `mcverify bench points [--check]`: generation throughput and discrepancy timings.
 
-use crate::report::plot::{LinePlot, PALETTE, Series, SeriesStyle, ensure_fonts, viridis};
+use crate::report::plot::{LinePlot, Series, SeriesStyle, viridis};
 use crate::report::{self, Envelope, ReportError};
 use crate::sampler::{HaltonRandomize, PointSet, SamplerError, SamplerKind, SamplerSpec, points};
 use crate::stats::discrepancy::{Method, discrepancy};
 use crate::stats::projection::{self, PairDiscrepancy};
 use crate::stats::spectrum::{self, Spectrum};
 use crate::stats::stratification::{self, BoxCheck};
-use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -837,53 +836,14 @@ pub fn run(spec: &PointsetsSpec) -> Result<PointsetsResult, StudyError> {
 // ---------------------------------------------------------------------------------------------
 // Report.
 
-/// Draw titled scatter panels into one PNG (`cols` panels per row, `cell` pixels each).
+/// Titled scatter panels of unit-square points into one PNG (see [`plot::scatter_panels`]).
 pub fn scatter_panels(
     path: &Path,
     panels: &[(String, &[(f64, f64)])],
     cols: usize,
     cell: u32,
 ) -> Result<(), ReportError> {
-    ensure_fonts();
-    let cols = cols.max(1).min(panels.len().max(1));
-    let rows = panels.len().div_ceil(cols).max(1);
-    let (w, h) = (cell * cols as u32, (cell + 10) * rows as u32);
-    let mut buf = vec![0u8; 3 * w as usize * h as usize];
-    let err = |msg: String| ReportError::Plot {
-        path: path.to_path_buf(),
-        msg,
-    };
-    {
-        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
-        let areas = root.split_evenly((rows, cols));
-        for ((title, pts), area) in panels.iter().zip(areas) {
-            let mut chart = ChartBuilder::on(&area)
-                .caption(title, ("sans-serif", 15))
-                .margin(8)
-                .x_label_area_size(22)
-                .y_label_area_size(30)
-                .build_cartesian_2d(0.0..1.0, 0.0..1.0)
-                .map_err(|e| err(e.to_string()))?;
-            chart
-                .configure_mesh()
-                .x_labels(3)
-                .y_labels(3)
-                .disable_mesh()
-                .label_style(("sans-serif", 11))
-                .draw()
-                .map_err(|e| err(e.to_string()))?;
-            let size = if pts.len() > 2000 { 1 } else { 2 };
-            chart
-                .draw_series(
-                    pts.iter()
-                        .map(|&p| Circle::new(p, size, PALETTE[0].filled())),
-                )
-                .map_err(|e| err(e.to_string()))?;
-        }
-        root.present().map_err(|e| err(e.to_string()))?;
-    }
-    report::write_png_rgb(path, w, h, &buf)
+    crate::report::plot::scatter_panels(path, panels, [0.0, 1.0, 0.0, 1.0], cols, cell)
 }
 
 /// The periodogram as an image: `log10 P` mapped through viridis over `[-2, 1]` (0.01 to 10 times

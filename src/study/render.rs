@@ -99,6 +99,41 @@ pub struct Spec {
     pub alpha: Option<f64>,
     /// Master seed.
     pub seed: u64,
+    /// Optional agreement check against Mitsuba 3's converged render of the same scene.
+    #[serde(default)]
+    pub mitsuba: Option<MitsubaSpec>,
+}
+
+/// `[mitsuba]` table of a render spec: compare one image with Mitsuba 3's converged render of
+/// the same XML (made by `scripts/mitsuba_reference.py` and committed).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MitsubaSpec {
+    /// Mitsuba's EXR (relative to the working directory).
+    pub reference: PathBuf,
+    /// The spp it was rendered with (its variance is ours scaled by spp / reference_spp).
+    pub reference_spp: u32,
+    /// Film size of the reference.
+    pub res: u32,
+    /// Our spp for the comparison.
+    pub spp: u32,
+    /// Our strategy for the comparison.
+    pub strategy: String,
+}
+
+/// The Mitsuba agreement check of a render study.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MitsubaCheck {
+    /// Our estimator label.
+    pub strategy: String,
+    /// Our spp.
+    pub spp: u32,
+    /// The statistics ([`film::agreement`]: a = ours, b = Mitsuba).
+    pub agreement: film::Agreement,
+    /// What disagrees (empty: they agree).
+    pub failures: Vec<String>,
+    /// Whether they agree.
+    pub passed: bool,
 }
 
 impl Spec {
@@ -137,6 +172,22 @@ impl Spec {
         }
         for s in &self.samplers {
             samplers::build(s, 1, 0).map_err(|e| format!("field 'samplers': {e}"))?;
+        }
+        if let Some(m) = &self.mitsuba {
+            if m.res == 0 || m.res > 4096 {
+                return Err(format!(
+                    "field 'mitsuba.res': {} out of range 1..=4096",
+                    m.res
+                ));
+            }
+            if m.spp == 0 || m.spp > 1 << 20 || m.reference_spp == 0 {
+                return Err(format!(
+                    "fields 'mitsuba.spp' ({}) and 'mitsuba.reference_spp' ({}) must be positive (spp at most 2^20)",
+                    m.spp, m.reference_spp
+                ));
+            }
+            Integrator::from_names(&self.integrator, Some(&m.strategy), alpha)
+                .map_err(|e| format!("field 'mitsuba.strategy': {e}"))?;
         }
         if self.grid_spp == 0 || self.reference_spp == Some(0) {
             return Err("fields 'grid_spp' and 'reference_spp' must be positive".into());
@@ -192,6 +243,59 @@ pub struct Outcome {
     pub curves: Vec<Curve>,
     /// The image grid file.
     pub grid: String,
+    /// Agreement with Mitsuba 3, when the spec asks for it.
+    pub mitsuba: Option<MitsubaCheck>,
+}
+
+impl Outcome {
+    /// Whether every check of the study passed (today: the Mitsuba agreement, if asked for).
+    pub fn passed(&self) -> bool {
+        self.mitsuba.as_ref().is_none_or(|m| m.passed)
+    }
+}
+
+/// Render our image for the Mitsuba comparison and compare.
+fn mitsuba_check(spec: &Spec, m: &MitsubaSpec) -> Result<MitsubaCheck, StudyError> {
+    let desc = SceneDesc::load(&spec.scene, &[("res".into(), m.res.to_string())])?;
+    let world = World::new(&desc);
+    let alpha = spec.alpha.unwrap_or(f64::INFINITY);
+    let it = Integrator::from_names(&spec.integrator, Some(&m.strategy), alpha)
+        .map_err(|e| StudyError::Spec(e.to_string()))?;
+    let reference = Image::read_exr(&m.reference)?;
+    if (reference.width, reference.height) != (world.camera.width, world.camera.height) {
+        return Err(StudyError::Spec(format!(
+            "field 'mitsuba.reference': {} is {} x {}, but the scene at res = {} renders {} x {}",
+            m.reference.display(),
+            reference.width,
+            reference.height,
+            m.res,
+            world.camera.width,
+            world.camera.height
+        )));
+    }
+    let s = samplers::build(
+        "independent",
+        m.spp,
+        rng::key(spec.seed, "render-mitsuba", 0),
+    )
+    .expect("known");
+    let out = integrator::render(&world, &it, &s, &RenderOptions::default());
+    // Mitsuba's image has no variance file: its per-pixel variance is ours scaled by the spp ratio.
+    let scale = m.spp as f64 / m.reference_spp as f64;
+    let ref_var = Image {
+        width: out.variance.width,
+        height: out.variance.height,
+        data: out.variance.data.iter().map(|v| *v * scale).collect(),
+    };
+    let agreement = film::agreement(&out.image, &out.variance, &reference, &ref_var);
+    let failures = agreement.failures();
+    Ok(MitsubaCheck {
+        strategy: it.label(),
+        spp: m.spp,
+        passed: failures.is_empty(),
+        failures,
+        agreement,
+    })
 }
 
 /// Volatile facts of a run (go to run.json).
@@ -356,6 +460,15 @@ pub fn run(spec: &Spec, out_dir: &Path) -> Result<(Outcome, RunFacts), StudyErro
     let grid = "grid.png".to_string();
     write_grid(&out_dir.join(&grid), &grid_images, spec.grid_spp)?;
     write_plots(out_dir, &curves, &desc.file)?;
+    let t3 = std::time::Instant::now();
+    let mitsuba = spec
+        .mitsuba
+        .as_ref()
+        .map(|m| mitsuba_check(spec, m))
+        .transpose()?;
+    facts
+        .timings
+        .insert("mitsuba_check".into(), t3.elapsed().as_secs_f64());
     let outcome = Outcome {
         reference_strategy: ref_integ.label(),
         reference_spp: ref_spp,
@@ -363,6 +476,7 @@ pub fn run(spec: &Spec, out_dir: &Path) -> Result<(Outcome, RunFacts), StudyErro
         reference_mean: reference.mean().to_array(),
         curves,
         grid,
+        mitsuba,
     };
     Ok((outcome, facts))
 }
