@@ -139,34 +139,57 @@ impl Image {
 pub struct ErrorStats {
     /// Root mean squared error over all pixels and channels.
     pub rmse: f64,
+    /// Standard error of `rmse`: the pixels' squared errors are independent given the reference,
+    /// so `se(MSE) = sd(per-pixel squared error) / sqrt(pixels)`, and by the delta method
+    /// `se(RMSE) = se(MSE) / (2 RMSE)`.
+    pub rmse_se: f64,
     /// Mean over pixels and channels of `(a - b)^2 / (b^2 + 1e-2)` (relative MSE, PBRT/Mitsuba
     /// convention with a small offset so black pixels do not dominate).
     pub rel_mse: f64,
+    /// Standard error of `rel_mse` (over pixels, as for `rmse_se`).
+    pub rel_mse_se: f64,
 }
 
-/// RMSE and relative MSE of `a` against `reference`; `ref_var` (per pixel and channel variance of
-/// the reference's own estimate), when given, is subtracted from the squared error so that the
-/// reference's noise does not bias the result (`E[(a - b)^2] = MSE(a) + Var(b)` for independent
-/// `a`, `b`).
+/// RMSE and relative MSE of `a` against `reference`, with standard errors; `ref_var` (per pixel
+/// and channel variance of the reference's own estimate), when given, is subtracted from the
+/// squared error so that the reference's noise does not bias the result
+/// (`E[(a - b)^2] = MSE(a) + Var(b)` for independent `a`, `b`).
 pub fn error_stats(a: &Image, reference: &Image, ref_var: Option<&Image>) -> ErrorStats {
     assert_eq!(
         (a.width, a.height),
         (reference.width, reference.height),
         "image sizes"
     );
-    let (mut se, mut rel) = (0.0, 0.0);
+    // Per-pixel means over the channels (channels of one pixel are correlated; pixels are not).
+    let (mut se, mut se2, mut rel, mut rel2) = (0.0, 0.0, 0.0, 0.0);
     for i in 0..a.data.len() {
         let d = a.data[i] - reference.data[i];
         let v = ref_var.map_or(DVec3::ZERO, |v| v.data[i]);
         let sq = d * d - v;
-        se += sq.element_sum();
+        let m = sq.element_sum() / 3.0;
+        se += m;
+        se2 += m * m;
         let b = reference.data[i];
-        rel += (sq / (b * b + DVec3::splat(1e-2))).element_sum();
+        let r = (sq / (b * b + DVec3::splat(1e-2))).element_sum() / 3.0;
+        rel += r;
+        rel2 += r * r;
     }
-    let n = 3.0 * a.data.len() as f64;
+    let n = a.data.len().max(1) as f64;
+    let sem = |s: f64, s2: f64| {
+        let mean = s / n;
+        ((s2 / n - mean * mean).max(0.0) / n).sqrt()
+    };
+    let rmse = (se / n).max(0.0).sqrt();
+    let mse_se = sem(se, se2);
     ErrorStats {
-        rmse: (se / n).max(0.0).sqrt(),
+        rmse,
+        rmse_se: if rmse > 0.0 {
+            mse_se / (2.0 * rmse)
+        } else {
+            mse_se.sqrt()
+        },
         rel_mse: rel / n,
+        rel_mse_se: sem(rel, rel2),
     }
 }
 

@@ -207,8 +207,12 @@ pub struct Point {
     pub spp: u32,
     /// RMSE against the reference (reference variance subtracted).
     pub rmse: f64,
+    /// Standard error of `rmse` (over pixels; see [`film::ErrorStats`]).
+    pub rmse_se: f64,
     /// Relative MSE (reference variance subtracted).
     pub rel_mse: f64,
+    /// Standard error of `rel_mse`.
+    pub rel_mse_se: f64,
 }
 
 /// The convergence curve of one (strategy, sampler).
@@ -429,7 +433,9 @@ pub fn run(spec: &Spec, out_dir: &Path) -> Result<(Outcome, RunFacts), StudyErro
                 points.push(Point {
                     spp: n,
                     rmse: e.rmse,
+                    rmse_se: e.rmse_se,
                     rel_mse: e.rel_mse,
+                    rel_mse_se: e.rel_mse_se,
                 });
             }
             let fit: Vec<(f64, f64)> = points
@@ -514,10 +520,16 @@ fn write_plots(dir: &Path, curves: &[Curve], scene: &Path) -> Result<(), StudyEr
             } else {
                 format!("{} / {}", c.strategy, c.sampler)
             };
+            // Error bars: one standard error (over pixels) of each point.
+            let err = c
+                .points
+                .iter()
+                .map(|q| if file == "rmse" { q.rmse_se } else { q.rel_mse_se })
+                .collect();
             p.series.push(Series {
                 label,
                 points: pts,
-                y_err: None,
+                y_err: Some(err),
                 style: SeriesStyle::Line,
             });
         }
