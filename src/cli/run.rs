@@ -34,6 +34,25 @@ pub struct ReportArgs {
     scale: study::Scale,
 }
 
+/// `Pass` when `passed`, else `GateFailed`.
+fn gate(passed: bool) -> Status {
+    if passed {
+        Status::Pass
+    } else {
+        Status::GateFailed
+    }
+}
+
+/// `PASS`, or `FAIL: ` and what failed.
+fn verdict<S: AsRef<str>>(passed: bool, failures: &[S], sep: &str) -> String {
+    if passed {
+        "PASS".into()
+    } else {
+        let f: Vec<&str> = failures.iter().map(AsRef::as_ref).collect();
+        format!("FAIL: {}", f.join(sep))
+    }
+}
+
 /// Run one experiment into `out`; returns its status and a one-line summary.
 pub fn run_experiment(exp: &Experiment, out: &Path) -> anyhow::Result<(Status, String)> {
     let started = SystemTime::now();
@@ -48,20 +67,9 @@ pub fn run_experiment(exp: &Experiment, out: &Path) -> anyhow::Result<(Status, S
                 r.cases.len(),
                 r.cases.iter().filter(|c| c.planted).count(),
                 spec.samples,
-                if r.passed {
-                    "PASS".to_string()
-                } else {
-                    format!("FAIL: {}", r.failures.join(", "))
-                }
+                verdict(r.passed, &r.failures, ", ")
             );
-            (
-                if r.passed {
-                    Status::Pass
-                } else {
-                    Status::GateFailed
-                },
-                s,
-            )
+            (gate(r.passed), s)
         }
         Experiment::Chi2FalseAlarm(spec) => {
             let r = study::chi2::run_false_alarm(spec)?;
@@ -80,14 +88,7 @@ pub fn run_experiment(exp: &Experiment, out: &Path) -> anyhow::Result<(Status, S
                     "INCONSISTENT"
                 }
             );
-            (
-                if r.consistent {
-                    Status::Pass
-                } else {
-                    Status::GateFailed
-                },
-                s,
-            )
+            (gate(r.consistent), s)
         }
         Experiment::Chi2Power(spec) => {
             let r = study::chi2::run_power(spec)?;
@@ -111,20 +112,9 @@ pub fn run_experiment(exp: &Experiment, out: &Path) -> anyhow::Result<(Status, S
             let s = format!(
                 "convergence: {} series, {}",
                 r.series.len(),
-                if r.passed {
-                    "PASS".to_string()
-                } else {
-                    format!("FAIL: {}", r.failures.join("; "))
-                }
+                verdict(r.passed, &r.failures, "; ")
             );
-            (
-                if r.passed {
-                    Status::Pass
-                } else {
-                    Status::GateFailed
-                },
-                s,
-            )
+            (gate(r.passed), s)
         }
         Experiment::Pointsets(spec) => {
             let r = study::pointsets::run(spec)?;
@@ -138,20 +128,9 @@ pub fn run_experiment(exp: &Experiment, out: &Path) -> anyhow::Result<(Status, S
             let s = format!(
                 "point sets: {} gates, {}",
                 r.gates.len(),
-                if failed.is_empty() {
-                    "PASS".to_string()
-                } else {
-                    format!("FAIL: {}", failed.join(", "))
-                }
+                verdict(failed.is_empty(), &failed, ", ")
             );
-            (
-                if r.passed() {
-                    Status::Pass
-                } else {
-                    Status::GateFailed
-                },
-                s,
-            )
+            (gate(r.passed()), s)
         }
         Experiment::Render(spec) => super::render::run_study(spec, out, &mut timings)?,
         Experiment::Lecture(spec) => {
@@ -163,20 +142,9 @@ pub fn run_experiment(exp: &Experiment, out: &Path) -> anyhow::Result<(Status, S
                 r.rejection.acceptance.measured,
                 r.hemispheres[0].mean_cos[0],
                 r.hemispheres[1].mean_cos[0],
-                if r.passed {
-                    "PASS".to_string()
-                } else {
-                    format!("FAIL: {}", r.failures.join("; "))
-                }
+                verdict(r.passed, &r.failures, "; ")
             );
-            (
-                if r.passed {
-                    Status::Pass
-                } else {
-                    Status::GateFailed
-                },
-                s,
-            )
+            (gate(r.passed), s)
         }
     };
     let mut info = report::RunInfo::collect(started, t0.elapsed().as_secs_f64());

@@ -76,50 +76,42 @@ pub fn write(dir: &Path, spec: &Spec, r: &LectureResult) -> Result<(), ReportErr
         &dir.join("result.json"),
         &Envelope::new("lecture", spec.seed, spec, r),
     )?;
-    let disk: Vec<(String, Vec<(f64, f64)>)> = r
-        .disks
-        .iter()
-        .map(|d| {
-            (
-                format!(
-                    "{}: {:.3} inside r < 1/2",
-                    d.warp, d.inner_fraction.measured
-                ),
-                d.points.iter().map(|p| (p.x, p.y)).collect(),
-            )
-        })
-        .collect();
-    let disk_refs: Vec<(String, &[(f64, f64)])> = disk
-        .iter()
-        .map(|(t, p)| (t.clone(), p.as_slice()))
-        .collect();
-    scatter_panels(
+    // Both figures look at their domain from above: the unit disk, directions by (x, y).
+    let panels = |path: &Path, cols: usize, panels: Vec<(String, Vec<(f64, f64)>)>| {
+        let refs: Vec<(String, &[(f64, f64)])> = panels
+            .iter()
+            .map(|(t, p)| (t.clone(), p.as_slice()))
+            .collect();
+        scatter_panels(path, &refs, [-1.0, 1.0, -1.0, 1.0], cols, 340)
+    };
+    panels(
         &dir.join("disk_warps.png"),
-        &disk_refs,
-        [-1.0, 1.0, -1.0, 1.0],
         3,
-        340,
+        r.disks
+            .iter()
+            .map(|d| {
+                (
+                    format!(
+                        "{}: {:.3} inside r < 1/2",
+                        d.warp, d.inner_fraction.measured
+                    ),
+                    d.points.iter().map(|p| (p.x, p.y)).collect(),
+                )
+            })
+            .collect(),
     )?;
-    let hemi: Vec<(String, Vec<(f64, f64)>)> = r
-        .hemispheres
-        .iter()
-        .map(|h| {
-            (
-                format!("{}: mean cos = {:.3}", h.warp, h.mean_cos[0]),
-                h.points.iter().map(|w| (w.x, w.y)).collect(),
-            )
-        })
-        .collect();
-    let hemi_refs: Vec<(String, &[(f64, f64)])> = hemi
-        .iter()
-        .map(|(t, p)| (t.clone(), p.as_slice()))
-        .collect();
-    scatter_panels(
+    panels(
         &dir.join("hemisphere_warps.png"),
-        &hemi_refs,
-        [-1.0, 1.0, -1.0, 1.0],
         2,
-        340,
+        r.hemispheres
+            .iter()
+            .map(|h| {
+                (
+                    format!("{}: mean cos = {:.3}", h.warp, h.mean_cos[0]),
+                    h.points.iter().map(|w| (w.x, w.y)).collect(),
+                )
+            })
+            .collect(),
     )?;
     polar_histogram_image(&dir.join("polar_histogram.png"), r)?;
     write_text(&dir.join("README.md"), &markdown(spec, r))

@@ -524,7 +524,13 @@ fn write_plots(dir: &Path, curves: &[Curve], scene: &Path) -> Result<(), StudyEr
             let err = c
                 .points
                 .iter()
-                .map(|q| if file == "rmse" { q.rmse_se } else { q.rel_mse_se })
+                .map(|q| {
+                    if file == "rmse" {
+                        q.rmse_se
+                    } else {
+                        q.rel_mse_se
+                    }
+                })
                 .collect();
             p.series.push(Series {
                 label,
