@@ -118,7 +118,8 @@ fn host_name() -> String {
 
 /// The commit checked out in the working directory, read from `.git` directly (spawning `git`
 /// would cost milliseconds, more than a small test takes): `HEAD`, then the ref it names, loose or
-/// packed.
+/// packed. In a linked worktree, `HEAD` is in the worktree's git directory and the refs are in the
+/// common directory its `commondir` file names.
 fn git_revision() -> String {
     fn read(dir: &Path) -> Option<String> {
         let head = std::fs::read_to_string(dir.join("HEAD")).ok()?;
@@ -129,7 +130,13 @@ fn git_revision() -> String {
         if let Ok(id) = std::fs::read_to_string(dir.join(r)) {
             return Some(id.trim().to_string());
         }
-        let packed = std::fs::read_to_string(dir.join("packed-refs")).ok()?;
+        let common = std::fs::read_to_string(dir.join("commondir"))
+            .map(|c| dir.join(c.trim()))
+            .unwrap_or_else(|_| dir.to_path_buf());
+        if let Ok(id) = std::fs::read_to_string(common.join(r)) {
+            return Some(id.trim().to_string());
+        }
+        let packed = std::fs::read_to_string(common.join("packed-refs")).ok()?;
         packed
             .lines()
             .find_map(|l| l.strip_suffix(r).map(|id| id.trim().to_string()))
