@@ -43,6 +43,18 @@ pub struct Series {
     pub style: SeriesStyle,
 }
 
+/// Where a plot's legend goes.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum Legend {
+    /// Upper right corner (the default: suits falling error curves).
+    #[default]
+    UpperRight,
+    /// Upper left corner (suits rising curves, such as time against size).
+    UpperLeft,
+    /// Lower right corner.
+    LowerRight,
+}
+
 /// A line plot with optional log axes.
 #[derive(Debug, Clone)]
 pub struct LinePlot {
@@ -60,6 +72,8 @@ pub struct LinePlot {
     pub series: Vec<Series>,
     /// Size in pixels.
     pub size: (u32, u32),
+    /// Legend position.
+    pub legend: Legend,
 }
 
 /// A qualitative palette (Okabe-Ito plus extras), distinguishable for colour-blind readers.
@@ -111,6 +125,7 @@ impl LinePlot {
             log_y: false,
             series: Vec::new(),
             size: (800, 560),
+            legend: Legend::default(),
         }
     }
 
@@ -270,7 +285,11 @@ impl LinePlot {
                 }
                 chart
                     .configure_series_labels()
-                    .position(SeriesLabelPosition::UpperRight)
+                    .position(match self.legend {
+                        Legend::UpperRight => SeriesLabelPosition::UpperRight,
+                        Legend::UpperLeft => SeriesLabelPosition::UpperLeft,
+                        Legend::LowerRight => SeriesLabelPosition::LowerRight,
+                    })
                     .background_style(WHITE.mix(0.85))
                     .border_style(BLACK)
                     .label_font(("sans-serif", 13))
