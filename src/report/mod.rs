@@ -10,6 +10,7 @@ use serde::Serialize;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
+pub mod bench;
 pub mod chi2;
 pub mod chi2_studies;
 pub mod convergence;

@@ -8,6 +8,7 @@
 //! ```
 //! Unknown fields are errors that name the field.
 
+pub mod bench;
 pub mod catalog;
 pub mod chi2;
 pub mod convergence;
