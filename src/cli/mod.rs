@@ -41,7 +41,8 @@ enum Command {
     Run(run::RunArgs),
     /// The main job: run the default experiments and write reports/ with an index.html.
     Report(run::ReportArgs),
-    /// Benchmarks (timings are printed, never asserted).
+    /// The whole benchmark into reports/bench/ (bench.json, summary.md, log-log plots), or one of
+    /// chi2, points, render (timings are measured, never asserted).
     Bench(bench::Args),
     /// Write a point set of a sampler (CSV or JSON).
     Points(pointsets::PointsArgs),

@@ -34,6 +34,7 @@ pub fn run_experiment(exp: &Experiment, out: &Path) -> anyhow::Result<(Status, S
     let t0 = Instant::now();
     let mut timings = std::collections::BTreeMap::new();
     let (status, summary) = match exp {
+        Experiment::Bench(spec) => super::bench::run_spec(spec, out)?,
         Experiment::Chi2(spec) => {
             let r = study::chi2::run(spec)?;
             report::chi2::write(out, spec, &r, true)?;

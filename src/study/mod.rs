@@ -93,6 +93,8 @@ pub enum Experiment {
     Chi2FalseAlarm(chi2::FalseAlarmSpec),
     /// The chi-square power study.
     Chi2Power(chi2::PowerSpec),
+    /// The benchmark (timings; writes `bench.json`, not `result.json`).
+    Bench(Box<bench::Spec>),
     /// The convergence study.
     Convergence(convergence::Spec),
     /// The point-set study.
@@ -103,6 +105,7 @@ pub enum Experiment {
 
 /// Known experiment kinds.
 pub const KINDS: &[&str] = &[
+    "bench",
     "chi2",
     "chi2_false_alarm",
     "chi2_power",
@@ -147,6 +150,11 @@ pub fn parse(path: &str, text: &str) -> Result<Experiment, SpecError> {
         "chi2" => Ok(Experiment::Chi2(parse_as(path, table)?)),
         "chi2_false_alarm" => Ok(Experiment::Chi2FalseAlarm(parse_as(path, table)?)),
         "chi2_power" => Ok(Experiment::Chi2Power(parse_as(path, table)?)),
+        "bench" => {
+            let spec: bench::Spec = parse_as(path, table)?;
+            spec.validate()?;
+            Ok(Experiment::Bench(Box::new(spec)))
+        }
         "convergence" => Ok(Experiment::Convergence(parse_as(path, table)?)),
         "pointsets" => Ok(Experiment::Pointsets(Box::new(parse_as(path, table)?))),
         "render" => Ok(Experiment::Render(parse_as(path, table)?)),
