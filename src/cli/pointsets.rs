@@ -4,17 +4,14 @@
 use super::Status;
 use anyhow::{Context, bail};
 use clap::{Args, ValueEnum};
-use glam::UVec2;
 use mcverify::sampler::points::{self, PointSet, parse_csv};
-use mcverify::sampler::{Sampler, SamplerKind, parse_strata};
+use mcverify::sampler::{SamplerKind, parse_strata};
 use mcverify::stats::discrepancy::{Method, discrepancy};
 use mcverify::stats::{projection, spectrum, stratification};
 use mcverify::study::pointsets as study;
-use rayon::prelude::*;
 use serde::Serialize;
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::time::Instant;
 
 /// Output format of `points`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -379,42 +376,15 @@ pub struct BenchPointsArgs {
 }
 
 #[derive(Serialize)]
-struct BenchRow {
-    sampler: String,
-    dims: u64,
-    values: u64,
-    seconds: f64,
-    values_per_second: f64,
-    materialised_values_per_second: f64,
-}
-
-#[derive(Serialize)]
-struct DiscRow {
-    n: u64,
-    dims: u64,
-    method: String,
-    seconds: f64,
-}
-
-#[derive(Serialize)]
 struct BenchReport {
     threads: usize,
-    generation: Vec<BenchRow>,
-    discrepancy: Vec<DiscRow>,
+    generation: Vec<mcverify::study::bench::SamplerRate>,
+    discrepancy: Vec<mcverify::study::bench::DiscrepancyTime>,
 }
 
-fn best_of<F: FnMut()>(repeats: u32, mut f: F) -> f64 {
-    (0..repeats.max(1))
-        .map(|_| {
-            let t = Instant::now();
-            f();
-            t.elapsed().as_secs_f64()
-        })
-        .fold(f64::INFINITY, f64::min)
-}
-
-/// Run `bench points`.
+/// Run `bench points` (the measuring is [`mcverify::study::bench::sampler_rates`]).
 pub fn bench_points(b: &BenchPointsArgs) -> anyhow::Result<Status> {
+    use mcverify::study::bench;
     let dims: Vec<u64> = b
         .dims
         .split(',')
@@ -424,7 +394,9 @@ pub fn bench_points(b: &BenchPointsArgs) -> anyhow::Result<Status> {
                 .with_context(|| format!("--dims: '{t}' is not a number"))
         })
         .collect::<anyhow::Result<_>>()?;
-    let mut rows = Vec::new();
+    if dims.contains(&0) {
+        bail!("--dims: dimensions must be positive");
+    }
     println!(
         "point generation, {} rayon threads, best of {}:",
         rayon::current_num_threads(),
@@ -434,101 +406,42 @@ pub fn bench_points(b: &BenchPointsArgs) -> anyhow::Result<Status> {
         "{:<18} {:>5} {:>12} {:>10} {:>14} {:>14}",
         "sampler", "dims", "values", "ms", "values/s", "into memory"
     );
-    let mut kinds = SamplerKind::catalog();
-    kinds.retain(|k| !matches!(k, SamplerKind::Grid { .. }));
-    for kind in &kinds {
-        for &d in &dims {
-            if kind.validate_dims(d).is_err() {
-                continue;
-            }
-            let mut n = (b.values / d).max(1);
-            if matches!(
-                kind,
-                SamplerKind::Stratified { .. } | SamplerKind::Cmj { .. }
-            ) {
-                let s = n.isqrt();
-                n = s * s;
-            }
-            let sampler = kind.build(n, 1)?;
-            let chunk = points::CHUNK_POINTS * d as usize;
-            let chunks = (n as usize * d as usize).div_ceil(chunk);
-            // Streaming: each task fills a reused chunk buffer and consumes it (a sum), as an
-            // integration study does; this measures generation, not the memory bus.
-            let t_stream = best_of(b.repeats, || {
-                let sums: Vec<f64> = (0..chunks)
-                    .into_par_iter()
-                    .map_init(
-                        || (sampler.clone(), vec![0.0; chunk]),
-                        |(s, buf), c| {
-                            let first = c * points::CHUNK_POINTS;
-                            let len = ((n as usize - first).min(points::CHUNK_POINTS)) * d as usize;
-                            s.fill(UVec2::ZERO, first as u32, d as u32, &mut buf[..len]);
-                            buf[..len].iter().sum::<f64>()
-                        },
-                    )
-                    .collect();
-                std::hint::black_box(sums);
-            });
-            // Materialised: the whole set written to one buffer (adds the memory bus).
-            let mut out = vec![0.0; (n * d) as usize];
-            let t_mem = best_of(b.repeats, || {
-                out.par_chunks_mut(chunk).enumerate().for_each_init(
-                    || sampler.clone(),
-                    |s, (c, o)| s.fill(UVec2::ZERO, (c * points::CHUNK_POINTS) as u32, d as u32, o),
-                );
-            });
-            std::hint::black_box(&out);
-            let values = n * d;
-            let row = BenchRow {
-                sampler: kind.id(),
-                dims: d,
-                values,
-                seconds: t_stream,
-                values_per_second: values as f64 / t_stream,
-                materialised_values_per_second: values as f64 / t_mem,
-            };
+    let rows = bench::sampler_rates(
+        b.values,
+        &dims,
+        bench::Repeat::times(b.repeats),
+        true,
+        &mut |row| {
             println!(
                 "{:<18} {:>5} {:>12} {:>10.2} {:>14.3e} {:>14.3e}",
                 row.sampler,
                 row.dims,
                 row.values,
-                row.seconds * 1e3,
+                row.streaming.best * 1e3,
                 row.values_per_second,
-                row.materialised_values_per_second
+                row.materialised_values_per_second.unwrap_or(f64::NAN)
             );
-            rows.push(row);
-        }
-    }
+        },
+    )?;
     println!("\ndiscrepancy, 2D, O(n^2 d) (best of {}):", b.repeats);
-    let mut drows = Vec::new();
-    for &(n, d) in &[(1024u64, 2u64), (4096, 2), (16384, 2), (4096, 8)] {
-        let ps = points::points(&SamplerKind::Independent, n, d, 3, 0)?;
-        for m in [Method::L2Star, Method::Centered] {
-            let reps = if n > 8192 { 1 } else { b.repeats };
-            let t = best_of(reps, || {
-                std::hint::black_box(discrepancy(&ps, m));
-            });
-            println!(
-                "{:>7} points {:>2}D {:<10} {:>9.2} ms",
-                n,
-                d,
-                m.label(),
-                t * 1e3
-            );
-            drows.push(DiscRow {
-                n,
-                dims: d,
-                method: m.name().into(),
-                seconds: t,
-            });
-        }
+    let drows =
+        bench::discrepancy_times(&[(1024, 2), (4096, 2), (16384, 2), (4096, 8)], b.repeats)?;
+    for r in &drows {
+        let label = Method::parse(&r.method).map_or(r.method.clone(), |m| m.label().to_string());
+        println!(
+            "{:>7} points {:>2}D {:<10} {:>9.2} ms",
+            r.n,
+            r.dims,
+            label,
+            r.time.best * 1e3
+        );
     }
     if let Some(r) = drows
         .iter()
         .find(|r| r.n == 16384 && r.dims == 2 && r.method == "l2-star")
     {
         // O(n^2 d): time scales as n^2 from the largest measurement.
-        let at = |secs: f64| (secs / r.seconds).sqrt() * r.n as f64;
+        let at = |secs: f64| (secs / r.time.best).sqrt() * r.n as f64;
         println!(
             "L2-star is O(n^2 d) (n(n-1)/2 pair terms): 4x per doubling of n; 2D takes 1 s at n ~ {:.0} and 60 s at n ~ {:.0} on these threads",
             at(1.0),
@@ -546,11 +459,11 @@ pub fn bench_points(b: &BenchPointsArgs) -> anyhow::Result<Status> {
     if let Some(r) = drows
         .iter()
         .find(|r| r.n == 4096 && r.dims == 2 && r.method == "l2-star")
-        && r.seconds >= 0.05
+        && r.time.best >= 0.05
     {
         failed.push(format!(
             "L2-star 4096x2: {:.1} ms >= 50 ms",
-            r.seconds * 1e3
+            r.time.best * 1e3
         ));
     }
     if let Some(p) = &b.json {

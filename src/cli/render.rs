@@ -181,113 +181,47 @@ pub struct BenchRenderArgs {
 }
 
 #[derive(serde::Serialize)]
-struct BenchLine {
-    scene: String,
-    integrator: String,
-    width: u32,
-    height: u32,
-    spp: u32,
-    threads: usize,
-    seconds: f64,
-    camera_samples_per_s: f64,
-    rays_per_s: f64,
-    /// CPU seconds (all threads) of the timed render; robust to other load on the machine.
-    cpu_seconds: f64,
-    camera_samples_per_cpu_s: f64,
-}
-
-/// CPU time of this process (user + system, all threads) from /proc/self/stat, in seconds
-/// (Linux; clock ticks of 1/100 s). `None` elsewhere.
-fn process_cpu_seconds() -> Option<f64> {
-    let s = std::fs::read_to_string("/proc/self/stat").ok()?;
-    // Fields after the parenthesised command name; utime and stime are fields 14 and 15.
-    let rest = &s[s.rfind(')')? + 2..];
-    let f: Vec<&str> = rest.split_whitespace().collect();
-    let ticks = f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?;
-    Some(ticks / 100.0)
-}
-
-#[derive(serde::Serialize)]
 struct BenchReport {
-    renders: Vec<BenchLine>,
+    renders: Vec<mcverify::study::bench::RenderRate>,
     bvh: Vec<(String, usize, f64)>,
 }
 
-fn bench_scene(path: &Path, res: u32, spp: u32) -> Result<(SceneDesc, World)> {
-    let defines = vec![
-        ("res".to_string(), res.to_string()),
-        ("spp".to_string(), spp.to_string()),
-    ];
-    let desc = SceneDesc::load(path, &defines)?;
-    let world = World::new(&desc);
-    Ok((desc, world))
-}
-
-/// `mcverify bench render`: camera samples/s and rays/s for ao and direct, and BVH build times.
+/// `mcverify bench render`: camera samples/s and rays/s for ao and direct, and BVH build times
+/// (the measuring is [`mcverify::study::bench::render_rates`]).
 pub fn bench(a: BenchRenderArgs) -> Result<Status> {
-    let (_, world) = bench_scene(&a.scene, a.res, a.spp)?;
-    let mut rep = BenchReport {
-        renders: vec![],
-        bvh: vec![],
-    };
+    use mcverify::study::bench as lib;
+    let world = World::new(&lib::load_scene(&a.scene, a.res, a.spp)?);
     let threads = rayon::current_num_threads();
-    for integ in [
-        Integrator::from_names("ao", Some("cosine"), f64::INFINITY),
-        Integrator::from_names("direct", Some("mis"), 0.0),
-    ] {
-        let integ = integ.map_err(anyhow::Error::msg)?;
-        if matches!(integ, Integrator::Direct { .. }) && world.emitters.is_empty() {
-            continue;
-        }
-        let sampler = samplers::build("independent", a.spp, 1).map_err(anyhow::Error::msg)?;
-        // Warm-up, then the best of `repeat` timed runs.
-        integrator::render(
-            &world,
-            &integ,
-            &samplers::build("independent", 1, 0).map_err(anyhow::Error::msg)?,
-            &RenderOptions::default(),
-        );
-        let (best, cpu) = (0..a.repeat.max(1))
-            .map(|_| {
-                let c0 = process_cpu_seconds().unwrap_or(f64::NAN);
-                let st =
-                    integrator::render(&world, &integ, &sampler, &RenderOptions::default()).stats;
-                (st, process_cpu_seconds().unwrap_or(f64::NAN) - c0)
-            })
-            .min_by(|x, y| x.0.seconds.total_cmp(&y.0.seconds))
-            .expect("one run");
-        let line = BenchLine {
-            scene: a.scene.display().to_string(),
-            integrator: integ.label(),
-            width: world.camera.width,
-            height: world.camera.height,
-            spp: a.spp,
-            threads,
-            seconds: best.seconds,
-            camera_samples_per_s: best.camera_samples as f64 / best.seconds,
-            rays_per_s: best.rays as f64 / best.seconds,
-            cpu_seconds: cpu,
-            camera_samples_per_cpu_s: best.camera_samples as f64 / cpu,
-        };
+    let renders = lib::render_rates(
+        &world,
+        &a.scene.display().to_string(),
+        a.spp,
+        lib::Repeat::times(a.repeat),
+    )?;
+    for line in &renders {
         println!(
-            "{:<20} {}x{} {:>4} spp {} threads: {:>8.3} s  {:>7.2} M camera samples/s  {:>7.2} M rays/s  {:>7.2} M camera samples per CPU-second",
+            "{:<20} {}x{} {:>4} spp {} threads: {:>8.3} s  {:>7.2} M camera samples/s  {:>7.2} M rays/s  {:>7} M camera samples per CPU-second",
             line.integrator,
             line.width,
             line.height,
             line.spp,
             threads,
-            line.seconds,
+            line.time.best,
             line.camera_samples_per_s / 1e6,
             line.rays_per_s / 1e6,
-            line.camera_samples_per_cpu_s / 1e6
+            line.camera_samples_per_cpu_s
+                .map_or("-".to_string(), |c| format!("{:.2}", c / 1e6))
         );
-        rep.renders.push(line);
     }
+    let mut rep = BenchReport {
+        renders,
+        bvh: vec![],
+    };
     for p in [&a.scene, &a.mesh_scene] {
         if !p.is_file() {
             continue;
         }
-        let (_, w) = bench_scene(p, a.res, 1)?;
+        let w = World::new(&lib::load_scene(p, a.res, 1)?);
         println!(
             "BVH build {}: {} primitives in {:.2} ms",
             p.display(),
@@ -302,29 +236,15 @@ pub fn bench(a: BenchRenderArgs) -> Result<Status> {
     }
     // A procedural height field of `big_mesh` triangles: BVH build time at scale.
     if a.big_mesh > 0 {
-        let n = ((a.big_mesh as f64 / 2.0).sqrt().ceil() as usize).max(1);
-        let h = |i: usize, j: usize| {
-            let (x, y) = (i as f64 / n as f64, j as f64 / n as f64);
-            glam::DVec3::new(x, y, 0.05 * (13.0 * x).sin() * (17.0 * y).cos())
-        };
-        let mut tris = Vec::with_capacity(2 * n * n);
-        for j in 0..n {
-            for i in 0..n {
-                tris.push([h(i, j), h(i + 1, j), h(i + 1, j + 1)]);
-                tris.push([h(i, j), h(i + 1, j + 1), h(i, j + 1)]);
-            }
-        }
-        let (_, t) = mcverify::render::bvh::Accel::build(&tris, &[]);
+        let mesh = lib::heightfield_mesh(a.big_mesh as u64);
+        let n = mesh.triangles.len();
+        let w = World::new(&lib::heightfield_scene(mesh, a.res, 1));
+        let t = w.bvh_build_time.as_secs_f64();
         println!(
-            "BVH build procedural height field: {} triangles in {:.1} ms",
-            tris.len(),
-            t.as_secs_f64() * 1e3
+            "BVH build procedural height field: {n} triangles in {:.1} ms",
+            t * 1e3
         );
-        rep.bvh.push((
-            "procedural height field".into(),
-            tris.len(),
-            t.as_secs_f64(),
-        ));
+        rep.bvh.push(("procedural height field".into(), n, t));
     }
     if let Some(j) = &a.json {
         mcverify::report::write_json(j, &rep)?;
