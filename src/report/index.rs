@@ -310,7 +310,7 @@ pub fn write(root: &Path, scale: &str, rows: &[Row]) -> Result<(), ReportError> 
     );
     let _ = writeln!(
         h,
-        "<h1>mcverify report</h1>\n<p>Scale <b>{}</b>, mcverify {}. Overall: <span class={}>{}</span>. Every number below is read from the linked <code>result.json</code> files (spec, seed and version inside; timings and host in each <code>run.json</code>).</p>",
+        "<h1>mcverify report</h1>\n<p>Scale <b>{}</b>, mcverify {}. Overall: <span class={}>{}</span>. Every number below is read from the linked <code>result.json</code> files (spec, seed and version inside; timings and host in each <code>run.json</code>; the benchmark's timings in <code>bench/bench.json</code>).</p>",
         esc(scale),
         env!("CARGO_PKG_VERSION"),
         if all_pass { "pass" } else { "fail" },
@@ -334,9 +334,16 @@ pub fn write(root: &Path, scale: &str, rows: &[Row]) -> Result<(), ReportError> 
     for r in rows {
         let dir = root.join(&r.dir);
         let d = esc(&r.dir);
+        // Benchmarks write bench.json (timings are not reproducible), everything else result.json.
+        let json = ["result.json", "bench.json", "run.json"]
+            .into_iter()
+            .filter(|f| dir.join(f).exists())
+            .map(|f| format!("<a href=\"{d}/{f}\">{f}</a>"))
+            .collect::<Vec<_>>()
+            .join(", ");
         let _ = writeln!(
             h,
-            "<h2 id=\"{d}\">{d}</h2>\n<p>Spec <code>{}</code>; <a href=\"{d}/result.json\">result.json</a>, <a href=\"{d}/run.json\">run.json</a>.</p>\n<p>{}</p>",
+            "<h2 id=\"{d}\">{d}</h2>\n<p>Spec <code>{}</code>; {json}.</p>\n<p>{}</p>",
             esc(&r.spec),
             esc(&r.summary)
         );

@@ -18,6 +18,7 @@
 //! replicates = 1024
 //! ```
 
+pub mod bench;
 pub mod catalog;
 pub mod chi2;
 pub mod convergence;
@@ -103,6 +104,8 @@ pub enum Experiment {
     Chi2FalseAlarm(chi2::FalseAlarmSpec),
     /// The chi-square power study.
     Chi2Power(chi2::PowerSpec),
+    /// The benchmark (timings; writes `bench.json`, not `result.json`).
+    Bench(Box<bench::Spec>),
     /// The convergence study.
     Convergence(convergence::Spec),
     /// The point-set study.
@@ -124,12 +127,14 @@ impl Experiment {
             Experiment::Pointsets(_) => "pointsets",
             Experiment::Render(_) => "render",
             Experiment::Lecture(_) => "lecture",
+            Experiment::Bench(_) => "bench",
         }
     }
 }
 
 /// Known experiment kinds.
 pub const KINDS: &[&str] = &[
+    "bench",
     "chi2",
     "chi2_false_alarm",
     "chi2_power",
@@ -264,6 +269,11 @@ pub fn parse_scaled(path: &str, text: &str, scale: Scale) -> Result<Experiment, 
         "chi2" => Ok(Experiment::Chi2(parse_as(path, table)?)),
         "chi2_false_alarm" => Ok(Experiment::Chi2FalseAlarm(parse_as(path, table)?)),
         "chi2_power" => Ok(Experiment::Chi2Power(parse_as(path, table)?)),
+        "bench" => {
+            let spec: bench::Spec = parse_as(path, table)?;
+            spec.validate()?;
+            Ok(Experiment::Bench(Box::new(spec)))
+        }
         "convergence" => Ok(Experiment::Convergence(parse_as(path, table)?)),
         "pointsets" => Ok(Experiment::Pointsets(Box::new(parse_as(path, table)?))),
         "render" => Ok(Experiment::Render(parse_as(path, table)?)),
