@@ -110,6 +110,23 @@ fn bias_is_detected_and_importance_sampling_measured() {
     assert!((var("hemisphere/cos_over_pi/uniform") - 1.0 / 3.0).abs() < 0.05);
 }
 
+/// An unbiased estimator on a lattice of values: Owen-scrambled Sobol on the step x < 1/pi at
+/// N = 1024 gives 326/1024 (error +4.9e-5) with probability 0.95, so few replicates often all
+/// agree and their sample variance is 0. That is not evidence of bias (a deterministic error
+/// above 1/N still is, see the naive polar estimator above).
+#[test]
+fn identical_replicates_of_a_lattice_estimator_are_not_called_biased() {
+    let r = run(&spec(
+        &["step"],
+        &[("sobol", Some("owen"))],
+        &[256, 1024, 4096],
+        8,
+    ))
+    .unwrap();
+    let s = &r.series[0];
+    assert!(s.bias_ok, "p = {}: {:?}", s.bias_p, r.failures);
+}
+
 /// The CI-scale gate passes with every default sampler (fixed seed; bands are theory +- 0.1-0.2 and
 /// the bias checks are at 1 % family-wise).
 #[test]
