@@ -62,3 +62,140 @@ fn a_user_warp_is_accepted_and_a_buggy_one_rejected() {
     assert!(!bad.accepted);
     assert!(bad.p_value.unwrap() < 1e-100, "{}", bad.reason);
 }
+
+/// A user warp that misbehaves in one way, on a unit-square plane domain.
+struct Bad(&'static str);
+
+impl Warp for Bad {
+    type Point = DVec2;
+    fn name(&self) -> String {
+        if self.0 == "panic_in_name" {
+            panic!("no name today");
+        }
+        format!("bad_{}", self.0)
+    }
+    fn bounds(&self) -> (DVec2, DVec2) {
+        (DVec2::ZERO, DVec2::ONE)
+    }
+    fn sample(&self, u: DVec2) -> DVec2 {
+        match self.0 {
+            "nan_sample" if u.x < 0.01 => DVec2::new(f64::NAN, u.y),
+            "outside" if u.x < 0.01 => DVec2::new(1.5, u.y),
+            "panic_in_sample" if u.x < 0.001 => panic!("boom in sample at u = {u:?}"),
+            "panic_everywhere" => panic!("every sample explodes"),
+            _ => u,
+        }
+    }
+    fn pdf(&self, p: DVec2) -> f64 {
+        match self.0 {
+            "negative_pdf" if p.x < 0.5 => -1.0,
+            "nan_pdf" if p.x < 0.5 => f64::NAN,
+            "infinite_pdf" if p.x < 0.5 => f64::INFINITY,
+            "panic_in_pdf" if p.y > 0.99 => panic!("boom in pdf"),
+            _ => 1.0,
+        }
+    }
+    fn inverse(&self, p: DVec2) -> Option<DVec2> {
+        if self.0 == "panic_in_inverse" {
+            panic!("boom in inverse");
+        }
+        Some(p)
+    }
+}
+
+/// A direction warp that returns vectors of length 2.
+struct NotUnit;
+
+impl Warp for NotUnit {
+    type Point = DVec3;
+    fn name(&self) -> String {
+        "not_unit".into()
+    }
+    fn sample(&self, u: DVec2) -> DVec3 {
+        2.0 * MyCosine.sample(u)
+    }
+    fn pdf(&self, w: DVec3) -> f64 {
+        MyCosine.pdf(w)
+    }
+}
+
+#[test]
+fn misbehaving_user_warps_are_rejected_with_the_reason() {
+    let cfg = Config {
+        samples: 200_000,
+        seed: 1,
+        ..Config::default()
+    };
+    // Sanity: the well-behaved version passes.
+    let ok = test_warp(&Bad("none"), &cfg).unwrap();
+    assert!(ok.accepted, "{}", ok.reason);
+    for (kind, needle) in [
+        ("nan_sample", "not finite"),
+        ("outside", "outside"),
+        ("negative_pdf", "pdf is -1"),
+        ("nan_pdf", "pdf is NaN"),
+        ("infinite_pdf", "pdf is inf"),
+        ("panic_in_sample", "the warp panicked: boom in sample"),
+        (
+            "panic_everywhere",
+            "the warp panicked: every sample explodes",
+        ),
+        ("panic_in_pdf", "the warp panicked: boom in pdf"),
+        ("panic_in_inverse", "the warp panicked: boom in inverse"),
+        ("panic_in_name", "the warp panicked: no name today"),
+    ] {
+        let o = test_warp(&Bad(kind), &cfg).unwrap_or_else(|e| panic!("{kind}: {e}"));
+        assert!(!o.accepted, "{kind} was accepted");
+        assert!(o.reason.contains(needle), "{kind}: {}", o.reason);
+    }
+    let o = test_warp(&NotUnit, &cfg).unwrap();
+    assert!(
+        !o.accepted && o.reason.contains("not a unit vector"),
+        "{}",
+        o.reason
+    );
+}
+
+#[test]
+fn absurd_test_settings_are_refused_before_sampling() {
+    for (cfg, needle) in [
+        (
+            Config {
+                samples: 1_000_000_000_000_000,
+                ..Config::default()
+            },
+            "2^40",
+        ),
+        (
+            Config {
+                keep_points: 1 << 40,
+                ..Config::default()
+            },
+            "keep_points",
+        ),
+        (
+            Config {
+                alpha: f64::NAN,
+                ..Config::default()
+            },
+            "alpha",
+        ),
+        (
+            Config {
+                resolution: Some([0, 10]),
+                ..Config::default()
+            },
+            "resolution",
+        ),
+        (
+            Config {
+                resolution: Some([1 << 20, 1 << 20]),
+                ..Config::default()
+            },
+            "4096",
+        ),
+    ] {
+        let e = test_warp(&MyCosine, &cfg).unwrap_err().to_string();
+        assert!(e.contains(needle), "{e}");
+    }
+}

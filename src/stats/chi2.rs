@@ -542,7 +542,88 @@ where
     run_cached(name, domain, support, src, pdf, inverse, cfg, None)
 }
 
+/// Most samples of one test (2^40).
+pub const MAX_SAMPLES: u64 = 1 << 40;
+/// Most samples whose density, inverse or position are checked or kept (`pdf_checks`,
+/// `inverse_checks`, `keep_points`): 2^24, as they are held in memory.
+pub const MAX_CHECKS: u64 = 1 << 24;
+
+impl Config {
+    /// Check the settings before anything is allocated: `samples` at most 2^40; `pdf_checks`,
+    /// `inverse_checks` and `keep_points` at most 2^24; `alpha` in [0, 1]; `min_expected` and the
+    /// tolerances not NaN or negative. (The resolution is checked with the domain.)
+    pub fn validate(&self) -> Result<(), DomainError> {
+        let bad = |msg: String| Err(DomainError::Config(msg));
+        if self.samples > MAX_SAMPLES {
+            return bad(format!(
+                "samples = {} is above the limit of 2^40 = {MAX_SAMPLES}",
+                self.samples
+            ));
+        }
+        for (field, v) in [
+            ("pdf_checks", self.pdf_checks),
+            ("inverse_checks", self.inverse_checks),
+            ("keep_points", self.keep_points as u64),
+        ] {
+            if v > MAX_CHECKS {
+                return bad(format!(
+                    "{field} = {v} is above the limit of 2^24 = {MAX_CHECKS}"
+                ));
+            }
+        }
+        if !(0.0..=1.0).contains(&self.alpha) {
+            return bad(format!("alpha = {} must lie in [0, 1]", self.alpha));
+        }
+        for (field, v) in [
+            ("min_expected", self.min_expected),
+            ("inverse_tolerance", self.inverse_tolerance),
+            ("integral_tolerance", self.integral_tolerance),
+        ] {
+            if !(v >= 0.0) {
+                return bad(format!("{field} = {v} must be a number >= 0"));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The text of a panic payload (`panic!` with a message carries a `&str` or a `String`).
+pub fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "(a panic without a message)".into())
+}
+
+/// A rejected outcome for a test whose code under test panicked.
+fn panicked(name: String, domain: Domain, res: [u32; 2], cfg: &Config, msg: &str) -> Outcome {
+    Outcome {
+        name,
+        domain,
+        samples: cfg.samples,
+        resolution: res,
+        statistic: None,
+        dof: None,
+        p_value: None,
+        alpha: cfg.alpha,
+        accepted: false,
+        reason: format!("the warp panicked: {msg}"),
+        pdf_integral: None,
+        cells_used: 0,
+        cells_pooled: 0,
+        max_inverse_error: None,
+        unconverged_cells: 0,
+        histogram: None,
+        points: Vec::new(),
+    }
+}
+
 /// [`run`] with an optional [`IntegralCache`] shared by repeated tests of the same density.
+///
+/// A panic in the code under test (the source, `pdf` or `inverse`, on any thread of the
+/// parallel passes) is caught: the outcome is rejected, its reason "the warp panicked: " and the
+/// panic's message. (The panic hook still prints the panic as usual, on standard error.)
 #[allow(clippy::too_many_arguments)]
 pub fn run_cached<P, S, D, I>(
     name: &str,
@@ -560,10 +641,45 @@ where
     D: Fn(P) -> f64 + Sync,
     I: Fn(P) -> Option<DVec2> + Sync,
 {
+    cfg.validate()?;
     let res = cfg
         .resolution
         .unwrap_or_else(|| default_resolution(&domain));
     let grid = Grid::new(domain, res)?;
+    // Rayon re-raises a panic of any worker on this thread once the parallel pass has finished.
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        run_checked(name, grid, support, src, pdf, inverse, cfg, cache)
+    }))
+    .unwrap_or_else(|payload| {
+        Ok(panicked(
+            name.to_string(),
+            domain,
+            res,
+            cfg,
+            &panic_message(payload.as_ref()),
+        ))
+    })
+}
+
+/// The body of [`run_cached`], on a validated config and grid.
+#[allow(clippy::too_many_arguments)]
+fn run_checked<P, S, D, I>(
+    name: &str,
+    grid: Grid,
+    support: &Support,
+    src: &S,
+    pdf: D,
+    inverse: Option<I>,
+    cfg: &Config,
+    cache: Option<&IntegralCache>,
+) -> Result<Outcome, DomainError>
+where
+    P: DomainPoint,
+    S: Source<P>,
+    D: Fn(P) -> f64 + Sync,
+    I: Fn(P) -> Option<DVec2> + Sync,
+{
+    let domain = grid.domain;
     let res = [grid.nx, grid.ny];
     let mut out = Outcome {
         name: name.to_string(),
@@ -831,13 +947,40 @@ pub fn test_warp_cached<W: Warp>(
 where
     W::Point: DomainPoint,
 {
-    let name = w.name();
+    // The warp's own descriptions run under the same guard as its sampling (see `run_cached`).
+    let described = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        (w.name(), warp_domain(w), w.support())
+    }));
+    let (name, domain, support) = match described {
+        Ok(d) => d,
+        Err(payload) => {
+            let domain = match <W::Point as DomainPoint>::DOMAIN {
+                "line" => Domain::Line { min: 0.0, max: 1.0 },
+                "plane" => Domain::Plane {
+                    min: DVec2::splat(-1.0),
+                    max: DVec2::ONE,
+                },
+                _ => Domain::Sphere,
+            };
+            let res = cfg
+                .resolution
+                .unwrap_or_else(|| default_resolution(&domain));
+            let msg = panic_message(payload.as_ref());
+            return Ok(panicked(
+                "(unnamed warp)".into(),
+                domain,
+                res,
+                cfg,
+                &format!("{msg} (in name, bounds or support)"),
+            ));
+        }
+    };
     let key = case_key(cfg.seed, &name);
     let src = MapSource::new(key, |u| w.sample(u));
     run_cached(
         &name,
-        warp_domain(w),
-        &w.support(),
+        domain,
+        &support,
         &src,
         |p| w.pdf(p),
         Some(|p| w.inverse(p)),

@@ -49,6 +49,9 @@ pub enum DomainError {
     /// The domain is empty or not finite.
     #[error("domain {0:?} is empty or not finite")]
     Empty(Domain),
+    /// A test setting is out of range (the message gives the limit).
+    #[error("chi-square config: {0}")]
+    Config(String),
     /// The support does not describe this kind of domain.
     #[error("the support {support} does not fit a {domain} domain")]
     SupportMismatch {
