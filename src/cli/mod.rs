@@ -58,6 +58,14 @@ enum Command {
 /// Parse the command line, run, and map the outcome to an exit code (errors print and exit 2).
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
+    // Ctrl-C (and SIGTERM, SIGHUP): reports are written atomically, so finished files are whole;
+    // the temporary files of writes in flight are removed before exiting with 130.
+    if let Err(e) = ctrlc::set_handler(|| {
+        eprintln!("interrupted: removing temporary files");
+        mcverify::report::remove_temp_files_and_exit(130)
+    }) {
+        eprintln!("warning: cannot install the interrupt handler: {e}");
+    }
     // The main thread is one of the RAYON_NUM_THREADS workers: the command's serial parts then do
     // not compete for a core with idle workers spinning beside it, and one thread fewer starts.
     let _ = rayon::ThreadPoolBuilder::new()
@@ -68,10 +76,24 @@ pub fn main() -> ExitCode {
         Ok(Status::Pass) => ExitCode::SUCCESS,
         Ok(Status::GateFailed) => ExitCode::from(1),
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", message(&e));
             ExitCode::from(2)
         }
     }
+}
+
+/// The error and its causes joined by ": ", leaving out a cause that the message already quotes
+/// (many errors print their source themselves).
+fn message(e: &anyhow::Error) -> String {
+    let mut msg = e.to_string();
+    for cause in e.chain().skip(1) {
+        let c = cause.to_string();
+        if !msg.contains(&c) {
+            msg.push_str(": ");
+            msg.push_str(&c);
+        }
+    }
+    msg
 }
 
 fn dispatch(command: Command) -> anyhow::Result<Status> {

@@ -87,7 +87,7 @@ struct PointsJson<'a> {
 
 fn write_out(out: Option<&Path>, text: &str) -> anyhow::Result<()> {
     match out {
-        Some(p) => std::fs::write(p, text).with_context(|| format!("cannot write {}", p.display())),
+        Some(p) => Ok(mcverify::report::write_text(p, text)?),
         None => {
             let mut so = std::io::stdout().lock();
             // A closed pipe (`| head`) is not an error worth a message.
@@ -103,12 +103,7 @@ pub fn points(a: &PointsArgs) -> anyhow::Result<Status> {
     let ps = points::points(&kind, a.n, a.dims, a.seed, a.replicate)?;
     match a.format {
         Format::Csv => match a.out.as_deref() {
-            Some(p) => {
-                let f = std::fs::File::create(p)
-                    .with_context(|| format!("cannot write {}", p.display()))?;
-                ps.write_csv(std::io::BufWriter::new(f))
-                    .with_context(|| format!("cannot write {}", p.display()))?;
-            }
+            Some(p) => mcverify::report::write_atomic(p, |w| ps.write_csv(w))?,
             None => {
                 // A closed pipe (`| head`) ends the output quietly.
                 let _ = ps.write_csv(std::io::BufWriter::new(std::io::stdout().lock()));
@@ -135,6 +130,19 @@ fn read_points(path: &Path) -> anyhow::Result<PointSet> {
     parse_csv(&text).with_context(|| format!("invalid point file {}", path.display()))
 }
 
+/// Most points `discrepancy` and `analyze` take: their discrepancies are O(n^2).
+const MAX_FILE_POINTS: usize = 200_000;
+
+fn check_analyze_size(ps: &PointSet, command: &str) -> anyhow::Result<()> {
+    if ps.n > MAX_FILE_POINTS {
+        bail!(
+            "{} points: {command} is O(n^2) in the discrepancies; the limit is {MAX_FILE_POINTS}",
+            ps.n
+        );
+    }
+    Ok(())
+}
+
 fn parse_method(s: &str) -> anyhow::Result<Method> {
     Method::parse(s).with_context(|| {
         format!("unknown discrepancy method '{s}'; choose one of: l2-star, cd, wd, md")
@@ -155,6 +163,7 @@ pub struct DiscrepancyArgs {
 pub fn discrepancy_cmd(a: &DiscrepancyArgs) -> anyhow::Result<Status> {
     let m = parse_method(&a.method)?;
     let ps = read_points(&a.file)?;
+    check_analyze_size(&ps, "discrepancy")?;
     let v = discrepancy(&ps, m);
     println!("{} ({} points, {} dims): {v:e}", m.label(), ps.n, ps.dims);
     Ok(Status::Pass)
@@ -197,12 +206,7 @@ pub fn analyze(a: &AnalyzeArgs) -> anyhow::Result<Status> {
         bail!("--k {} is out of range 1..=256", a.k);
     }
     let ps = read_points(&a.file)?;
-    if ps.n > 200_000 {
-        bail!(
-            "{} points: analyze is O(n^2) in the discrepancies; the limit is 200000",
-            ps.n
-        );
-    }
+    check_analyze_size(&ps, "analyze")?;
     let stem = a
         .file
         .file_stem()
@@ -415,6 +419,13 @@ fn best_of<F: FnMut()>(repeats: u32, mut f: F) -> f64 {
 
 /// Run `bench points`.
 pub fn bench_points(b: &BenchPointsArgs) -> anyhow::Result<Status> {
+    if b.values == 0 || b.values > points::MAX_VALUES {
+        bail!(
+            "--values {}: out of range 1..={} (the materialised set must fit in memory)",
+            b.values,
+            points::MAX_VALUES
+        );
+    }
     let dims: Vec<u64> = b
         .dims
         .split(',')

@@ -74,13 +74,20 @@ pub fn run(a: RenderArgs) -> Result<Status> {
     ) {
         bail!("{}: output must end in .exr or .png", a.output.display());
     }
+    let spp = a.spp.unwrap_or(desc.sampler.sample_count);
+    mcverify::render::check_image_size(desc.film.width, desc.film.height, spp).map_err(|e| {
+        anyhow::anyhow!(
+            "{}: {e}",
+            if a.spp.is_some() {
+                "--spp"
+            } else {
+                "the scene's sample_count"
+            }
+        )
+    })?;
     let world = World::new(&desc);
     if matches!(integ, Integrator::Direct { .. }) {
         world.require_emitter(&a.scene)?;
-    }
-    let spp = a.spp.unwrap_or(desc.sampler.sample_count);
-    if spp == 0 {
-        bail!("--spp must be positive");
     }
     let seed = a.seed.or(desc.sampler.seed).unwrap_or(0);
     let name = a.sampler.clone().unwrap_or(desc.sampler.kind.clone());
@@ -154,6 +161,9 @@ pub fn run(a: RenderArgs) -> Result<Status> {
     Ok(Status::Pass)
 }
 
+/// Largest procedural mesh `bench render --big-mesh` builds (72 bytes a triangle before the BVH).
+const MAX_BIG_MESH: usize = 1 << 22;
+
 /// Arguments of `mcverify bench render`.
 #[derive(Args, Debug)]
 pub struct BenchRenderArgs {
@@ -225,6 +235,14 @@ fn bench_scene(path: &Path, res: u32, spp: u32) -> Result<(SceneDesc, World)> {
 
 /// `mcverify bench render`: camera samples/s and rays/s for ao and direct, and BVH build times.
 pub fn bench(a: BenchRenderArgs) -> Result<Status> {
+    mcverify::render::check_image_size(a.res, a.res, a.spp)
+        .map_err(|e| anyhow::anyhow!("--res/--spp: {e}"))?;
+    if a.big_mesh > MAX_BIG_MESH {
+        bail!(
+            "--big-mesh {}: above the limit of {MAX_BIG_MESH} triangles",
+            a.big_mesh
+        );
+    }
     let (_, world) = bench_scene(&a.scene, a.res, a.spp)?;
     let mut rep = BenchReport {
         renders: vec![],

@@ -47,11 +47,9 @@ impl Image {
         self.data.iter().fold(DVec3::ZERO, |a, &v| a + v) / self.data.len().max(1) as f64
     }
 
-    /// Write as a 32-bit float RGB OpenEXR file.
+    /// Write as a 32-bit float RGB OpenEXR file, atomically (encoded in memory, then written by
+    /// [`crate::report::write_atomic`]: an interrupted write leaves no partial file).
     pub fn write_exr(&self, path: &Path) -> Result<(), RenderError> {
-        if let Some(parent) = path.parent() {
-            std::fs::create_dir_all(parent).map_err(|e| RenderError::file(path, e.to_string()))?;
-        }
         let w = self.width as usize;
         use exr::prelude::*;
         let channels = SpecificChannels::rgb(|Vec2(x, y): Vec2<usize>| {
@@ -60,17 +58,36 @@ impl Image {
         });
         // Sequential compression: parallel writing emits blocks in completion order, which makes
         // the bytes of the file vary from run to run.
+        let mut bytes = std::io::Cursor::new(Vec::new());
         Image::from_channels((w, self.height as usize), channels)
             .write()
             .non_parallel()
-            .to_file(path)
-            .map_err(|e| RenderError::file(path, format!("cannot write EXR: {e}")))
+            .to_buffered(&mut bytes)
+            .map_err(|e| RenderError::file(path, format!("cannot write EXR: {e}")))?;
+        let bytes = bytes.into_inner();
+        crate::report::write_atomic(path, |out| out.write_all(&bytes))
+            .map_err(|e| RenderError::file(path, e.to_string()))
     }
 
     /// Read the first RGB(A) layer of an OpenEXR file (alpha is dropped).
     pub fn read_exr(path: &Path) -> Result<Image, RenderError> {
         if !path.is_file() {
             return Err(RenderError::file(path, "EXR file not found"));
+        }
+        // The header first: a corrupt or hostile size must not reach the pixel allocation.
+        let meta = exr::meta::MetaData::read_from_file(path, false)
+            .map_err(|e| RenderError::file(path, format!("cannot read EXR: {e}")))?;
+        for h in meta.headers.iter() {
+            let (w, h) = (h.layer_size.width() as u64, h.layer_size.height() as u64);
+            if w.saturating_mul(h) > super::MAX_PIXELS {
+                return Err(RenderError::file(
+                    path,
+                    format!(
+                        "EXR image of {w} x {h} pixels is larger than the limit of {} pixels",
+                        super::MAX_PIXELS
+                    ),
+                ));
+            }
         }
         let img = exr::prelude::read_first_rgba_layer_from_file(
             path,

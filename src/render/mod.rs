@@ -27,6 +27,44 @@ pub mod world;
 
 use std::path::PathBuf;
 
+/// Largest image the renderer makes or reads: 2^24 pixels (4096 x 4096; an RGB image in f64 takes
+/// 384 MiB). Scenes, specs and EXR files asking for more are refused before anything is allocated.
+pub const MAX_PIXELS: u64 = 1 << 24;
+
+/// Largest samples per pixel of one image (2^20): scenes, `--spp` and render specs beyond it are
+/// refused.
+pub const MAX_SPP: u32 = 1 << 20;
+
+/// Largest number of camera samples (pixels x spp) of one image, 2^36 (about 7 x 10^10, hours of
+/// work on a few cores): larger requests are refused instead of running for days.
+pub const MAX_CAMERA_SAMPLES: u64 = 1 << 36;
+
+/// Check that a `width x height` image at `spp` samples per pixel is within [`MAX_PIXELS`],
+/// [`MAX_SPP`] and [`MAX_CAMERA_SAMPLES`]; the message names the limit.
+pub fn check_image_size(width: u32, height: u32, spp: u32) -> Result<(), String> {
+    let pixels = width as u64 * height as u64;
+    if width == 0 || height == 0 {
+        return Err(format!("image size {width} x {height} must be positive"));
+    }
+    if pixels > MAX_PIXELS {
+        return Err(format!(
+            "image size {width} x {height} = {pixels} pixels is above the limit of {MAX_PIXELS} pixels (4096 x 4096)"
+        ));
+    }
+    if spp == 0 || spp > MAX_SPP {
+        return Err(format!(
+            "{spp} samples per pixel is out of range 1..={MAX_SPP}"
+        ));
+    }
+    let total = pixels * spp as u64;
+    if total > MAX_CAMERA_SAMPLES {
+        return Err(format!(
+            "{width} x {height} pixels at {spp} spp = {total} camera samples is above the limit of {MAX_CAMERA_SAMPLES} (2^36)"
+        ));
+    }
+    Ok(())
+}
+
 /// Errors of the renderer: every one names the file and, where there is one, the line.
 #[derive(Debug, thiserror::Error)]
 pub enum RenderError {

@@ -847,10 +847,13 @@ impl<'a, 'input: 'a> Ctx<'a, 'input> {
         if !has_box {
             return Err(self.err(n, "element <film type=\"hdrfilm\">: missing <rfilter type=\"box\"/> (Mitsuba's default filter is a Gaussian, which mcverify does not implement)"));
         }
-        if width as u64 * height as u64 > 1 << 28 {
+        if width as u64 * height as u64 > super::MAX_PIXELS {
             return Err(self.err(
                 n,
-                format!("element <film>: {width} x {height} is too large"),
+                format!(
+                    "element <film>: {width} x {height} pixels is too large (the limit is {} pixels, 4096 x 4096)",
+                    super::MAX_PIXELS
+                ),
             ));
         }
         Ok(FilmDesc { width, height })
@@ -860,7 +863,19 @@ impl<'a, 'input: 'a> Ctx<'a, 'input> {
         let kind = self.plugin_type(n, super::samplers::NAMES)?;
         self.check_attrs(n, &["type", "id", "name"])?;
         let mut p = self.params(n)?;
-        let sample_count = self.positive_u32(&mut p, "sample_count", 4)?;
+        let sample_count = match self.integer(&mut p, "sample_count")? {
+            Some((v, node)) if v < 1 || v > super::MAX_SPP as i64 => {
+                return Err(self.err(
+                    node,
+                    format!(
+                        "element <integer name=\"sample_count\">: attribute 'value': {v} is out of range 1..={}",
+                        super::MAX_SPP
+                    ),
+                ));
+            }
+            Some((v, _)) => v as u32,
+            None => 4,
+        };
         let seed = match self.integer(&mut p, "seed")? {
             Some((v, node)) if v < 0 => {
                 return Err(self.err(
@@ -909,6 +924,16 @@ impl<'a, 'input: 'a> Ctx<'a, 'input> {
         } else {
             let mut inner = vec![];
             for c in &p.nested {
+                // Checked before descending: a deep nest of two-sided BSDFs must be rejected at
+                // its first level, not recurse (and overflow the stack) first.
+                if c.tag_name().name() == "bsdf"
+                    && self.attr(*c, "type")?.as_deref() == Some("twosided")
+                {
+                    return Err(self.err(
+                        *c,
+                        "element <bsdf type=\"twosided\">: the nested BSDF must be one-sided",
+                    ));
+                }
                 let b =
                     match c.tag_name().name() {
                         "bsdf" => self.bsdf(*c)?,

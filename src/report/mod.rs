@@ -180,13 +180,19 @@ pub fn iso8601(t: std::time::SystemTime) -> String {
 /// Create `path` for writing, unlinking an existing file first: overwriting a file in place
 /// (truncate, then write) makes ext4 flush its data to disk on close (`auto_da_alloc`), which
 /// costs milliseconds per file; a fresh file is written back lazily like any other.
+///
+/// Not atomic: an interrupted write leaves a partial file. Reports use [`write_atomic`].
 pub fn create_fresh(path: &Path) -> std::io::Result<std::fs::File> {
-    match std::fs::remove_file(path) {
-        Ok(()) => {}
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
-        Err(e) => return Err(e),
-    }
+    remove_if_present(path)?;
     std::fs::File::create(path)
+}
+
+fn remove_if_present(path: &Path) -> std::io::Result<()> {
+    match std::fs::remove_file(path) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(e),
+    }
 }
 
 fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> ReportError + '_ {
@@ -196,59 +202,152 @@ fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> ReportError + '_ {
     }
 }
 
+/// Temporary files being written by [`write_atomic`], so that an interrupt can remove them.
+struct InFlight {
+    paths: Vec<PathBuf>,
+}
+
+static IN_FLIGHT: std::sync::Mutex<InFlight> =
+    std::sync::Mutex::new(InFlight { paths: Vec::new() });
+static TEMP_COUNTER: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+
+fn in_flight() -> std::sync::MutexGuard<'static, InFlight> {
+    // A panic elsewhere while the lock was held leaves the list itself intact.
+    IN_FLIGHT.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// The marker in every temporary file name: `.{file name}.tmp.{pid}.{counter}` beside the target.
+pub const TEMP_MARKER: &str = ".tmp.";
+
+/// Test hook: with `MCVERIFY_TEST_WRITE_DELAY_MS=n` in the environment, every [`write_atomic`]
+/// holds its finished temporary file for `n` ms before renaming it into place, so that the
+/// interruption test can be sure an interrupt lands while temporary files exist.
+fn test_write_delay() -> Option<std::time::Duration> {
+    static DELAY: std::sync::OnceLock<Option<std::time::Duration>> = std::sync::OnceLock::new();
+    *DELAY.get_or_init(|| {
+        std::env::var("MCVERIFY_TEST_WRITE_DELAY_MS")
+            .ok()
+            .and_then(|v| v.trim().parse::<u64>().ok())
+            .filter(|&ms| ms > 0)
+            .map(std::time::Duration::from_millis)
+    })
+}
+
+/// Write `path` atomically: `write` fills a temporary file in the same directory (creating the
+/// directory and its parents), which is then renamed over `path`. Readers see the old file, no
+/// file, or the complete new one, never a half-written one; an error (or an interrupt, see
+/// [`remove_temp_files_and_exit`]) leaves no temporary file behind.
+///
+/// The target is unlinked just before the rename: replacing an existing file (by truncation or
+/// by rename) makes ext4 flush its data to disk at once (`auto_da_alloc`), which costs
+/// milliseconds per file, while a fresh name is written back lazily like any other file.
+pub fn write_atomic(
+    path: &Path,
+    write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+) -> Result<(), ReportError> {
+    let file_name = path.file_name().ok_or_else(|| ReportError::Io {
+        path: path.to_path_buf(),
+        source: std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a file name"),
+    })?;
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    ensure_dir(dir)?;
+    let n = TEMP_COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let tmp = dir.join(format!(
+        ".{}{TEMP_MARKER}{}.{n}",
+        file_name.to_string_lossy(),
+        std::process::id()
+    ));
+    // Creation and registration happen under the lock, so an interrupt never sees a temporary
+    // file that is not registered (the handler holds the lock until the process exits).
+    let file = {
+        let mut g = in_flight();
+        let f = std::fs::File::create_new(&tmp).map_err(io_err(path))?;
+        g.paths.push(tmp.clone());
+        f
+    };
+    let unregister = |g: &mut InFlight| g.paths.retain(|p| *p != tmp);
+    let mut w = std::io::BufWriter::new(file);
+    let written = write(&mut w).and_then(|()| w.flush());
+    drop(w);
+    if let Err(e) = written {
+        let mut g = in_flight();
+        let _ = std::fs::remove_file(&tmp);
+        unregister(&mut g);
+        return Err(io_err(path)(e));
+    }
+    if let Some(d) = test_write_delay() {
+        std::thread::sleep(d);
+    }
+    let mut g = in_flight();
+    let moved = remove_if_present(path).and_then(|()| std::fs::rename(&tmp, path));
+    if moved.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    unregister(&mut g);
+    moved.map_err(io_err(path))
+}
+
+/// Remove every temporary file [`write_atomic`] is writing, then exit with `code`: the body of
+/// an interrupt handler (the binary installs one for Ctrl-C). Finished reports are complete files
+/// (they were renamed into place whole), so after this nothing corrupt or temporary remains. The
+/// registry stays locked until the process is gone, so no new temporary file can appear.
+pub fn remove_temp_files_and_exit(code: i32) -> ! {
+    let g = in_flight();
+    for p in &g.paths {
+        let _ = std::fs::remove_file(p);
+    }
+    std::process::exit(code)
+}
+
 /// Create `dir` (and parents).
 pub fn ensure_dir(dir: &Path) -> Result<(), ReportError> {
     std::fs::create_dir_all(dir).map_err(io_err(dir))
 }
 
-/// Serialise `value` as pretty JSON (with a final newline) to `path`, creating parent directories.
+/// Serialise `value` as pretty JSON (with a final newline) to `path` atomically (see
+/// [`write_atomic`]), creating parent directories.
 pub fn write_json<T: Serialize + ?Sized>(path: &Path, value: &T) -> Result<(), ReportError> {
-    if let Some(parent) = path.parent() {
-        ensure_dir(parent)?;
-    }
     let mut text = serde_json::to_string_pretty(value).expect("result structs always serialise");
     text.push('\n');
-    create_fresh(path)
-        .and_then(|mut f| f.write_all(text.as_bytes()))
-        .map_err(io_err(path))
+    write_text(path, &text)
 }
 
-/// Write `text` to `path`, creating parent directories.
+/// Write `text` to `path` atomically (see [`write_atomic`]), creating parent directories.
 pub fn write_text(path: &Path, text: &str) -> Result<(), ReportError> {
-    if let Some(parent) = path.parent() {
-        ensure_dir(parent)?;
-    }
-    create_fresh(path)
-        .and_then(|mut f| f.write_all(text.as_bytes()))
-        .map_err(io_err(path))
+    write_atomic(path, |w| w.write_all(text.as_bytes()))
 }
 
-/// Encode an 8-bit RGB image (`rgb.len() == 3 * width * height`) as PNG.
+/// Encode an 8-bit RGB image (`rgb.len() == 3 * width * height`) as PNG bytes.
+pub fn encode_png_rgb(width: u32, height: u32, rgb: &[u8]) -> Result<Vec<u8>, String> {
+    if rgb.len() != 3 * width as usize * height as usize {
+        return Err(format!(
+            "RGB buffer of {} bytes for a {width} x {height} image",
+            rgb.len()
+        ));
+    }
+    let mut out = Vec::new();
+    let mut enc = png::Encoder::new(&mut out, width, height);
+    enc.set_color(png::ColorType::Rgb);
+    enc.set_depth(png::BitDepth::Eight);
+    // Report images are small and written often (every gate run): speed over size.
+    enc.set_compression(png::Compression::Fastest);
+    let mut writer = enc.write_header().map_err(|e| e.to_string())?;
+    writer.write_image_data(rgb).map_err(|e| e.to_string())?;
+    writer.finish().map_err(|e| e.to_string())?;
+    Ok(out)
+}
+
+/// Encode an 8-bit RGB image (`rgb.len() == 3 * width * height`) as PNG and write it atomically
+/// (see [`write_atomic`]).
 pub fn write_png_rgb(path: &Path, width: u32, height: u32, rgb: &[u8]) -> Result<(), ReportError> {
-    assert_eq!(
-        rgb.len(),
-        3 * width as usize * height as usize,
-        "RGB buffer size"
-    );
-    if let Some(parent) = path.parent() {
-        ensure_dir(parent)?;
-    }
-    let file = create_fresh(path).map_err(io_err(path))?;
-    let mut w = std::io::BufWriter::new(file);
-    let png_err = |e: png::EncodingError| ReportError::Png {
+    let bytes = encode_png_rgb(width, height, rgb).map_err(|msg| ReportError::Png {
         path: path.to_path_buf(),
-        msg: e.to_string(),
-    };
-    {
-        let mut enc = png::Encoder::new(&mut w, width, height);
-        enc.set_color(png::ColorType::Rgb);
-        enc.set_depth(png::BitDepth::Eight);
-        // Report images are small and written often (every gate run): speed over size.
-        enc.set_compression(png::Compression::Fastest);
-        let mut writer = enc.write_header().map_err(png_err)?;
-        writer.write_image_data(rgb).map_err(png_err)?;
-    }
-    w.flush().map_err(io_err(path))
+        msg,
+    })?;
+    write_atomic(path, |w| w.write_all(&bytes))
 }
 
 #[cfg(test)]

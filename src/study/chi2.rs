@@ -91,14 +91,105 @@ pub struct SuiteResult {
     pub passed: bool,
 }
 
+/// Most samples of one test (2^40, about 10^12: an hour or more on a few cores).
+pub const MAX_SAMPLES: u64 = 1 << 40;
+/// Most seeds of the false-alarm and power studies.
+pub const MAX_SEEDS: u32 = 1 << 16;
+/// Most samples a false-alarm or power study draws per warp over all its tests (2^44).
+pub const MAX_TOTAL_SAMPLES: u64 = 1 << 44;
+/// Most sample counts in the power study's ladder.
+pub const MAX_LADDER: usize = 64;
+
 fn validate_common(samples: u64, alpha: f64) -> Result<(), SpecError> {
-    if samples == 0 || samples > 1 << 40 {
+    if samples == 0 || samples > MAX_SAMPLES {
         return Err(SpecError::field("samples", samples, "in 1..=2^40"));
     }
     if !(alpha > 0.0 && alpha < 1.0) {
         return Err(SpecError::field("alpha", alpha, "in (0, 1)"));
     }
     Ok(())
+}
+
+fn validate_seeds(seeds: u32) -> Result<(), SpecError> {
+    if seeds == 0 || seeds > MAX_SEEDS {
+        return Err(SpecError::field("seeds", seeds, "in 1..=65536"));
+    }
+    Ok(())
+}
+
+fn validate_resolution(resolution: Option<[u32; 2]>) -> Result<(), SpecError> {
+    match resolution {
+        Some([nx, ny]) if !(1..=4096).contains(&nx) || !(1..=4096).contains(&ny) => {
+            Err(SpecError::field(
+                "resolution",
+                format!("[{nx}, {ny}]"),
+                "two values in 1..=4096",
+            ))
+        }
+        _ => Ok(()),
+    }
+}
+
+impl Spec {
+    /// Check the values serde cannot: `samples` in 1..=2^40, `alpha` in (0, 1), `resolution`
+    /// sides in 1..=4096 (the warps are matched when the suite runs).
+    pub fn validate(&self) -> Result<(), SpecError> {
+        validate_common(self.samples, self.alpha)?;
+        validate_resolution(self.resolution)
+    }
+}
+
+impl FalseAlarmSpec {
+    /// Check the values serde cannot: as [`Spec::validate`], `seeds` in 1..=65536, and at most
+    /// 2^44 samples per warp over all seeds.
+    pub fn validate(&self) -> Result<(), SpecError> {
+        validate_common(self.samples, self.alpha)?;
+        validate_seeds(self.seeds)?;
+        if self.samples.saturating_mul(self.seeds as u64) > MAX_TOTAL_SAMPLES {
+            return Err(SpecError::field(
+                "samples",
+                self.samples,
+                "at most 2^44 / seeds (samples x seeds is the work per warp)",
+            )
+            .with_hint(format!("seeds = {}", self.seeds)));
+        }
+        Ok(())
+    }
+}
+
+impl PowerSpec {
+    /// Check the values serde cannot: 1..=64 sample counts, each in 1..=2^40, `alpha` in (0, 1),
+    /// `seeds` in 1..=65536, and at most 2^44 samples per bug over the ladder and the seeds.
+    pub fn validate(&self) -> Result<(), SpecError> {
+        if self.samples.is_empty() {
+            return Err(SpecError::field("samples", "[]", "a non-empty list"));
+        }
+        if self.samples.len() > MAX_LADDER {
+            return Err(SpecError::field(
+                "samples",
+                format!("a list of {}", self.samples.len()),
+                "at most 64 sample counts",
+            ));
+        }
+        for &n in &self.samples {
+            validate_common(n, self.alpha)?;
+        }
+        validate_seeds(self.seeds)?;
+        let total = self
+            .samples
+            .iter()
+            .fold(0u64, |a, &n| a.saturating_add(n))
+            .saturating_mul(self.seeds as u64);
+        if total > MAX_TOTAL_SAMPLES {
+            return Err(SpecError::field(
+                "samples",
+                format!("{:?}", self.samples),
+                "sample counts whose sum x seeds is at most 2^44",
+            )
+            .with_hint(format!("seeds = {}", self.seeds)));
+        }
+        Ok(())
+    }
 }
 
 /// The cases of the registry matching `patterns`, planted ones only if `planted`.
@@ -127,7 +218,7 @@ pub fn select(patterns: &[String], planted: bool) -> Result<Vec<Case>, SpecError
 
 /// Run the gate suite.
 pub fn run(spec: &Spec) -> Result<SuiteResult, SpecError> {
-    validate_common(spec.samples, spec.alpha)?;
+    spec.validate()?;
     let cases = select(&spec.warps, spec.planted)?;
     // Planted bugs are not null hypotheses: the family-wise rate is over the correct warps.
     let tests = cases.iter().filter(|c| !c.planted).count().max(1);
@@ -264,10 +355,7 @@ pub fn ks_uniform(values: &[f64]) -> f64 {
 
 /// Run the false-alarm study.
 pub fn run_false_alarm(spec: &FalseAlarmSpec) -> Result<FalseAlarmResult, SpecError> {
-    validate_common(spec.samples, spec.alpha)?;
-    if spec.seeds == 0 {
-        return Err(SpecError::field("seeds", 0, ">= 1"));
-    }
+    spec.validate()?;
     let cases = select(&spec.warps, false)?;
     let jobs: Vec<(usize, u64)> = (0..cases.len())
         .flat_map(|c| (0..spec.seeds as u64).map(move |s| (c, s)))
@@ -277,7 +365,7 @@ pub fn run_false_alarm(spec: &FalseAlarmSpec) -> Result<FalseAlarmResult, SpecEr
         .map(|&(c, s)| {
             let cfg = Config {
                 samples: spec.samples,
-                seed: spec.seed + s,
+                seed: spec.seed.wrapping_add(s),
                 alpha: spec.alpha,
                 keep_points: 0,
                 ..Config::default()
@@ -378,15 +466,7 @@ pub struct PowerResult {
 
 /// Run the power study.
 pub fn run_power(spec: &PowerSpec) -> Result<PowerResult, SpecError> {
-    if spec.samples.is_empty() {
-        return Err(SpecError::field("samples", "[]", "a non-empty list"));
-    }
-    for &n in &spec.samples {
-        validate_common(n, spec.alpha)?;
-    }
-    if spec.seeds == 0 {
-        return Err(SpecError::field("seeds", 0, ">= 1"));
-    }
+    spec.validate()?;
     let cases: Vec<Case> = select(&spec.warps, true)?
         .into_iter()
         .filter(|c| c.planted)
@@ -400,7 +480,7 @@ pub fn run_power(spec: &PowerSpec) -> Result<PowerResult, SpecError> {
                 .map(|s| {
                     let cfg = Config {
                         samples: n,
-                        seed: spec.seed + s,
+                        seed: spec.seed.wrapping_add(s),
                         alpha: spec.alpha,
                         keep_points: 0,
                         ..Config::default()

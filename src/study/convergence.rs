@@ -560,19 +560,68 @@ impl StudySampler {
     }
 }
 
-fn validate(spec: &Spec) -> Result<(Vec<StudySampler>, Vec<Integrand>), SpecError> {
-    if spec.replicates < 2 {
-        return Err(SpecError::field("replicates", spec.replicates, ">= 2"));
+/// Most replicates per (sampler, integrand, N).
+pub const MAX_REPLICATES: u32 = 1 << 16;
+/// Most bootstrap resamples.
+pub const MAX_BOOTSTRAP: u32 = 1 << 16;
+/// Most entries in each of the lists `n`, `samplers` and `integrands`.
+pub const MAX_LIST: usize = 64;
+/// Most values (points x dimensions) of one point set: 2^26 f64, 512 MiB, per worker thread.
+pub const MAX_SET_VALUES: u64 = 1 << 26;
+/// Most replicate errors kept (samplers x integrands x N x replicates): 2^26 f64, 512 MiB.
+pub const MAX_ERRORS: u64 = 1 << 26;
+/// Most points drawn over the whole study (samplers x replicates x the sum of the ladder).
+pub const MAX_TOTAL_POINTS: u64 = 1 << 40;
+
+impl Spec {
+    /// Check the values serde cannot, before anything is allocated (the messages give the
+    /// limits): `replicates` in 2..=65536, `bootstrap` at most 65536, 1..=64 values of `n` each in
+    /// 1..=2^24, 1..=64 known samplers and integrands, point sets of at most 2^26 values, at most
+    /// 2^26 stored errors and 2^40 points in all.
+    pub fn validate(&self) -> Result<(), SpecError> {
+        validate(self).map(|_| ())
     }
-    if spec.n.is_empty() || spec.n.iter().any(|&n| n == 0 || n > 1 << 24) {
+}
+
+fn validate(spec: &Spec) -> Result<(Vec<StudySampler>, Vec<Integrand>), SpecError> {
+    if spec.replicates < 2 || spec.replicates > MAX_REPLICATES {
+        return Err(SpecError::field(
+            "replicates",
+            spec.replicates,
+            "in 2..=65536",
+        ));
+    }
+    if spec.bootstrap > MAX_BOOTSTRAP {
+        return Err(SpecError::field(
+            "bootstrap",
+            spec.bootstrap,
+            "at most 65536",
+        ));
+    }
+    if spec.n.is_empty() || spec.n.len() > MAX_LIST || spec.n.iter().any(|&n| n == 0 || n > 1 << 24)
+    {
         return Err(SpecError::field(
             "n",
             format!("{:?}", spec.n),
-            "a non-empty list of values in 1..=2^24",
+            "a list of 1..=64 values, each in 1..=2^24",
         ));
     }
     if spec.samplers.is_empty() {
         return Err(SpecError::field("samplers", "[]", "a non-empty list"));
+    }
+    if spec.samplers.len() > MAX_LIST {
+        return Err(SpecError::field(
+            "samplers",
+            format!("a list of {}", spec.samplers.len()),
+            "at most 64 samplers",
+        ));
+    }
+    if spec.integrands.len() > MAX_LIST {
+        return Err(SpecError::field(
+            "integrands",
+            format!("a list of {}", spec.integrands.len()),
+            "at most 64 integrands",
+        ));
     }
     let samplers = spec
         .samplers
@@ -591,6 +640,42 @@ fn validate(spec: &Spec) -> Result<(Vec<StudySampler>, Vec<Integrand>), SpecErro
     }
     if integrands.is_empty() {
         return Err(SpecError::field("integrands", "[]", "a non-empty list"));
+    }
+    let dims = integrands.iter().map(|f| f.dims()).max().unwrap_or(2) as u64;
+    let n_max = spec.n.iter().copied().max().unwrap_or(0);
+    if n_max.saturating_mul(dims) > MAX_SET_VALUES {
+        return Err(SpecError::field(
+            "n",
+            n_max,
+            "at most 2^26 / dims (the values of one point set)",
+        )
+        .with_hint(format!("the integrands need {dims} dimensions")));
+    }
+    let errors = (samplers.len() as u64)
+        .saturating_mul(integrands.len() as u64)
+        .saturating_mul(spec.n.len() as u64)
+        .saturating_mul(spec.replicates as u64);
+    if errors > MAX_ERRORS {
+        return Err(SpecError::field(
+            "replicates",
+            spec.replicates,
+            "small enough that samplers x integrands x N x replicates <= 2^26 (the stored errors)",
+        )
+        .with_hint(format!("that product is {errors}")));
+    }
+    let points = spec
+        .n
+        .iter()
+        .fold(0u64, |a, &n| a.saturating_add(n))
+        .saturating_mul(spec.replicates as u64)
+        .saturating_mul(samplers.len() as u64);
+    if points > MAX_TOTAL_POINTS {
+        return Err(SpecError::field(
+            "n",
+            format!("{:?}", spec.n),
+            "a ladder whose sum x replicates x samplers is at most 2^40 points",
+        )
+        .with_hint(format!("that product is {points}")));
     }
     Ok((samplers, integrands))
 }

@@ -100,11 +100,28 @@ pub enum Experiment {
     Render(render::Spec),
 }
 
+impl Experiment {
+    /// Check the values the spec's types cannot (ranges, and the upper limits that keep a run
+    /// from allocating or computing without bound); the message names the field and the limit.
+    /// Every study's `run` checks this too before it allocates; files (scenes) are not opened.
+    pub fn validate(&self) -> Result<(), String> {
+        match self {
+            Experiment::Chi2(s) => s.validate().map_err(|e| e.to_string()),
+            Experiment::Chi2FalseAlarm(s) => s.validate().map_err(|e| e.to_string()),
+            Experiment::Chi2Power(s) => s.validate().map_err(|e| e.to_string()),
+            Experiment::Convergence(s) => s.validate().map_err(|e| e.to_string()),
+            Experiment::Pointsets(s) => s.validate().map_err(|e| e.to_string()),
+            Experiment::Render(s) => s.validate(),
+        }
+    }
+}
+
 /// Known experiment kinds.
 pub const KINDS: &[&str] = &[
     "chi2",
     "chi2_false_alarm",
     "chi2_power",
+    "convergence",
     "pointsets",
     "render",
 ];

@@ -94,6 +94,13 @@ fn default_scatter() -> usize {
     1024
 }
 
+/// Most replicates (discrepancy table and stratification proofs).
+pub const MAX_REPLICATES: u32 = 1024;
+/// Most points of any set of the study (the discrepancies are O(n^2)).
+pub const MAX_POINTS: u64 = 1 << 16;
+/// Most entries of each list in the spec.
+pub const MAX_LIST: usize = 64;
+
 /// The study spec (`experiments/pointsets.toml`). Every field has a default; unknown fields are
 /// errors that name the field.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -294,6 +301,118 @@ impl PointsetsSpec {
             source,
         })?;
         Self::from_toml(&text, path)
+    }
+
+    /// Check the values serde cannot, before anything is allocated (each message gives the
+    /// limit): replicate counts in 1..=1024, point counts at most 2^16 (the discrepancies are
+    /// O(n^2)), `spectrum_k` in 1..=256, projections of 2..=64 dimensions and at most 2^14 points,
+    /// `sobol_m` at most 16, `2^halton_i x 3^halton_j` at most 2^16, the lecture's Halton pair
+    /// `a < b < 1024`, a finite positive `artefact_factor`, and lists of at most 64 entries.
+    pub fn validate(&self) -> Result<(), StudyError> {
+        let bad = |field: &'static str, value: String, why: &'static str| {
+            Err(StudyError::Value { field, value, why })
+        };
+        if self.replicates == 0 || self.replicates > MAX_REPLICATES {
+            return bad(
+                "replicates",
+                self.replicates.to_string(),
+                "must be in 1..=1024",
+            );
+        }
+        if self.spectrum_k == 0 || self.spectrum_k > 256 {
+            return bad(
+                "spectrum_k",
+                self.spectrum_k.to_string(),
+                "must be in 1..=256",
+            );
+        }
+        if self.n > MAX_POINTS {
+            return bad(
+                "n",
+                self.n.to_string(),
+                "at most 65536 (O(n^2) discrepancies)",
+            );
+        }
+        if self.methods.is_empty() {
+            return bad("methods", "[]".into(), "need at least one method");
+        }
+        for (field, len) in [
+            ("methods", self.methods.len()),
+            ("samplers", self.samplers.as_ref().map_or(0, Vec::len)),
+            ("convergence.ns", self.convergence.ns.len()),
+            (
+                "projections.samplers",
+                self.projections.samplers.as_ref().map_or(0, Vec::len),
+            ),
+        ] {
+            if len > MAX_LIST {
+                return bad(field, format!("a list of {len}"), "at most 64 entries");
+            }
+        }
+        if let Some(&n) = self.convergence.ns.iter().find(|&&n| n > MAX_POINTS) {
+            return bad(
+                "convergence.ns",
+                n.to_string(),
+                "every value at most 65536 (O(n^2) discrepancies)",
+            );
+        }
+        let pr = &self.projections;
+        if !(2..=64).contains(&pr.dims) {
+            return bad("projections.dims", pr.dims.to_string(), "must be in 2..=64");
+        }
+        if pr.n == 0 || pr.n > 1 << 14 {
+            return bad(
+                "projections.n",
+                pr.n.to_string(),
+                "must be in 1..=16384 (O(dims^2 n^2) pair discrepancies)",
+            );
+        }
+        let st = &self.stratification;
+        if st.sobol_m > 16 {
+            return bad(
+                "stratification.sobol_m",
+                st.sobol_m.to_string(),
+                "at most 16 (2^16 points)",
+            );
+        }
+        let halton_n = 2u64
+            .checked_pow(st.halton_i)
+            .zip(3u64.checked_pow(st.halton_j))
+            .and_then(|(a, b)| a.checked_mul(b));
+        if halton_n.is_none_or(|n| n > MAX_POINTS) {
+            return bad(
+                "stratification.halton_i",
+                format!("{} (halton_j = {})", st.halton_i, st.halton_j),
+                "2^halton_i x 3^halton_j must be at most 65536",
+            );
+        }
+        if st.replicates > MAX_REPLICATES {
+            return bad(
+                "stratification.replicates",
+                st.replicates.to_string(),
+                "at most 1024",
+            );
+        }
+        let lec = &self.lecture;
+        if lec.n == 0 || lec.n > MAX_POINTS {
+            return bad("lecture.n", lec.n.to_string(), "must be in 1..=65536");
+        }
+        let [a, b] = lec.halton_pair;
+        if a >= b || b >= 1024 {
+            return bad(
+                "lecture.halton_pair",
+                format!("[{a}, {b}]"),
+                "need a < b < 1024",
+            );
+        }
+        if !(lec.artefact_factor.is_finite() && lec.artefact_factor > 0.0) {
+            return bad(
+                "lecture.artefact_factor",
+                lec.artefact_factor.to_string(),
+                "must be finite and positive",
+            );
+        }
+        Ok(())
     }
 
     fn kinds(
@@ -596,34 +715,7 @@ fn strat_rows(
 
 /// Run the study (pure: no printing, no files).
 pub fn run(spec: &PointsetsSpec) -> Result<PointsetsResult, StudyError> {
-    if spec.replicates == 0 {
-        return Err(StudyError::Value {
-            field: "replicates",
-            value: "0".into(),
-            why: "need at least 1",
-        });
-    }
-    if spec.spectrum_k == 0 || spec.spectrum_k > 256 {
-        return Err(StudyError::Value {
-            field: "spectrum_k",
-            value: spec.spectrum_k.to_string(),
-            why: "must be in 1..=256",
-        });
-    }
-    if spec.n > 1 << 16 {
-        return Err(StudyError::Value {
-            field: "n",
-            value: spec.n.to_string(),
-            why: "at most 65536 (O(n^2) discrepancies)",
-        });
-    }
-    if spec.methods.is_empty() {
-        return Err(StudyError::Value {
-            field: "methods",
-            value: "[]".into(),
-            why: "need at least one method",
-        });
-    }
+    spec.validate()?;
     let kinds = PointsetsSpec::kinds(&spec.samplers, SamplerKind::catalog())?;
     for (index, k) in kinds.iter().enumerate() {
         k.validate_n(spec.n).map_err(|source| StudyError::Sampler {
@@ -748,13 +840,6 @@ pub fn run(spec: &PointsetsSpec) -> Result<PointsetsResult, StudyError> {
     // Lecture figures.
     let lec = &spec.lecture;
     let [a, b] = lec.halton_pair;
-    if a >= b || b >= 1024 {
-        return Err(StudyError::Value {
-            field: "lecture.halton_pair",
-            value: format!("[{a}, {b}]"),
-            why: "need a < b < 1024",
-        });
-    }
     let indep = points(&SamplerKind::Independent, lec.n, 2, spec.seed, 0)
         .map_err(sampler_err(&SamplerKind::Independent))?;
     let h23k = SamplerKind::Halton {

@@ -43,6 +43,11 @@ pub enum StudyError {
     Report(#[from] crate::report::ReportError),
 }
 
+/// Largest `max_spp` of the ladder (its reference defaults to 8 x this).
+pub const MAX_LADDER_SPP: u32 = 1 << 16;
+/// Most strategies and samplers.
+pub const MAX_LIST: usize = 16;
+
 fn default_samplers() -> Vec<String> {
     vec!["independent".into()]
 }
@@ -121,6 +126,12 @@ impl Spec {
                 self.max_spp
             ));
         }
+        if self.max_spp > MAX_LADDER_SPP {
+            return Err(format!(
+                "field 'max_spp': {} is above the limit {MAX_LADDER_SPP}",
+                self.max_spp
+            ));
+        }
         if self.res == 0 || self.res > 4096 {
             return Err(format!("field 'res': {} out of range 1..=4096", self.res));
         }
@@ -129,6 +140,26 @@ impl Spec {
         }
         if self.samplers.is_empty() {
             return Err("field 'samplers': empty".into());
+        }
+        if self.strategies.len() > MAX_LIST || self.samplers.len() > MAX_LIST {
+            return Err(format!(
+                "fields 'strategies' and 'samplers': at most {MAX_LIST} entries each"
+            ));
+        }
+        if self.grid_spp > crate::render::MAX_SPP
+            || self
+                .reference_spp
+                .is_some_and(|r| r > crate::render::MAX_SPP)
+        {
+            return Err(format!(
+                "fields 'grid_spp' and 'reference_spp': at most {} samples per pixel",
+                crate::render::MAX_SPP
+            ));
+        }
+        if let Some(a) = self.alpha
+            && !(a > 0.0)
+        {
+            return Err(format!("field 'alpha': {a} must be positive"));
         }
         let alpha = self.alpha.unwrap_or(f64::INFINITY);
         for s in self.strategies.iter().chain(&self.reference_strategy) {
@@ -141,7 +172,19 @@ impl Spec {
         if self.grid_spp == 0 || self.reference_spp == Some(0) {
             return Err("fields 'grid_spp' and 'reference_spp' must be positive".into());
         }
-        Ok(())
+        self.check_film(self.res, self.res)
+    }
+
+    /// The largest image of the study (the reference, the grid and the ladder's top) on a
+    /// `width x height` film must be within [`crate::render::check_image_size`]'s limits.
+    fn check_film(&self, width: u32, height: u32) -> Result<(), String> {
+        let spp = self
+            .reference_spp()
+            .max(self.grid_spp)
+            .max(self.max_spp)
+            .min(crate::render::MAX_SPP.saturating_add(1));
+        crate::render::check_image_size(width, height, spp)
+            .map_err(|e| format!("fields 'res', 'max_spp', 'grid_spp', 'reference_spp': {e}"))
     }
 
     fn reference_spp(&self) -> u32 {
@@ -240,6 +283,9 @@ pub fn run(spec: &Spec, out_dir: &Path) -> Result<(Outcome, RunFacts), StudyErro
     let t0 = std::time::Instant::now();
     let scene_path = spec.scene.clone();
     let desc = SceneDesc::load(&scene_path, &[("res".into(), spec.res.to_string())])?;
+    // A scene whose film ignores `$res` brings its own size.
+    spec.check_film(desc.film.width, desc.film.height)
+        .map_err(|e| StudyError::Spec(format!("{}: {e}", scene_path.display())))?;
     let world = World::new(&desc);
     let alpha = spec.alpha.unwrap_or(f64::INFINITY);
     let integ =
