@@ -12,6 +12,11 @@
 use glam::{DMat4, DVec3};
 use std::path::Path;
 
+/// Largest world-space coordinate (absolute, per axis) of any vertex, sphere or camera: the BVH
+/// stores f32, which overflows to infinity at 3.4e38, and its box and triangle tests square
+/// coordinates; 10^15 keeps every such product finite.
+pub const MAX_COORDINATE: f64 = 1e15;
+
 /// A world-space triangle mesh. `normals` is empty (flat shading with the geometric normal) or has
 /// one unit normal per vertex, interpolated for shading as Mitsuba 3 does.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -48,6 +53,17 @@ impl TriMesh {
         {
             return Err(format!(
                 "vertex {i} is not finite ({}, {}, {})",
+                p.x, p.y, p.z
+            ));
+        }
+        if let Some((i, p)) = self
+            .positions
+            .iter()
+            .enumerate()
+            .find(|(_, p)| p.abs().max_element() > MAX_COORDINATE)
+        {
+            return Err(format!(
+                "vertex {i} ({}, {}, {}) lies beyond {MAX_COORDINATE:e} on an axis (the BVH works in f32)",
                 p.x, p.y, p.z
             ));
         }
@@ -182,20 +198,36 @@ pub fn load_obj(path: &Path) -> Result<TriMesh, String> {
     if !path.is_file() {
         return Err(format!("mesh file {} not found", path.display()));
     }
-    let opts = tobj::LoadOptions {
-        single_index: true,
-        triangulate: true,
-        ignore_points: true,
-        ignore_lines: true,
-    };
-    let (models, _materials) = tobj::load_obj(path, &opts)
+    let (models, _materials) = tobj::load_obj(path, &OBJ_OPTIONS)
         .map_err(|e| format!("cannot read OBJ {}: {e}", path.display()))?;
+    Ok(from_models(&models))
+}
+
+const OBJ_OPTIONS: tobj::LoadOptions = tobj::LoadOptions {
+    single_index: true,
+    triangulate: true,
+    ignore_points: true,
+    ignore_lines: true,
+};
+
+/// Parse OBJ text as [`load_obj`] does (`mtllib` references are not followed: materials are not
+/// used).
+pub fn parse_obj(text: &[u8]) -> Result<TriMesh, String> {
+    let (models, _materials) =
+        tobj::load_obj_buf(&mut std::io::BufReader::new(text), &OBJ_OPTIONS, |_| {
+            Err(tobj::LoadError::OpenFileFailed)
+        })
+        .map_err(|e| format!("cannot read OBJ: {e}"))?;
+    Ok(from_models(&models))
+}
+
+fn from_models(models: &[tobj::Model]) -> TriMesh {
     let mut m = TriMesh::default();
     let mut all_have_normals = true;
-    for model in &models {
+    for model in models {
         all_have_normals &= !model.mesh.normals.is_empty() || model.mesh.positions.is_empty();
     }
-    for model in &models {
+    for model in models {
         let mesh = &model.mesh;
         let base = m.positions.len() as u32;
         m.positions.extend(
@@ -219,7 +251,7 @@ pub fn load_obj(path: &Path) -> Result<TriMesh, String> {
     for n in &mut m.normals {
         *n = n.normalize_or_zero();
     }
-    Ok(m)
+    m
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -776,6 +776,16 @@ impl<'a, 'input: 'a> Ctx<'a, 'input> {
         if !transform::is_affine_invertible(&to_world) {
             return Err(self.err(n, "element <sensor>: to_world is singular"));
         }
+        let origin = transform::point(&to_world, DVec3::ZERO);
+        if !(origin.abs().max_element() <= mesh::MAX_COORDINATE) {
+            return Err(self.err(
+                n,
+                format!(
+                    "element <sensor>: the camera at {origin} lies beyond {:e} (the BVH works in f32)",
+                    mesh::MAX_COORDINATE
+                ),
+            ));
+        }
         self.finish(n, &p)?;
         let mut film = None;
         let mut sampler = None;
@@ -1073,10 +1083,17 @@ impl<'a, 'input: 'a> Ctx<'a, 'input> {
                 if off > 1e-9 * s2 {
                     return Err(self.err(n, "element <shape type=\"sphere\">: to_world must be a similarity (rotation, uniform scale, translation)"));
                 }
-                Geometry::Sphere {
-                    center: transform::point(&to_world, c0),
-                    radius: r0 * s2.sqrt(),
+                let (center, radius) = (transform::point(&to_world, c0), r0 * s2.sqrt());
+                if !(center.abs().max_element() + radius <= mesh::MAX_COORDINATE) {
+                    return Err(self.err(
+                        n,
+                        format!(
+                            "element <shape type=\"sphere\">: center {center} and radius {radius} reach beyond {:e} (the BVH works in f32)",
+                            mesh::MAX_COORDINATE
+                        ),
+                    ));
                 }
+                Geometry::Sphere { center, radius }
             }
         };
         self.finish(n, &p)?;
