@@ -173,7 +173,7 @@ fn bad_spec_files_name_the_file_and_field() {
         (
             "huge.toml",
             "kind = \"chi2\"\nsamples = 1000000000000000\n".into(),
-            vec!["samples", "2^40"],
+            vec!["huge.toml", "samples", "2^40"],
         ),
         (
             "huge-res.toml",
@@ -673,7 +673,11 @@ fn unwritable_output_locations_are_named() {
     ];
     for args in &cases {
         let o = mcverify(args);
-        assert_refused(&o, &format!("{args:?}"), &[s(&file)]);
+        assert_refused(
+            &o,
+            &format!("{args:?}"),
+            &[s(&file), "is a file, not a directory"],
+        );
     }
     // The output path is a directory.
     let adir = dir.join("adir.png");

@@ -166,6 +166,8 @@ fn default_out(spec: &Path, root: &Path) -> PathBuf {
 /// `mcverify run`.
 pub fn run(args: RunArgs) -> anyhow::Result<Status> {
     let exp = study::load(&args.spec)?;
+    exp.validate()
+        .map_err(|e| anyhow::anyhow!("{}: {e}", args.spec.display()))?;
     let out = args
         .out
         .unwrap_or_else(|| default_out(&args.spec, Path::new("reports")));
@@ -193,6 +195,8 @@ pub fn report(args: ReportArgs) -> anyhow::Result<Status> {
     for name in REPORT_EXPERIMENTS {
         let path = args.experiments.join(name);
         let exp = study::load(&path)?;
+        exp.validate()
+            .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
         let out = default_out(&path, &args.out);
         let t0 = Instant::now();
         let (s, summary) = run_experiment(&exp, &out)?;

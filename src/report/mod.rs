@@ -302,9 +302,22 @@ pub fn remove_temp_files_and_exit(code: i32) -> ! {
     std::process::exit(code)
 }
 
-/// Create `dir` (and parents).
+/// Create `dir` (and parents). When a part of the path is an existing regular file, the error
+/// says which (the operating system only says "File exists" or "Not a directory").
 pub fn ensure_dir(dir: &Path) -> Result<(), ReportError> {
-    std::fs::create_dir_all(dir).map_err(io_err(dir))
+    std::fs::create_dir_all(dir).map_err(|e| {
+        let file = dir
+            .ancestors()
+            .find(|a| a.exists())
+            .filter(|a| !a.as_os_str().is_empty() && !a.is_dir());
+        match file {
+            Some(f) => io_err(dir)(std::io::Error::other(format!(
+                "{} is a file, not a directory",
+                f.display()
+            ))),
+            None => io_err(dir)(e),
+        }
+    })
 }
 
 /// Serialise `value` as pretty JSON (with a final newline) to `path` atomically (see
@@ -353,6 +366,46 @@ pub fn write_png_rgb(path: &Path, width: u32, height: u32, rgb: &[u8]) -> Result
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn scratch(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("mcverify-report-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    fn leftovers(dir: &Path) -> Vec<PathBuf> {
+        std::fs::read_dir(dir)
+            .unwrap()
+            .flatten()
+            .map(|e| e.path())
+            .filter(|p| p.to_string_lossy().contains(TEMP_MARKER))
+            .collect()
+    }
+
+    #[test]
+    fn atomic_writes_replace_whole_files_and_leave_no_temporary_file() {
+        let d = scratch("atomic");
+        let p = d.join("sub/a.json");
+        write_json(&p, &[1, 2, 3]).unwrap();
+        write_text(&p, "new\n").unwrap();
+        assert_eq!(std::fs::read_to_string(&p).unwrap(), "new\n");
+        // A writer that fails half-way leaves the old file and no temporary file.
+        let e = write_atomic(&p, |w| {
+            w.write_all(b"partial")?;
+            Err(std::io::Error::other("disk on fire"))
+        })
+        .unwrap_err();
+        assert!(e.to_string().contains("disk on fire"), "{e}");
+        assert_eq!(std::fs::read_to_string(&p).unwrap(), "new\n");
+        assert!(leftovers(&d.join("sub")).is_empty());
+        // A path under a regular file names that file.
+        let e = write_text(&p.join("x.txt"), "x").unwrap_err().to_string();
+        assert!(e.contains("a.json is a file, not a directory"), "{e}");
+        // A bad PNG buffer is an error, not a panic.
+        assert!(write_png_rgb(&d.join("x.png"), 4, 4, &[0; 5]).is_err());
+        assert!(leftovers(&d).is_empty());
+    }
 
     #[test]
     fn iso8601_known_dates() {
