@@ -165,6 +165,8 @@ fn default_out(spec: &Path, root: &Path) -> PathBuf {
 /// `mcverify run`.
 pub fn run(args: RunArgs) -> anyhow::Result<Status> {
     let exp = study::load_scaled(&args.spec, args.scale)?;
+    exp.validate()
+        .map_err(|e| anyhow::anyhow!("{}: {e}", args.spec.display()))?;
     let out = args
         .out
         .unwrap_or_else(|| default_out(&args.spec, Path::new("reports")));
@@ -218,8 +220,13 @@ pub fn report(args: ReportArgs) -> anyhow::Result<Status> {
     // Parse every spec first: a typo in the last one is reported before an hour of work.
     let exps = specs
         .iter()
-        .map(|p| study::load_scaled(p, args.scale))
-        .collect::<Result<Vec<_>, _>>()?;
+        .map(|p| -> anyhow::Result<Experiment> {
+            let exp = study::load_scaled(p, args.scale)?;
+            exp.validate()
+                .map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?;
+            Ok(exp)
+        })
+        .collect::<anyhow::Result<Vec<_>>>()?;
     let mut status = Status::Pass;
     let mut rows = Vec::new();
     let t_all = Instant::now();

@@ -776,6 +776,16 @@ impl<'a, 'input: 'a> Ctx<'a, 'input> {
         if !transform::is_affine_invertible(&to_world) {
             return Err(self.err(n, "element <sensor>: to_world is singular"));
         }
+        let origin = transform::point(&to_world, DVec3::ZERO);
+        if !(origin.abs().max_element() <= mesh::MAX_COORDINATE) {
+            return Err(self.err(
+                n,
+                format!(
+                    "element <sensor>: the camera at {origin} lies beyond {:e} (the BVH works in f32)",
+                    mesh::MAX_COORDINATE
+                ),
+            ));
+        }
         self.finish(n, &p)?;
         let mut film = None;
         let mut sampler = None;
@@ -847,10 +857,13 @@ impl<'a, 'input: 'a> Ctx<'a, 'input> {
         if !has_box {
             return Err(self.err(n, "element <film type=\"hdrfilm\">: missing <rfilter type=\"box\"/> (Mitsuba's default filter is a Gaussian, which mcverify does not implement)"));
         }
-        if width as u64 * height as u64 > 1 << 28 {
+        if width as u64 * height as u64 > super::MAX_PIXELS {
             return Err(self.err(
                 n,
-                format!("element <film>: {width} x {height} is too large"),
+                format!(
+                    "element <film>: {width} x {height} pixels is too large (the limit is {} pixels, 4096 x 4096)",
+                    super::MAX_PIXELS
+                ),
             ));
         }
         Ok(FilmDesc { width, height })
@@ -860,7 +873,19 @@ impl<'a, 'input: 'a> Ctx<'a, 'input> {
         let kind = self.plugin_type(n, super::samplers::NAMES)?;
         self.check_attrs(n, &["type", "id", "name"])?;
         let mut p = self.params(n)?;
-        let sample_count = self.positive_u32(&mut p, "sample_count", 4)?;
+        let sample_count = match self.integer(&mut p, "sample_count")? {
+            Some((v, node)) if v < 1 || v > super::MAX_SPP as i64 => {
+                return Err(self.err(
+                    node,
+                    format!(
+                        "element <integer name=\"sample_count\">: attribute 'value': {v} is out of range 1..={}",
+                        super::MAX_SPP
+                    ),
+                ));
+            }
+            Some((v, _)) => v as u32,
+            None => 4,
+        };
         let seed = match self.integer(&mut p, "seed")? {
             Some((v, node)) if v < 0 => {
                 return Err(self.err(
@@ -909,6 +934,16 @@ impl<'a, 'input: 'a> Ctx<'a, 'input> {
         } else {
             let mut inner = vec![];
             for c in &p.nested {
+                // Checked before descending: a deep nest of two-sided BSDFs must be rejected at
+                // its first level, not recurse (and overflow the stack) first.
+                if c.tag_name().name() == "bsdf"
+                    && self.attr(*c, "type")?.as_deref() == Some("twosided")
+                {
+                    return Err(self.err(
+                        *c,
+                        "element <bsdf type=\"twosided\">: the nested BSDF must be one-sided",
+                    ));
+                }
                 let b =
                     match c.tag_name().name() {
                         "bsdf" => self.bsdf(*c)?,
@@ -1048,10 +1083,17 @@ impl<'a, 'input: 'a> Ctx<'a, 'input> {
                 if off > 1e-9 * s2 {
                     return Err(self.err(n, "element <shape type=\"sphere\">: to_world must be a similarity (rotation, uniform scale, translation)"));
                 }
-                Geometry::Sphere {
-                    center: transform::point(&to_world, c0),
-                    radius: r0 * s2.sqrt(),
+                let (center, radius) = (transform::point(&to_world, c0), r0 * s2.sqrt());
+                if !(center.abs().max_element() + radius <= mesh::MAX_COORDINATE) {
+                    return Err(self.err(
+                        n,
+                        format!(
+                            "element <shape type=\"sphere\">: center {center} and radius {radius} reach beyond {:e} (the BVH works in f32)",
+                            mesh::MAX_COORDINATE
+                        ),
+                    ));
                 }
+                Geometry::Sphere { center, radius }
             }
         };
         self.finish(n, &p)?;
