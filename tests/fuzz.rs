@@ -514,10 +514,18 @@ fn check_spec(text: &str) -> Result<(), TestCaseError> {
 fn fuzz_spec_parser() {
     let specs = shipped("experiments", ".toml");
     for (p, text) in &specs {
-        let e = study::parse(&p.display().to_string(), text)
-            .unwrap_or_else(|e| panic!("{}: {e}", p.display()));
-        e.validate()
-            .unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+        // Both scales of every shipped spec parse and validate (a typo in `[scale.full]` would
+        // otherwise pass every quick-scale run).
+        for scale in [study::Scale::Quick, study::Scale::Full] {
+            let e = study::parse_scaled(&p.display().to_string(), text, scale)
+                .unwrap_or_else(|e| panic!("{} ({scale:?}): {e}", p.display()));
+            e.validate()
+                .unwrap_or_else(|e| panic!("{} ({scale:?}): {e}", p.display()));
+        }
+        // `mcverify pointsets` reads its spec through its own entry point.
+        if text.contains("kind = \"pointsets\"") {
+            PointsetsSpec::from_toml(text, p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+        }
     }
     let t0 = std::time::Instant::now();
     let result = runner(2).run(&(0..specs.len(), mutations()), |(k, ms)| {

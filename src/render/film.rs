@@ -158,7 +158,8 @@ pub struct ErrorStats {
     pub rmse: f64,
     /// Standard error of `rmse`: the pixels' squared errors are independent given the reference,
     /// so `se(MSE) = sd(per-pixel squared error) / sqrt(pixels)`, and by the delta method
-    /// `se(RMSE) = se(MSE) / (2 RMSE)`.
+    /// `se(RMSE) = se(MSE) / (2 RMSE)`. When the variance-corrected MSE clamps to 0 the delta
+    /// method does not apply and `sqrt(se(MSE))` is given: a bound, since RMSE <= sqrt(MSE + se).
     pub rmse_se: f64,
     /// Mean over pixels and channels of `(a - b)^2 / (b^2 + 1e-2)` (relative MSE, PBRT/Mitsuba
     /// convention with a small offset so black pixels do not dominate).

@@ -86,12 +86,6 @@ pub fn draw_case(o: &Outcome) -> Option<Canvas> {
     Some(c)
 }
 
-fn html_escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-}
-
 /// Write `result.json`, the per-case plots (if `plots`) and `index.html` under `dir`.
 pub fn write(
     dir: &Path,
@@ -163,9 +157,9 @@ pub fn write(
         let o = &c.outcome;
         html.push_str(&format!(
             "<tr><td>{}{}<br><small>{}</small></td><td>{} / {}</td><td>{}</td><td class={}>{}</td><td><img src=\"{}\" loading=lazy></td></tr>\n",
-            html_escape(&o.name),
+            super::index::esc(&o.name),
             if c.planted { " <b>(planted)</b>" } else { "" },
-            html_escape(&c.defect.clone().unwrap_or_else(|| o.reason.clone())),
+            super::index::esc(&c.defect.clone().unwrap_or_else(|| o.reason.clone())),
             o.statistic.map_or("-".into(), |s| format!("{s:.1}")),
             o.dof.map_or("-".into(), |d| d.to_string()),
             o.p_value.map_or("-".into(), |p| format!("{p:.3e}")),

@@ -54,7 +54,7 @@ pub struct Envelope<'a, S: Serialize, R: Serialize> {
     pub tool: &'static str,
     /// Crate version that produced the file.
     pub version: &'static str,
-    /// Experiment kind (`"chi2"`, `"pointsets"`, `"convergence"`, `"render"`).
+    /// Experiment kind (one of [`crate::study::KINDS`]).
     pub kind: &'a str,
     /// Master seed.
     pub seed: u64,

@@ -448,6 +448,9 @@ impl Spec {
         let r = &self.render;
         check_range("render.res", r.res.into(), 1, 4096, "in 1..=4096")?;
         check_range("render.spp", r.spp.into(), 1, 65_536, "in 1..=65536")?;
+        crate::render::check_image_size(r.res, r.res, r.spp).map_err(|e| {
+            SpecError::field("render.res", r.res, "small enough for render.spp").with_hint(e)
+        })?;
         let t = &self.render_scaling;
         check_ladder(
             "render_scaling.triangles",
@@ -464,6 +467,14 @@ impl Spec {
             65_536,
             "in 1..=65536",
         )?;
+        crate::render::check_image_size(t.res, t.res, t.spp).map_err(|e| {
+            SpecError::field(
+                "render_scaling.res",
+                t.res,
+                "small enough for render_scaling.spp",
+            )
+            .with_hint(e)
+        })?;
         Ok(())
     }
 }

@@ -841,15 +841,18 @@ pub fn run_with(
             // Bias: sum over N of (mean / stderr)^2 ~ chi^2_{#N} when unbiased.
             let mut chi = 0.0;
             let mut dof = 0;
+            // Indicator integrands (values 0 or 1) give estimates on a lattice of spacing 1/N.
+            let lattice =
+                matches!(f, Integrand::Square { .. }) && f.smoothness() != Smoothness::Smooth;
             for (e, &n) in errors[si][k].iter().zip(&ladder) {
                 let mean = e.iter().sum::<f64>() / m;
                 let var = e.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (m - 1.0);
                 if var > 1e-30 {
                     chi += mean * mean / (var / m);
                     dof += 1;
-                } else if mean.abs() > 1.0 / n as f64 {
-                    // A deterministic error larger than one sample's share: infinitely significant
-                    // bias. Below 1/N it can be an unbiased estimator on a lattice of values that
+                } else if mean.abs() > if lattice { 1.0 / n as f64 } else { 1e-12 } {
+                    // A deterministic error: infinitely significant bias. For an indicator, an
+                    // error below 1/N can be an unbiased estimator on a lattice of values that
                     // every replicate happened to land on the same point of (Owen-scrambled Sobol
                     // on the step x < 1/pi at N = 1024 gives 326/1024 with probability 0.95, so
                     // 32 replicates agree 19 % of the time): not testable at this N.

@@ -12,7 +12,8 @@
 //! - Rejection sampling from the square: the acceptance rate against `pi/4` with its exact
 //!   binomial interval.
 //! - Uniform vs cosine-weighted hemisphere directions: `E[cos theta]` is `1/2` and `2/3`
-//!   (PBRT 4th ed. §A.5.3), the fraction below 60 degrees from the horizon-normal is `1/2` and `3/4`.
+//!   (PBRT 4th ed. §A.5.3), the fraction within 60 degrees of the normal (`cos theta > 1/2`) is
+//!   `1/2` and `3/4`.
 //!
 //! Every random stream is keyed by (seed, figure name), and each figure draws sequentially from
 //! one stream: the result does not depend on the thread count.
@@ -130,7 +131,8 @@ pub struct Fraction {
 }
 
 fn fraction(what: &str, k: u64, n: u64, expected: f64) -> Fraction {
-    // Clopper-Pearson wants u32 counts; scale down exactly-proportionally only if needed.
+    // Clopper-Pearson wants u32 counts. Unreachable below MAX_SAMPLES = 1e9 (4e9 / pi < 2^32);
+    // above it, thinning both counts by s keeps the rate and widens the interval by ~sqrt(s).
     let (k32, n32) = if n <= u32::MAX as u64 {
         (k as u32, n as u32)
     } else {
@@ -189,7 +191,9 @@ pub struct Rejection {
     pub accepted: u64,
     /// Candidate points drawn (two uniforms each).
     pub candidates: u64,
-    /// Acceptance rate against pi/4.
+    /// Acceptance rate against pi/4. The interval is Clopper-Pearson for `accepted` successes
+    /// in `candidates` trials; the trial count is itself random (sampling stops at a fixed
+    /// number of successes), so the interval is approximate, and very close at these counts.
     pub acceptance: Fraction,
     /// Uniforms consumed per accepted sample (theory 8/pi = 2.546).
     pub uniforms_per_sample: f64,

@@ -208,7 +208,11 @@ fn merge_into(base: &mut toml::Table, over: toml::Table) {
 }
 
 /// Take the `scale` table out of `table` and apply the overrides of `scale`.
-fn apply_scale(path: &str, table: &mut toml::Table, scale: Scale) -> Result<(), SpecError> {
+pub(crate) fn apply_scale(
+    path: &str,
+    table: &mut toml::Table,
+    scale: Scale,
+) -> Result<(), SpecError> {
     let Some(v) = table.remove("scale") else {
         return Ok(());
     };

@@ -290,6 +290,13 @@ impl PointsetsSpec {
             Some(toml::Value::String(k)) if k == "pointsets" => {}
             Some(v) => return Err(err(format!("field `kind` = {v} is not \"pointsets\""))),
         }
+        // The quick scale, as `mcverify run` and `report` read the same file by default.
+        crate::study::apply_scale(
+            &path.display().to_string(),
+            &mut table,
+            crate::study::Scale::Quick,
+        )
+        .map_err(|e| err(e.to_string()))?;
         PointsetsSpec::deserialize(toml::Value::Table(table)).map_err(|e| err(e.to_string()))
     }
 

@@ -217,6 +217,8 @@ impl Spec {
                     m.spp, m.reference_spp
                 ));
             }
+            crate::render::check_image_size(m.res, m.res, m.spp)
+                .map_err(|e| format!("fields 'mitsuba.res' and 'mitsuba.spp': {e}"))?;
             Integrator::from_names(&self.integrator, Some(&m.strategy), alpha)
                 .map_err(|e| format!("field 'mitsuba.strategy': {e}"))?;
         }
@@ -435,6 +437,11 @@ pub fn run(spec: &Spec, out_dir: &Path) -> Result<(Outcome, RunFacts), StudyErro
                 Image::read_exr(&ref_img).ok()?,
                 Image::read_exr(&ref_var).ok()?,
             ))
+        })
+        // A cache from another film size (an interrupted run of another scale) is not reused.
+        .filter(|(a, b)| {
+            let size = (world.camera.width, world.camera.height);
+            (a.width, a.height) == size && (b.width, b.height) == size
         });
     let (reference, reference_var) = match cached {
         Some(c) => {
@@ -444,6 +451,18 @@ pub fn run(spec: &Spec, out_dir: &Path) -> Result<(Outcome, RunFacts), StudyErro
         None => {
             let s = samplers::build("independent", ref_spp, ref_seed).expect("known");
             let out = integrator::render(&world, &ref_integ, &s, &RenderOptions::default());
+            // The hash goes first and comes back last: an interruption between the two images
+            // leaves no hash, so a half-replaced pair is never taken for a valid cache.
+            match std::fs::remove_file(&hash_file) {
+                Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                    return Err(crate::report::ReportError::Io {
+                        path: hash_file.clone(),
+                        source: e,
+                    }
+                    .into());
+                }
+                _ => {}
+            }
             out.image.write_exr(&ref_img)?;
             out.variance.write_exr(&ref_var)?;
             crate::report::write_text(&hash_file, &format!("{hash}\n"))?;
