@@ -133,7 +133,16 @@ pub fn write(
                 .zip(&names)
                 .try_for_each(|(c, name)| match draw_case(&c.outcome) {
                     Some(canvas) => canvas.write_png(&dir.join(name)),
-                    None => Ok(()),
+                    // Nothing to draw this time: an earlier run's plot of this case must go.
+                    None => match std::fs::remove_file(dir.join(name)) {
+                        Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                            Err(ReportError::Io {
+                                path: dir.join(name),
+                                source: e,
+                            })
+                        }
+                        _ => Ok(()),
+                    },
                 })
         },
     );
