@@ -1,7 +1,7 @@
 //! The convergence study: exact checks of the harness, bias detection, fitted rates, and the gate's
 //! failure on deliberately broken samplers.
 
-use glam::{DVec2, UVec2};
+use glam::UVec2;
 use mcverify::sampler::{Sampler, SamplerKind, SobolRandomize, sobol_u32};
 use mcverify::study::convergence::{Integrand, Spec, StudySampler, run, run_with};
 
@@ -199,10 +199,6 @@ impl Sampler for SamePairOwen {
         let v = nested_scramble(sobol_u32(self.dim % 2, self.index), self.seed);
         self.dim += 1;
         v as f64 / 4_294_967_296.0
-    }
-    fn next_2d(&mut self) -> DVec2 {
-        let x = self.next_1d();
-        DVec2::new(x, self.next_1d())
     }
 }
 

@@ -6,7 +6,7 @@ use super::radical_inverse::{
 };
 use super::{Sampler, SamplerError};
 use crate::rng::{self, derive};
-use glam::{DVec2, UVec2};
+use glam::UVec2;
 
 /// How a Halton sequence is randomised.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
@@ -274,11 +274,6 @@ impl Sampler for Halton {
         let v = self.value(self.index, self.dim);
         self.dim = self.dim.saturating_add(1);
         v
-    }
-    #[inline]
-    fn next_2d(&mut self) -> DVec2 {
-        let x = self.next_1d();
-        DVec2::new(x, self.next_1d())
     }
 
     fn fill(&mut self, pixel: UVec2, first: u32, dims: u32, out: &mut [f64]) {

@@ -2,7 +2,7 @@
 
 use super::Sampler;
 use crate::rng;
-use glam::{DVec2, UVec2};
+use glam::UVec2;
 use rand::Rng;
 use rand_pcg::Pcg64Mcg;
 
@@ -42,10 +42,6 @@ impl Sampler for Independent {
     }
     fn next_1d(&mut self) -> f64 {
         rng::u64_to_unit(self.rng.next_u64())
-    }
-    fn next_2d(&mut self) -> DVec2 {
-        let x = self.next_1d();
-        DVec2::new(x, self.next_1d())
     }
 
     /// Same values as `start` + `next_1d`, with the pixel's key derived once per call.

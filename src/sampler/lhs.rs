@@ -4,7 +4,7 @@ use super::hash::{dim_key, pixel_id};
 use super::stratified::stratified_1d;
 use super::{Sampler, SamplerError};
 use crate::rng::{self, derive};
-use glam::{DVec2, UVec2};
+use glam::UVec2;
 
 /// Latin hypercube sampling (McKay, Beckman and Conover 1979; PBRT 3rd ed. §7.3): with `N = spp`,
 /// dimension `k` of sample `i` is `(pi_k(i) + u) / N` for an independent keyed permutation `pi_k` of
@@ -61,9 +61,5 @@ impl Sampler for Lhs {
         );
         self.dim = self.dim.saturating_add(1);
         v
-    }
-    fn next_2d(&mut self) -> DVec2 {
-        let x = self.next_1d();
-        DVec2::new(x, self.next_1d())
     }
 }

@@ -64,8 +64,13 @@ pub trait Sampler: Clone + Send + Sync {
     fn start(&mut self, pixel: UVec2, index: u32);
     /// Next dimension's value in [0, 1).
     fn next_1d(&mut self) -> f64;
-    /// Next two dimensions as a point in [0, 1)^2.
-    fn next_2d(&mut self) -> DVec2;
+    /// Next two dimensions as a point in [0, 1)^2 (by default two calls of `next_1d`, x first;
+    /// samplers that stratify pairs of dimensions jointly override it).
+    #[inline]
+    fn next_2d(&mut self) -> DVec2 {
+        let x = self.next_1d();
+        DVec2::new(x, self.next_1d())
+    }
     /// The 2D sample used for the position inside the pixel (the first two dimensions by default).
     fn next_pixel_2d(&mut self) -> DVec2 {
         self.next_2d()

@@ -1,7 +1,7 @@
 //! The naive "one generator per dimension with fixed seeds" pattern: an example of what not to do.
 
 use super::{Sampler, SamplerError};
-use glam::{DVec2, UVec2};
+use glam::UVec2;
 
 /// The modulus of `minstd_rand0`, `2^31 - 1`.
 const M: u64 = (1 << 31) - 1;
@@ -84,10 +84,6 @@ impl Sampler for Naive {
         let seed = (self.dim as u64 % Self::MAX_DIMS as u64) + 1;
         self.dim = self.dim.saturating_add(1);
         (seed * self.state0 % M) as f64 * (1.0 / (1u64 << 31) as f64)
-    }
-    fn next_2d(&mut self) -> DVec2 {
-        let x = self.next_1d();
-        DVec2::new(x, self.next_1d())
     }
 }
 

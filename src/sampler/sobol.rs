@@ -4,7 +4,7 @@ use super::hash::{self, pixel_id};
 use super::radical_inverse::owen_hash_reversed;
 use super::{Sampler, SamplerError};
 use crate::rng::{self, derive, mix64};
-use glam::{DVec2, UVec2};
+use glam::UVec2;
 use std::sync::OnceLock;
 
 /// Number of Sobol dimensions with direction numbers (dimension 0 plus 1023 from Joe and Kuo).
@@ -276,11 +276,6 @@ impl Sampler for Sobol {
         let v = self.value(self.index, self.dim);
         self.dim = self.dim.saturating_add(1);
         v
-    }
-    #[inline]
-    fn next_2d(&mut self) -> DVec2 {
-        let x = self.next_1d();
-        DVec2::new(x, self.next_1d())
     }
 
     /// Points `first..` in natural order, updated incrementally: going from `i` to `i + 1` flips bits
