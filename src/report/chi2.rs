@@ -2,7 +2,7 @@
 //! expected counts, their standardised difference `(O - E) / sqrt(E)` side by side (as Nori's
 //! warptest shows them) and a scatter of the first points; plus `index.html`.
 
-use super::plot::{Canvas, diverging, viridis};
+use super::plot::{IndexedCanvas, diverging, viridis};
 use super::{Envelope, ReportError, write_json, write_text};
 use crate::stats::chi2::Outcome;
 use crate::study::chi2::{Spec, SuiteResult};
@@ -13,8 +13,46 @@ pub fn plot_name(i: usize, id: &str) -> String {
     format!("plots/{i:03}_{id}.png")
 }
 
-/// Draw one case's panels (fast raster, no text: the HTML index labels them).
-pub fn draw_case(o: &Outcome) -> Option<Canvas> {
+/// Colours of the case plots: background, scatter background, scatter points, then
+/// [`VIRIDIS_LEVELS`] levels of viridis and [`DIVERGING_LEVELS`] of the diverging map (an odd
+/// count, so that a standardised difference of 0 is exactly white).
+const VIRIDIS_LEVELS: usize = 128;
+const DIVERGING_LEVELS: usize = 125;
+const VIRIDIS0: usize = 3;
+const DIVERGING0: usize = VIRIDIS0 + VIRIDIS_LEVELS;
+
+fn case_palette() -> Vec<[u8; 3]> {
+    let mut p = vec![[255, 255, 255], [245, 245, 245], [20, 20, 120]];
+    p.extend((0..VIRIDIS_LEVELS).map(|k| viridis(k as f64 / (VIRIDIS_LEVELS - 1) as f64)));
+    let half = (DIVERGING_LEVELS / 2) as f64;
+    p.extend((0..DIVERGING_LEVELS).map(|k| diverging(k as f64 / half - 1.0)));
+    p
+}
+
+/// Palette index of `t` in [0, 1] on viridis (non-finite values take the low end, as
+/// [`viridis`] does).
+fn viridis_index(t: f64) -> u8 {
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (VIRIDIS0 + (t * (VIRIDIS_LEVELS - 1) as f64).round() as usize) as u8
+}
+
+/// Palette index of `t` in [-1, 1] on the diverging map (non-finite values are white).
+fn diverging_index(t: f64) -> u8 {
+    let t = if t.is_finite() {
+        t.clamp(-1.0, 1.0)
+    } else {
+        0.0
+    };
+    let half = (DIVERGING_LEVELS / 2) as f64;
+    (DIVERGING0 + ((t + 1.0) * half).round() as usize) as u8
+}
+
+/// Draw one case's panels (fast palette raster, no text: the HTML index labels them).
+pub fn draw_case(o: &Outcome) -> Option<IndexedCanvas> {
     let h = o.histogram.as_ref()?;
     let (nx, ny) = (h.nx as usize, h.ny as usize);
     // Each panel ~ 240 px wide, aspect of the grid (sphere: phi by z, 2:1).
@@ -27,10 +65,11 @@ pub fn draw_case(o: &Outcome) -> Option<Canvas> {
         240
     };
     let gap = 8;
-    let mut c = Canvas::new(
+    let mut c = IndexedCanvas::new(
         (4 * pw + 5 * gap) as u32,
         (ph + 2 * gap) as u32,
-        [255, 255, 255],
+        case_palette(),
+        0,
     );
     let scale = h
         .expected
@@ -39,28 +78,26 @@ pub fn draw_case(o: &Outcome) -> Option<Canvas> {
         .fold(0.0f64, f64::max)
         .max(h.observed.iter().copied().max().unwrap_or(0) as f64)
         .max(1.0);
-    let obs: Vec<f64> = h.observed.iter().map(|&v| v as f64 / scale).collect();
-    let exp: Vec<f64> = h.expected.iter().map(|&v| v / scale).collect();
-    let diff: Vec<f64> = h
-        .observed
-        .iter()
-        .zip(&h.expected)
-        .map(|(&o, &e)| {
-            if e > 0.0 {
-                (o as f64 - e) / e.sqrt() / 4.0
-            } else if o > 0 {
-                1.0
-            } else {
-                0.0
-            }
+    let (obs, exp) = (&h.observed, &h.expected);
+    c.draw_grid(nx, ny, [gap, gap, pw, ph], |i| {
+        viridis_index(obs[i] as f64 / scale)
+    });
+    c.draw_grid(nx, ny, [2 * gap + pw, gap, pw, ph], |i| {
+        viridis_index(exp[i] / scale)
+    });
+    c.draw_grid(nx, ny, [3 * gap + 2 * pw, gap, pw, ph], |i| {
+        let (o, e) = (obs[i] as f64, exp[i]);
+        diverging_index(if e > 0.0 {
+            (o - e) / e.sqrt() / 4.0
+        } else if o > 0.0 {
+            1.0
+        } else {
+            0.0
         })
-        .collect();
-    c.draw_grid(&obs, nx, [gap, gap, pw, ph], viridis);
-    c.draw_grid(&exp, nx, [2 * gap + pw, gap, pw, ph], viridis);
-    c.draw_grid(&diff, nx, [3 * gap + 2 * pw, gap, pw, ph], diverging);
+    });
     // Scatter of the first points over the same parameter rectangle.
     let x0 = 4 * gap + 3 * pw;
-    c.fill_rect(x0, gap, x0 + pw, gap + ph, [245, 245, 245]);
+    c.fill_rect(x0, gap, x0 + pw, gap + ph, 1);
     let (lo, hi) = match o.domain {
         crate::stats::domain::Domain::Line { min, max } => {
             (glam::DVec2::new(min, 0.0), glam::DVec2::new(max, 1.0))
@@ -81,7 +118,7 @@ pub fn draw_case(o: &Outcome) -> Option<Canvas> {
         };
         let px = x0 + (t.x * (pw - 1) as f64).round() as i64;
         let py = gap + ((1.0 - ty) * (ph - 1) as f64).round() as i64;
-        c.put(px, py, [20, 20, 120]);
+        c.put(px, py, 2);
     }
     Some(c)
 }
@@ -179,4 +216,21 @@ pub fn write(
     }
     html.push_str("</table>\n");
     write_text(&dir.join("index.html"), &html)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn palette_levels_hit_the_maps_ends_and_zero_is_white() {
+        let p = case_palette();
+        assert_eq!(p.len(), 256);
+        assert_eq!(p[viridis_index(0.0) as usize], viridis(0.0));
+        assert_eq!(p[viridis_index(1.0) as usize], viridis(1.0));
+        assert_eq!(p[viridis_index(f64::NAN) as usize], viridis(0.0));
+        assert_eq!(p[diverging_index(0.0) as usize], [255, 255, 255]);
+        assert_eq!(p[diverging_index(-7.0) as usize], diverging(-1.0));
+        assert_eq!(p[diverging_index(1.0) as usize], diverging(1.0));
+    }
 }

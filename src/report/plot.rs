@@ -537,6 +537,90 @@ impl Canvas {
     }
 }
 
+/// A palette-indexed raster canvas (one byte per pixel, at most 256 colours): a third of the memory
+/// of [`Canvas`] and a third of the bytes to compress, for the heat maps every gate run writes.
+#[derive(Debug, Clone)]
+pub struct IndexedCanvas {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// The colours the pixels index (at most 256).
+    pub palette: Vec<[u8; 3]>,
+    /// Row-major palette indices, top row first.
+    pub px: Vec<u8>,
+}
+
+impl IndexedCanvas {
+    /// A canvas of palette colour `background`.
+    pub fn new(width: u32, height: u32, palette: Vec<[u8; 3]>, background: u8) -> IndexedCanvas {
+        debug_assert!(palette.len() <= 256 && (background as usize) < palette.len());
+        IndexedCanvas {
+            width,
+            height,
+            palette,
+            px: vec![background; width as usize * height as usize],
+        }
+    }
+
+    /// Set one pixel (ignored outside the canvas).
+    #[inline]
+    pub fn put(&mut self, x: i64, y: i64, color: u8) {
+        if x >= 0 && y >= 0 && (x as u32) < self.width && (y as u32) < self.height {
+            self.px[y as usize * self.width as usize + x as usize] = color;
+        }
+    }
+
+    /// Fill the rectangle [x0, x1) x [y0, y1) (clipped to the canvas).
+    pub fn fill_rect(&mut self, x0: i64, y0: i64, x1: i64, y1: i64, color: u8) {
+        let w = self.width as i64;
+        let (a, b) = (x0.clamp(0, w), x1.clamp(0, w));
+        for y in y0.max(0)..y1.min(self.height as i64) {
+            let row = y as usize * self.width as usize;
+            self.px[row + a as usize..row + b.max(a) as usize].fill(color);
+        }
+    }
+
+    /// Draw an `nx` x `ny` grid of cells (row-major, row 0 at the bottom) scaled into the
+    /// rectangle `[x0, y0, w, h]`; `color(i)` is the palette index of cell `i`.
+    pub fn draw_grid(&mut self, nx: usize, ny: usize, rect: [i64; 4], color: impl Fn(usize) -> u8) {
+        let [x0, y0, w, h] = rect;
+        if nx == 0 || ny == 0 || w <= 0 || h <= 0 {
+            return;
+        }
+        let colors: Vec<u8> = (0..nx * ny).map(color).collect();
+        let cols: Vec<usize> = (0..w).map(|px| (px * nx as i64 / w) as usize).collect();
+        let (a, b) = (x0.max(0), (x0 + w).min(self.width as i64));
+        if a >= b {
+            return;
+        }
+        // One line per cell row, copied to every pixel row it covers.
+        let mut line = vec![0u8; (b - a) as usize];
+        let mut last_row = usize::MAX;
+        for py in 0..h {
+            let y = y0 + py;
+            if y < 0 || y >= self.height as i64 {
+                continue;
+            }
+            let row = ((h - 1 - py) * ny as i64 / h) as usize;
+            if row != last_row {
+                let cells = &colors[row * nx..(row + 1) * nx];
+                for (px, &c) in line.iter_mut().zip(&cols[(a - x0) as usize..]) {
+                    *px = cells[c];
+                }
+                last_row = row;
+            }
+            let dst = y as usize * self.width as usize + a as usize;
+            self.px[dst..dst + line.len()].copy_from_slice(&line);
+        }
+    }
+
+    /// Write as a palette PNG.
+    pub fn write_png(&self, path: &Path) -> Result<(), ReportError> {
+        super::write_png_indexed(path, self.width, self.height, &self.palette, &self.px)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

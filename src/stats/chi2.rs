@@ -144,8 +144,10 @@ pub trait Source<P: DomainPoint>: Sync {
     /// Draw the `n` samples of chunk `chunk` and add them to `hist` (cells of `grid`); return the
     /// chunk's first invalid sample.
     fn fill(&self, chunk: u64, n: usize, grid: &Grid, hist: &mut [u32]) -> Bad<P>;
-    /// The first `n` samples in order, with their uniform inputs for maps (for checks and plots).
-    fn first(&self, n: u64) -> Vec<(Option<DVec2>, P)>;
+    /// The first `n` samples in order (for checks and plots).
+    fn first(&self, n: u64) -> Vec<P>;
+    /// The uniform input of sample `i`, for maps (`None` for samplers consuming a stream).
+    fn input_of(&self, i: u64) -> Option<DVec2>;
 }
 
 /// Count one sample whose fast bin is `b` (exact path when `b` is [`SLOW`]).
@@ -226,11 +228,16 @@ impl<P: DomainPoint, F: Fn(DVec2) -> P + Sync> Source<P> for MapSource<F> {
         bad
     }
 
-    fn first(&self, n: u64) -> Vec<(Option<DVec2>, P)> {
-        (0..n)
+    fn first(&self, n: u64) -> Vec<P> {
+        (0..n as usize)
             .into_par_iter()
-            .map(|i| (Some(self.input(i)), (self.map)(self.input(i))))
+            .with_min_len(512)
+            .map(|i| (self.map)(self.input(i as u64)))
             .collect()
+    }
+
+    fn input_of(&self, i: u64) -> Option<DVec2> {
+        Some(self.input(i))
     }
 }
 
@@ -266,23 +273,60 @@ impl<P: DomainPoint, F: Fn(&mut Pcg64Mcg) -> P + Sync> Source<P> for StreamSourc
         bad
     }
 
-    fn first(&self, n: u64) -> Vec<(Option<DVec2>, P)> {
+    fn first(&self, n: u64) -> Vec<P> {
         let mut out = Vec::with_capacity(n as usize);
         let mut chunk = 0;
         while (out.len() as u64) < n {
             let mut rng = rng::stream_from_key(rng::derive(self.key, chunk));
             let take = (n - out.len() as u64).min(CHUNK);
-            out.extend((0..take).map(|_| (None, (self.sample)(&mut rng))));
+            out.extend((0..take).map(|_| (self.sample)(&mut rng)));
             chunk += 1;
         }
         out
+    }
+
+    fn input_of(&self, _: u64) -> Option<DVec2> {
+        None
     }
 }
 
 type Bad<P> = Option<(u64, Invalid, P)>;
 
-/// Per checked sample: its density, its inverse round-trip error and result, its parameter point.
-type Probe = (f64, Option<(f64, DVec2)>, DVec2);
+/// What the checks of the first samples found: the first sample (lowest index) whose density is
+/// not positive, the first whose inverse misses its round trip (index, error, u, inverse), and the
+/// largest round-trip error.
+#[derive(Default)]
+struct Checks {
+    bad_pdf: Option<(usize, f64)>,
+    bad_inverse: Option<(usize, f64, DVec2, DVec2)>,
+    max_inverse_error: Option<f64>,
+}
+
+impl Checks {
+    /// Combine two blocks' findings (associative, so the result is the same for any split).
+    fn merge(a: Checks, b: Checks) -> Checks {
+        fn lowest<T>(x: Option<(usize, T)>, y: Option<(usize, T)>) -> Option<(usize, T)> {
+            match (x, y) {
+                (Some(x), Some(y)) => Some(if y.0 < x.0 { y } else { x }),
+                (x, None) => x,
+                (None, y) => y,
+            }
+        }
+        let bad_inverse = lowest(
+            a.bad_inverse.map(|(i, e, u, v)| (i, (e, u, v))),
+            b.bad_inverse.map(|(i, e, u, v)| (i, (e, u, v))),
+        )
+        .map(|(i, (e, u, v))| (i, e, u, v));
+        Checks {
+            bad_pdf: lowest(a.bad_pdf, b.bad_pdf),
+            bad_inverse,
+            max_inverse_error: match (a.max_inverse_error, b.max_inverse_error) {
+                (Some(x), Some(y)) => Some(x.max(y)),
+                (x, y) => x.or(y),
+            },
+        }
+    }
+}
 
 fn earliest<P>(a: Bad<P>, b: Bad<P>) -> Bad<P> {
     match (a, b) {
@@ -739,41 +783,52 @@ where
         .max(cfg.keep_points as u64)
         .min(cfg.samples);
     let first = src.first(n_first);
-    // One parallel pass evaluates everything the checks need; the first offending sample (lowest
-    // index) is the one reported.
+    // One parallel pass over the first samples checks everything (without a per-sample record:
+    // each block keeps only its first offence and its largest round-trip error).
     let n_pdf = (cfg.pdf_checks as usize).min(first.len());
     let n_inv = if inverse.is_some() {
         (cfg.inverse_checks as usize).min(first.len())
     } else {
         0
     };
-    let probes: Vec<Probe> = first
-        .par_iter()
-        .enumerate()
-        .map(|(i, (u, p))| {
-            let density = if i < n_pdf { pdf(*p) } else { 1.0 };
-            let round_trip = match (&inverse, u) {
-                (Some(inv), Some(u)) if i < n_inv => inv(*p).map(|back| {
-                    let err = if P::DOMAIN == "line" {
-                        (back.x - u.x).abs()
-                    } else {
-                        (back - *u).abs().max_element()
-                    };
-                    (if err.is_nan() { f64::INFINITY } else { err }, back)
-                }),
-                _ => None,
-            };
-            let param = if i < cfg.keep_points {
-                p.to_param()
+    let probe = |i: usize, p: P| {
+        let mut c = Checks::default();
+        if i < n_pdf {
+            let v = pdf(p);
+            if !(v > 0.0) {
+                c.bad_pdf = Some((i, v));
+            }
+        }
+        if let (true, Some(inv)) = (i < n_inv, &inverse)
+            && let Some(u) = src.input_of(i as u64)
+            && let Some(back) = inv(p)
+        {
+            let err = if P::DOMAIN == "line" {
+                (back.x - u.x).abs()
             } else {
-                DVec2::ZERO
+                (back - u).abs().max_element()
             };
-            (density, round_trip, param)
-        })
+            let err = if err.is_nan() { f64::INFINITY } else { err };
+            c.max_inverse_error = Some(err);
+            if err > cfg.inverse_tolerance {
+                c.bad_inverse = Some((i, err, u, back));
+            }
+        }
+        c
+    };
+    let checks = first[..n_pdf.max(n_inv)]
+        .par_iter()
+        .with_min_len(256)
+        .enumerate()
+        .map(|(i, &p)| probe(i, p))
+        .reduce(Checks::default, Checks::merge);
+    out.points = first[..cfg.keep_points.min(first.len())]
+        .par_iter()
+        .with_min_len(256)
+        .map(|p| p.to_param())
         .collect();
-    out.points = probes.iter().take(cfg.keep_points).map(|x| x.2).collect();
-    if let Some(i) = probes.iter().position(|x| !(x.0 > 0.0)) {
-        let (v, p) = (probes[i].0, first[i].1);
+    if let Some((i, v)) = checks.bad_pdf {
+        let p = first[i];
         let msg = if v == 0.0 {
             format!(
                 "the pdf is 0 at sample {i} = {}: the warp produces points its density calls impossible",
@@ -786,12 +841,7 @@ where
     }
     if inverse.is_some() {
         // `None` from the inverse means "no inverse here": such samples are skipped.
-        if let Some((i, (err, back))) = probes
-            .iter()
-            .enumerate()
-            .find_map(|(i, x)| x.1.filter(|e| e.0 > cfg.inverse_tolerance).map(|e| (i, e)))
-        {
-            let u = first[i].0.unwrap_or_default();
+        if let Some((i, err, u, back)) = checks.bad_inverse {
             note(
                 format!(
                     "the inverse misses its round trip by {err:.3e} at sample {i}: u = {}, inverse(sample(u)) = {}",
@@ -801,12 +851,9 @@ where
                 &mut fail,
             );
         }
-        out.max_inverse_error = probes
-            .iter()
-            .filter_map(|x| x.1)
-            .map(|e| e.0)
-            .reduce(f64::max);
+        out.max_inverse_error = checks.max_inverse_error;
     }
+    drop(first);
 
     // 3. Expected counts.
     let integrals = integrals?;
