@@ -8,7 +8,7 @@ use mcverify::study::{self, bench, catalog, chi2};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-/// Arguments of `mcverify bench`.
+// Arguments of `mcverify bench`.
 #[derive(clap::Args, Debug)]
 #[command(args_conflicts_with_subcommands = true)]
 pub struct Args {

@@ -6,7 +6,7 @@ use mcverify::study::chi2::{Spec, SuiteResult, run};
 use std::path::PathBuf;
 use std::time::{Instant, SystemTime};
 
-/// Arguments of `mcverify chi2`.
+// Arguments of `mcverify chi2`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// Warp id, name or glob to test (repeatable; default: every registered warp and planted bug).

@@ -6,7 +6,7 @@ use mcverify::study::convergence::{Spec, run};
 use std::path::PathBuf;
 use std::time::{Instant, SystemTime};
 
-/// Arguments of `mcverify converge`.
+// Arguments of `mcverify converge`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// Run the CI-scale gate (every default sampler on a smooth and a discontinuous integrand, 96

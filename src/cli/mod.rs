@@ -31,7 +31,10 @@ struct Cli {
     command: Command,
 }
 
+// Subcommands' arguments are built only for the one invoked (clap's `defer`): building all ten
+// argument lists took a tenth of a millisecond on every run.
 #[derive(Subcommand)]
+#[command(defer = true)]
 enum Command {
     /// Chi-square test of every registered warp against its claimed PDF, and of planted bugs (the gate).
     Chi2(chi2::Args),
@@ -58,20 +61,23 @@ enum Command {
 
 /// Parse the command line, run, and map the outcome to an exit code (errors print and exit 2).
 pub fn main() -> ExitCode {
+    // The main thread is one of the RAYON_NUM_THREADS workers: the command's serial parts then do
+    // not compete for a core with idle workers spinning beside it, and one thread fewer starts.
+    // Started before parsing: a new thread starts on its parent's core and can take a millisecond
+    // to be moved to an idle one (seen with `perf sched` on this 2-core VM), so it starts early.
+    let _ = rayon::ThreadPoolBuilder::new()
+        .use_current_thread()
+        .build_global();
     let cli = Cli::parse();
     // Ctrl-C (and SIGTERM, SIGHUP): reports are written atomically, so finished files are whole;
-    // the temporary files of writes in flight are removed before exiting with 130.
+    // the temporary files of writes in flight are removed before exiting with 130. (Installed after
+    // the pool has started its worker, which then gets the idle core first.)
     if let Err(e) = ctrlc::set_handler(|| {
         eprintln!("interrupted: removing temporary files");
         mcverify::report::remove_temp_files_and_exit(130)
     }) {
         eprintln!("warning: cannot install the interrupt handler: {e}");
     }
-    // The main thread is one of the RAYON_NUM_THREADS workers: the command's serial parts then do
-    // not compete for a core with idle workers spinning beside it, and one thread fewer starts.
-    let _ = rayon::ThreadPoolBuilder::new()
-        .use_current_thread()
-        .build_global();
     let result = dispatch(cli.command);
     match result {
         Ok(Status::Pass) => ExitCode::SUCCESS,

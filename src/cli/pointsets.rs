@@ -22,7 +22,7 @@ pub enum Format {
     Json,
 }
 
-/// Which sampler (shared by several commands).
+// Which sampler (shared by several commands).
 #[derive(Args, Debug, Clone)]
 pub struct SamplerArgs {
     /// Sampler: independent, naive, grid, stratified, lhs, cmj, halton, sobol.
@@ -47,7 +47,7 @@ impl SamplerArgs {
     }
 }
 
-/// `mcverify points`: write a point set.
+// `mcverify points`: write a point set.
 #[derive(Args, Debug)]
 pub struct PointsArgs {
     #[command(flatten)]
@@ -146,7 +146,7 @@ fn parse_method(s: &str) -> anyhow::Result<Method> {
     })
 }
 
-/// `mcverify discrepancy`: one discrepancy of a CSV point file (the value is the last token).
+// `mcverify discrepancy`: one discrepancy of a CSV point file (the value is the last token).
 #[derive(Args, Debug)]
 pub struct DiscrepancyArgs {
     /// CSV file, one point per line, values in [0, 1).
@@ -166,7 +166,7 @@ pub fn discrepancy_cmd(a: &DiscrepancyArgs) -> anyhow::Result<Status> {
     Ok(Status::Pass)
 }
 
-/// `mcverify analyze`: discrepancies, stratification checks, scatter and spectrum of a point file.
+// `mcverify analyze`: discrepancies, stratification checks, scatter and spectrum of a point file.
 #[derive(Args, Debug)]
 pub struct AnalyzeArgs {
     /// CSV file, one point per line, values in [0, 1).
@@ -328,7 +328,7 @@ pub fn analyze(a: &AnalyzeArgs) -> anyhow::Result<Status> {
     Ok(Status::Pass)
 }
 
-/// `mcverify pointsets`: run the point-set study and write its report.
+// `mcverify pointsets`: run the point-set study and write its report.
 #[derive(Args, Debug)]
 pub struct PointsetsArgs {
     /// Spec file.
@@ -358,7 +358,7 @@ pub fn pointsets(a: &PointsetsArgs) -> anyhow::Result<Status> {
     })
 }
 
-/// Options of `bench points`.
+// Options of `bench points`.
 #[derive(Args, Debug)]
 pub struct BenchPointsArgs {
     /// Values generated per measurement (points = values / dims).

@@ -10,7 +10,7 @@ use mcverify::render::scene::SceneDesc;
 use mcverify::render::world::World;
 use std::path::{Path, PathBuf};
 
-/// Arguments of `mcverify render`.
+// Arguments of `mcverify render`.
 #[derive(Args, Debug)]
 pub struct RenderArgs {
     /// Scene file (Mitsuba 3 XML subset).
@@ -164,7 +164,7 @@ pub fn run(a: RenderArgs) -> Result<Status> {
 /// Largest procedural mesh `bench render --big-mesh` builds (72 bytes a triangle before the BVH).
 const MAX_BIG_MESH: usize = 1 << 22;
 
-/// Arguments of `mcverify bench render`.
+// Arguments of `mcverify bench render`.
 #[derive(Args, Debug)]
 pub struct BenchRenderArgs {
     /// The scene to time (default: the shipped Cornell box).

@@ -7,7 +7,7 @@ use mcverify::study::{self, Experiment};
 use std::path::{Path, PathBuf};
 use std::time::{Instant, SystemTime};
 
-/// Arguments of `mcverify run`.
+// Arguments of `mcverify run`.
 #[derive(clap::Args, Debug)]
 pub struct RunArgs {
     /// The experiment spec (TOML with a `kind` field).
@@ -20,7 +20,7 @@ pub struct RunArgs {
     scale: study::Scale,
 }
 
-/// Arguments of `mcverify report`.
+// Arguments of `mcverify report`.
 #[derive(clap::Args, Debug)]
 pub struct ReportArgs {
     /// Directory holding the experiment specs.

@@ -28,8 +28,12 @@ use rayon::prelude::*;
 use serde::Serialize;
 use statrs::distribution::{ChiSquared, ContinuousCDF};
 
-/// Samples per chunk; fixed, never derived from the thread count.
+/// Samples per chunk of a stream-consuming sampler (each chunk reads its own keyed stream); fixed,
+/// never derived from the thread count.
 pub const CHUNK: u64 = 1 << 16;
+/// Samples per work unit of a map (its samples depend on their index only, so units can be small
+/// enough to balance the threads: at 5 ns per sample a unit is about 0.1 ms).
+pub const MAP_UNIT: u64 = 1 << 14;
 const BATCH: usize = 256;
 
 /// Settings of one test.
@@ -141,9 +145,11 @@ pub struct Outcome {
 /// Where samples come from: either a deterministic map of uniform points, or a sampler that
 /// consumes a stream (rejection sampling).
 pub trait Source<P: DomainPoint>: Sync {
-    /// Draw the `n` samples of chunk `chunk` and add them to `hist` (cells of `grid`); return the
-    /// chunk's first invalid sample.
-    fn fill(&self, chunk: u64, n: usize, grid: &Grid, hist: &mut [u32]) -> Bad<P>;
+    /// Samples per work unit: unit `k` holds samples `k * UNIT ..`.
+    const UNIT: u64;
+    /// Draw the `n` samples of unit `unit` and add them to `hist` (cells of `grid`); return the
+    /// unit's first invalid sample.
+    fn fill(&self, unit: u64, n: usize, grid: &Grid, hist: &mut [u32]) -> Bad<P>;
     /// The first `n` samples in order (for checks and plots).
     fn first(&self, n: u64) -> Vec<P>;
     /// The uniform input of sample `i`, for maps (`None` for samplers consuming a stream).
@@ -205,11 +211,13 @@ impl<P: DomainPoint, F: Fn(DVec2) -> P + Sync> Source<P> for MapSource<F> {
     /// Sampling and fast binning are fused in one branch-free loop (the point never leaves
     /// registers, so the loop vectorises); the rare samples the fast path cannot place are redrawn
     /// from their index and placed exactly.
+    const UNIT: u64 = MAP_UNIT;
+
     #[inline(always)]
-    fn fill(&self, chunk: u64, n: usize, grid: &Grid, hist: &mut [u32]) -> Bad<P> {
+    fn fill(&self, unit: u64, n: usize, grid: &Grid, hist: &mut [u32]) -> Bad<P> {
         let mut bad = None;
         let mut bins = [0u32; BATCH];
-        let base = chunk * CHUNK;
+        let base = unit * MAP_UNIT;
         let mut done = 0usize;
         while done < n {
             let m = BATCH.min(n - done);
@@ -255,6 +263,8 @@ impl<F> StreamSource<F> {
 }
 
 impl<P: DomainPoint, F: Fn(&mut Pcg64Mcg) -> P + Sync> Source<P> for StreamSource<F> {
+    const UNIT: u64 = CHUNK;
+
     fn fill(&self, chunk: u64, n: usize, grid: &Grid, hist: &mut [u32]) -> Bad<P> {
         let mut rng = rng::stream_from_key(rng::derive(self.key, chunk));
         let mut bad = None;
@@ -410,45 +420,56 @@ mod dispatch {
 }
 
 /// Histogram of `samples` draws from `src` on `grid`, and the first invalid sample if any.
+///
+/// Work units are taken one at a time (rayon's default splitting hands out runs of units, and the
+/// thread holding the last run works alone while the other idles); each thread adds into its own
+/// counts, and the counts are integers, so the sum is the same for any thread count and schedule.
 pub fn histogram<P: DomainPoint, S: Source<P>>(
     src: &S,
     grid: &Grid,
     samples: u64,
 ) -> (Vec<u64>, Bad<P>) {
+    use std::sync::{Mutex, PoisonError};
     let cells = grid.cells();
-    let chunks = samples.div_ceil(CHUNK);
+    let units = samples.div_ceil(S::UNIT);
     // Counts are u32 within a pass (half the cache footprint of u64, which the scatter feels); a
     // pass covers fewer than 2^32 samples, so no cell can overflow, and passes add up in u64.
-    let chunks_per_pass = u32::MAX as u64 / CHUNK;
+    let units_per_pass = u32::MAX as u64 / S::UNIT;
+    // One accumulator per thread of the current pool, allocated by the thread that first uses it.
+    let accs: Vec<Mutex<(Vec<u32>, Bad<P>)>> = (0..rayon::current_num_threads())
+        .map(|_| Mutex::new((Vec::new(), None)))
+        .collect();
     let mut total = vec![0u64; cells];
     let mut bad = None;
     let mut first = 0;
-    while first < chunks {
-        let last = (first + chunks_per_pass).min(chunks);
-        let (h, b) = (first as usize..last as usize)
+    while first < units {
+        let last = (first + units_per_pass).min(units);
+        (first as usize..last as usize)
             .into_par_iter()
-            .fold(
-                || (vec![0u32; cells], None),
-                |(mut h, bad), c| {
-                    let c = c as u64;
-                    let n = (samples - c * CHUNK).min(CHUNK) as usize;
-                    let b = dispatch::process(src, grid, c, n, &mut h);
-                    (h, earliest(bad, b))
-                },
-            )
-            .reduce(
-                || (vec![0u32; cells], None),
-                |(mut a, ba), (b, bb)| {
-                    for (x, y) in a.iter_mut().zip(&b) {
-                        *x += y;
-                    }
-                    (a, earliest(ba, bb))
-                },
-            );
-        for (t, v) in total.iter_mut().zip(&h) {
-            *t += *v as u64;
+            .with_max_len(1)
+            .for_each(|u| {
+                let u = u as u64;
+                let n = (samples - u * S::UNIT).min(S::UNIT) as usize;
+                // `fill` makes no rayon calls, so no other unit runs on this thread while it holds the
+                // lock: the lock is never contended.
+                let slot = rayon::current_thread_index().unwrap_or(0) % accs.len();
+                let mut acc = accs[slot].lock().unwrap_or_else(PoisonError::into_inner);
+                let (h, b) = &mut *acc;
+                if h.is_empty() {
+                    h.resize(cells, 0);
+                }
+                let found = dispatch::process(src, grid, u, n, h);
+                *b = earliest(b.take(), found);
+            });
+        for acc in &accs {
+            let mut acc = acc.lock().unwrap_or_else(PoisonError::into_inner);
+            let (h, b) = &mut *acc;
+            for (t, v) in total.iter_mut().zip(h.iter_mut()) {
+                *t += *v as u64;
+                *v = 0;
+            }
+            bad = earliest(bad, b.take());
         }
-        bad = earliest(bad, b);
         first = last;
     }
     (total, bad)

@@ -344,14 +344,16 @@ where
         }
     }
     let tol = Tolerance::default();
-    let rows: Vec<(Vec<f64>, Option<DensityFault>, u32)> = (0..grid.ny)
+    // One row per work item: rows differ widely in cost (those outside the support are free).
+    let rows: Vec<(Vec<f64>, Option<DensityFault>, u32)> = (0..grid.ny as usize)
         .into_par_iter()
+        .with_max_len(1)
         .map(|iy| {
             let mut fault: Option<DensityFault> = None;
             let mut out = Vec::with_capacity(grid.nx as usize);
             let mut unconverged = 0;
             for ix in 0..grid.nx {
-                let (a, b) = grid.cell_rect(ix, iy);
+                let (a, b) = grid.cell_rect(ix, iy as u32);
                 let mut f = |c: DVec2| {
                     let v = density(c);
                     if v.is_finite() && v >= 0.0 {
