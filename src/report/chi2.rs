@@ -64,7 +64,9 @@ pub fn draw_case(o: &Outcome) -> Option<IndexedCanvas> {
     } else {
         240
     };
-    let gap = 8;
+    // A 6-pixel gap keeps a sphere case's canvas (990 x 132) under glibc's 128 KiB threshold for
+    // fresh mmap'd (page-faulting) allocations.
+    let gap = 6;
     let mut c = IndexedCanvas::new(
         (4 * pw + 5 * gap) as u32,
         (ph + 2 * gap) as u32,
@@ -161,7 +163,8 @@ pub fn write(
             write_json(
                 &dir.join("result.json"),
                 &Envelope::new("chi2", spec.seed, spec, result),
-            )
+            )?;
+            write_text(&dir.join("index.html"), &index_html(spec, result))
         },
         || {
             result
@@ -185,6 +188,11 @@ pub fn write(
     );
     json?;
     pngs?;
+    Ok(())
+}
+
+/// The index page of a chi-square run: the verdict, and per case its statistic and plot.
+fn index_html(spec: &Spec, result: &SuiteResult) -> String {
     let mut html = String::from(
         "<!doctype html><meta charset=utf-8><title>mcverify chi-square</title>\n<style>body{font-family:sans-serif;margin:2em}td{padding:2px 8px;vertical-align:top}.fail{color:#b00}.pass{color:#070}</style>\n",
     );
@@ -215,7 +223,7 @@ pub fn write(
         ));
     }
     html.push_str("</table>\n");
-    write_text(&dir.join("index.html"), &html)
+    html
 }
 
 #[cfg(test)]

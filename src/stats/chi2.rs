@@ -527,12 +527,18 @@ struct Pearson {
 /// Pearson's statistic with Mitsuba's pooling: cells sorted by expected count (ties by index) are
 /// accumulated into a pool until it reaches `min_expected`; a final small pool joins the last term.
 fn pearson(observed: &[u64], expected: &[f64], min_expected: f64) -> Pearson {
-    let mut idx: Vec<usize> = (0..expected.len()).filter(|&i| expected[i] > 0.0).collect();
-    // A total order (ties broken by index), so the unstable sort is deterministic.
-    idx.sort_unstable_by(|&a, &b| expected[a].total_cmp(&expected[b]).then(a.cmp(&b)));
+    // Sorted by (expected, index): a total order, so the unstable sort is deterministic. The keys
+    // are the bits of positive doubles (NaN and zero are left out), which order like the numbers,
+    // and sort as plain integer pairs (faster than comparing through the indices).
+    let mut keys: Vec<(u64, u32)> = (0..expected.len())
+        .filter(|&i| expected[i] > 0.0)
+        .map(|i| (expected[i].to_bits(), i as u32))
+        .collect();
+    keys.sort_unstable();
+    let idx = keys.iter().map(|&(_, i)| i as usize);
     let mut terms: Vec<(f64, f64)> = Vec::new();
     let (mut po, mut pe, mut pooled, mut in_pool) = (0.0, 0.0, 0u32, 0u32);
-    for &i in &idx {
+    for i in idx {
         let (o, e) = (observed[i] as f64, expected[i]);
         if e < min_expected || in_pool > 0 {
             po += o;
@@ -772,14 +778,8 @@ where
         }
     };
 
-    // 1. Histogram, and validity of every sample; the expected counts (step 3) do not depend on
-    // the samples, so they are integrated alongside.
-    let compute = || cell_integrals(&grid, support, |c| pdf(P::from_param(c)));
+    // 1. Histogram, and validity of every sample.
     let (observed, bad) = histogram(src, &grid, cfg.samples);
-    let integrals = match cache {
-        Some(c) => c.get_or_compute(name, &grid, compute),
-        None => compute().map(std::sync::Arc::new),
-    };
     if let Some((i, why, p)) = bad {
         let msg = match why {
             Invalid::NonFinite => format!("sample {i} is not finite: {}", fmt_point(p)),
@@ -797,57 +797,70 @@ where
         return Ok(out);
     }
 
-    // 2. Density and inverse at the first samples.
+    // 2. and 3.: the density and inverse checks of the first samples and the expected counts do
+    // not depend on each other; side by side they make one parallel phase instead of two.
+    let compute = || cell_integrals(&grid, support, |c| pdf(P::from_param(c)));
     let n_first = cfg
         .pdf_checks
         .max(cfg.inverse_checks)
         .max(cfg.keep_points as u64)
         .min(cfg.samples);
-    let first = src.first(n_first);
-    // One parallel pass over the first samples checks everything (without a per-sample record:
-    // each block keeps only its first offence and its largest round-trip error).
-    let n_pdf = (cfg.pdf_checks as usize).min(first.len());
-    let n_inv = if inverse.is_some() {
-        (cfg.inverse_checks as usize).min(first.len())
-    } else {
-        0
-    };
-    let probe = |i: usize, p: P| {
-        let mut c = Checks::default();
-        if i < n_pdf {
-            let v = pdf(p);
-            if !(v > 0.0) {
-                c.bad_pdf = Some((i, v));
+    let first_checks = || {
+        let first = src.first(n_first);
+        // One parallel pass over the first samples checks everything (without a per-sample record:
+        // each block keeps only its first offence and its largest round-trip error).
+        let n_pdf = (cfg.pdf_checks as usize).min(first.len());
+        let n_inv = if inverse.is_some() {
+            (cfg.inverse_checks as usize).min(first.len())
+        } else {
+            0
+        };
+        let probe = |i: usize, p: P| {
+            let mut c = Checks::default();
+            if i < n_pdf {
+                let v = pdf(p);
+                if !(v > 0.0) {
+                    c.bad_pdf = Some((i, v));
+                }
             }
-        }
-        if let (true, Some(inv)) = (i < n_inv, &inverse)
-            && let Some(u) = src.input_of(i as u64)
-            && let Some(back) = inv(p)
-        {
-            let err = if P::DOMAIN == "line" {
-                (back.x - u.x).abs()
-            } else {
-                (back - u).abs().max_element()
-            };
-            let err = if err.is_nan() { f64::INFINITY } else { err };
-            c.max_inverse_error = Some(err);
-            if err > cfg.inverse_tolerance {
-                c.bad_inverse = Some((i, err, u, back));
+            if let (true, Some(inv)) = (i < n_inv, &inverse)
+                && let Some(u) = src.input_of(i as u64)
+                && let Some(back) = inv(p)
+            {
+                let err = if P::DOMAIN == "line" {
+                    (back.x - u.x).abs()
+                } else {
+                    (back - u).abs().max_element()
+                };
+                let err = if err.is_nan() { f64::INFINITY } else { err };
+                c.max_inverse_error = Some(err);
+                if err > cfg.inverse_tolerance {
+                    c.bad_inverse = Some((i, err, u, back));
+                }
             }
-        }
-        c
+            c
+        };
+        let checks = first[..n_pdf.max(n_inv)]
+            .par_iter()
+            .with_min_len(256)
+            .enumerate()
+            .map(|(i, &p)| probe(i, p))
+            .reduce(Checks::default, Checks::merge);
+        let points: Vec<DVec2> = first[..cfg.keep_points.min(first.len())]
+            .par_iter()
+            .with_min_len(256)
+            .map(|p| p.to_param())
+            .collect();
+        (first, checks, points)
     };
-    let checks = first[..n_pdf.max(n_inv)]
-        .par_iter()
-        .with_min_len(256)
-        .enumerate()
-        .map(|(i, &p)| probe(i, p))
-        .reduce(Checks::default, Checks::merge);
-    out.points = first[..cfg.keep_points.min(first.len())]
-        .par_iter()
-        .with_min_len(256)
-        .map(|p| p.to_param())
-        .collect();
+    let (integrals, (first, checks, points)) = rayon::join(
+        || match cache {
+            Some(c) => c.get_or_compute(name, &grid, compute),
+            None => compute().map(std::sync::Arc::new),
+        },
+        first_checks,
+    );
+    out.points = points;
     if let Some((i, v)) = checks.bad_pdf {
         let p = first[i];
         let msg = if v == 0.0 {

@@ -189,10 +189,13 @@ pub const LOBE: Option<[u32; 2]> = Some([4, 64]);
 /// Resolution for narrow isotropic lobes (most mass within z > 0.95): finer z cells.
 pub const NARROW_LOBE: Option<[u32; 2]> = Some([4, 512]);
 
-/// Every correct warp of the library, at two or three parameter settings each.
-pub fn correct_cases() -> Vec<Case> {
-    let light = warp::example_triangle_light();
-    let near_light = warp::TriangleLight::new(
+/// A registered warp id and the builder of its cases (one per parameter setting). Cases are built
+/// only when a selection may need them: building the whole registry (63 cases, environment-map
+/// tables, spherical triangles) costs a fair part of a one-warp run.
+type Group = (&'static str, fn() -> Vec<Case>);
+
+fn near_light() -> warp::TriangleLight {
+    warp::TriangleLight::new(
         DVec3::ZERO,
         [
             DVec3::new(0.3, -0.2, 0.25),
@@ -200,169 +203,282 @@ pub fn correct_cases() -> Vec<Case> {
             DVec3::new(0.6, 0.4, 0.2),
         ],
     )
-    .expect("light");
-    let quad = warp::ParallelogramLight::new(
+    .expect("light")
+}
+
+fn quad() -> warp::ParallelogramLight {
+    warp::ParallelogramLight::new(
         DVec3::ZERO,
         DVec3::new(0.5, -0.4, 0.8),
         DVec3::new(0.0, 0.9, 0.1),
         DVec3::new(0.6, 0.0, 0.3),
     )
-    .expect("quad");
-    let grazing_quad = warp::ParallelogramLight::new(
+    .expect("quad")
+}
+
+fn grazing_quad() -> warp::ParallelogramLight {
+    warp::ParallelogramLight::new(
         DVec3::new(0.0, 0.0, 0.05),
         DVec3::new(-1.0, 0.3, 0.0),
         DVec3::new(2.0, 0.0, 0.0),
         DVec3::new(0.0, 1.5, 0.0),
     )
-    .expect("quad");
-    let env = warp::environment_weights(16, 8);
+    .expect("quad")
+}
+
+fn ragged_weights() -> Vec<f64> {
     let mut ragged = warp::environment_weights(5, 3);
     ragged[5..10].iter_mut().for_each(|w| *w = 0.0);
-    let s = |v: f64| (1.0 - v * v).sqrt();
-    vec![
-        warp_case("uniform_square", warp::UniformSquare, None),
-        warp_case("tent", warp::Tent, None),
-        warp_case(
-            "bilinear",
-            warp::Bilinear::new([1.0, 2.0, 3.0, 4.0]).expect("w"),
+    ragged
+}
+
+fn s(v: f64) -> f64 {
+    (1.0 - v * v).sqrt()
+}
+
+/// The correct warps, grouped by id, in suite order.
+const CORRECT: &[Group] = &[
+    ("uniform_square", || {
+        vec![warp_case("uniform_square", warp::UniformSquare, None)]
+    }),
+    ("tent", || vec![warp_case("tent", warp::Tent, None)]),
+    ("bilinear", || {
+        vec![
+            warp_case(
+                "bilinear",
+                warp::Bilinear::new([1.0, 2.0, 3.0, 4.0]).expect("w"),
+                None,
+            ),
+            warp_case(
+                "bilinear",
+                warp::Bilinear::new([0.0, 1.0, 1.0, 0.0]).expect("w"),
+                None,
+            ),
+            warp_case(
+                "bilinear",
+                warp::Bilinear::new([0.2, 5.0, 1.0, 0.5]).expect("w"),
+                None,
+            ),
+        ]
+    }),
+    ("naive_disk_polar", || {
+        vec![warp_case("naive_disk_polar", warp::NaiveDiskPolar, None)]
+    }),
+    ("uniform_disk_polar", || {
+        vec![warp_case(
+            "uniform_disk_polar",
+            warp::UniformDiskPolar,
             None,
-        ),
-        warp_case(
-            "bilinear",
-            warp::Bilinear::new([0.0, 1.0, 1.0, 0.0]).expect("w"),
+        )]
+    }),
+    ("uniform_disk_concentric", || {
+        vec![warp_case(
+            "uniform_disk_concentric",
+            warp::UniformDiskConcentric,
             None,
-        ),
-        warp_case(
-            "bilinear",
-            warp::Bilinear::new([0.2, 5.0, 1.0, 0.5]).expect("w"),
+        )]
+    }),
+    ("uniform_disk_rejection", || vec![rejection_disk_case()]),
+    ("uniform_triangle", || {
+        vec![
+            warp_case(
+                "uniform_triangle",
+                warp::UniformTriangle::new(
+                    DVec2::new(-0.9, -0.8),
+                    DVec2::new(0.7, -0.3),
+                    DVec2::new(0.1, 0.95),
+                )
+                .expect("t"),
+                None,
+            ),
+            warp_case(
+                "uniform_triangle",
+                warp::UniformTriangle::new(
+                    DVec2::new(0.0, 0.0),
+                    DVec2::new(1.0, 0.12),
+                    DVec2::new(0.33, 0.9),
+                )
+                .expect("t"),
+                None,
+            ),
+        ]
+    }),
+    ("piecewise_constant_2d", || {
+        vec![
+            warp_case(
+                "piecewise_constant_2d",
+                warp::PiecewiseConstant2D::new(&warp::environment_weights(16, 8), 16, 8)
+                    .expect("env"),
+                None,
+            ),
+            warp_case(
+                "piecewise_constant_2d",
+                warp::PiecewiseConstant2D::new(&ragged_weights(), 5, 3).expect("ragged"),
+                Some([31, 29]),
+            ),
+        ]
+    }),
+    ("uniform_sphere", || {
+        vec![warp_case("uniform_sphere", warp::UniformSphere, None)]
+    }),
+    ("uniform_hemisphere", || {
+        vec![warp_case(
+            "uniform_hemisphere",
+            warp::UniformHemisphere,
             None,
-        ),
-        warp_case("naive_disk_polar", warp::NaiveDiskPolar, None),
-        warp_case("uniform_disk_polar", warp::UniformDiskPolar, None),
-        warp_case("uniform_disk_concentric", warp::UniformDiskConcentric, None),
-        rejection_disk_case(),
-        warp_case(
-            "uniform_triangle",
-            warp::UniformTriangle::new(
-                DVec2::new(-0.9, -0.8),
-                DVec2::new(0.7, -0.3),
-                DVec2::new(0.1, 0.95),
-            )
-            .expect("t"),
-            None,
-        ),
-        warp_case(
-            "uniform_triangle",
-            warp::UniformTriangle::new(
-                DVec2::new(0.0, 0.0),
-                DVec2::new(1.0, 0.12),
-                DVec2::new(0.33, 0.9),
-            )
-            .expect("t"),
-            None,
-        ),
-        warp_case(
-            "piecewise_constant_2d",
-            warp::PiecewiseConstant2D::new(&env, 16, 8).expect("env"),
-            None,
-        ),
-        warp_case(
-            "piecewise_constant_2d",
-            warp::PiecewiseConstant2D::new(&ragged, 5, 3).expect("ragged"),
-            Some([31, 29]),
-        ),
-        warp_case("uniform_sphere", warp::UniformSphere, None),
-        warp_case("uniform_hemisphere", warp::UniformHemisphere, None),
-        cosine_case(),
-        warp_case(
+        )]
+    }),
+    ("cosine_hemisphere", || vec![cosine_case()]),
+    ("cosine_hemisphere_inversion", || {
+        vec![warp_case(
             "cosine_hemisphere_inversion",
             warp::CosineHemisphereInversion,
             None,
-        ),
-        warp_case(
-            "uniform_cone",
-            warp::UniformCone::new(0.5).expect("cone"),
+        )]
+    }),
+    ("uniform_cone", || {
+        vec![
+            warp_case(
+                "uniform_cone",
+                warp::UniformCone::new(0.5).expect("cone"),
+                None,
+            ),
+            warp_case(
+                "uniform_cone",
+                warp::UniformCone::new(0.95).expect("cone"),
+                None,
+            ),
+            warp_case(
+                "uniform_cone",
+                warp::UniformCone::new(-0.3).expect("cone"),
+                None,
+            ),
+        ]
+    }),
+    ("von_mises_fisher", || {
+        vec![
+            warp_case(
+                "von_mises_fisher",
+                warp::VonMisesFisher::new(1.0).expect("k"),
+                LOBE,
+            ),
+            warp_case(
+                "von_mises_fisher",
+                warp::VonMisesFisher::new(10.0).expect("k"),
+                LOBE,
+            ),
+            warp_case(
+                "von_mises_fisher",
+                warp::VonMisesFisher::new(100.0).expect("k"),
+                NARROW_LOBE,
+            ),
+        ]
+    }),
+    ("beckmann", || {
+        vec![
+            warp_case(
+                "beckmann",
+                warp::Beckmann::new(0.1, 0.1).expect("a"),
+                NARROW_LOBE,
+            ),
+            warp_case("beckmann", warp::Beckmann::new(0.5, 0.5).expect("a"), LOBE),
+            warp_case("beckmann", warp::Beckmann::new(0.2, 0.6).expect("a"), None),
+        ]
+    }),
+    ("ggx", || {
+        vec![
+            warp_case("ggx", warp::Ggx::new(0.1, 0.1).expect("a"), NARROW_LOBE),
+            warp_case("ggx", warp::Ggx::new(0.3, 0.3).expect("a"), LOBE),
+            warp_case("ggx", warp::Ggx::new(0.5, 0.5).expect("a"), LOBE),
+            warp_case("ggx", warp::Ggx::new(0.2, 0.6).expect("a"), None),
+        ]
+    }),
+    ("ggx_visible", || {
+        vec![
+            warp_case(
+                "ggx_visible",
+                warp::GgxVisible::new(DVec3::new(0.3, 0.2, s(0.36)), 0.5, 0.5).expect("v"),
+                None,
+            ),
+            warp_case(
+                "ggx_visible",
+                warp::GgxVisible::new(DVec3::new(0.9, 0.0, s(0.9)), 0.2, 0.6).expect("v"),
+                None,
+            ),
+            warp_case(
+                "ggx_visible",
+                warp::GgxVisible::new(DVec3::Z, 0.3, 0.3).expect("v"),
+                None,
+            ),
+        ]
+    }),
+    ("light_triangle_area", || {
+        vec![
+            warp_case("light_triangle_area", warp::example_triangle_light(), None),
+            warp_case("light_triangle_area", near_light(), None),
+        ]
+    }),
+    ("light_parallelogram_area", || {
+        vec![
+            warp_case("light_parallelogram_area", quad(), None),
+            warp_case("light_parallelogram_area", grazing_quad(), None),
+        ]
+    }),
+    ("spherical_triangle", || {
+        vec![
+            warp_case(
+                "spherical_triangle",
+                warp::SphericalTriangle::from_light(&warp::example_triangle_light()).expect("st"),
+                None,
+            ),
+            warp_case(
+                "spherical_triangle",
+                warp::SphericalTriangle::from_light(&near_light()).expect("st"),
+                None,
+            ),
+        ]
+    }),
+    ("linear_1d", || {
+        vec![
+            warp_case("linear_1d", warp::Linear1D::new(1.0, 3.0).expect("l"), None),
+            warp_case("linear_1d", warp::Linear1D::new(2.0, 0.0).expect("l"), None),
+        ]
+    }),
+    ("tent_1d", || {
+        vec![warp_case(
+            "tent_1d",
+            warp::Tent1D::new(0.7).expect("t"),
             None,
-        ),
-        warp_case(
-            "uniform_cone",
-            warp::UniformCone::new(0.95).expect("cone"),
-            None,
-        ),
-        warp_case(
-            "uniform_cone",
-            warp::UniformCone::new(-0.3).expect("cone"),
-            None,
-        ),
-        warp_case(
-            "von_mises_fisher",
-            warp::VonMisesFisher::new(1.0).expect("k"),
-            LOBE,
-        ),
-        warp_case(
-            "von_mises_fisher",
-            warp::VonMisesFisher::new(10.0).expect("k"),
-            LOBE,
-        ),
-        warp_case(
-            "von_mises_fisher",
-            warp::VonMisesFisher::new(100.0).expect("k"),
-            NARROW_LOBE,
-        ),
-        warp_case(
-            "beckmann",
-            warp::Beckmann::new(0.1, 0.1).expect("a"),
-            NARROW_LOBE,
-        ),
-        warp_case("beckmann", warp::Beckmann::new(0.5, 0.5).expect("a"), LOBE),
-        warp_case("beckmann", warp::Beckmann::new(0.2, 0.6).expect("a"), None),
-        warp_case("ggx", warp::Ggx::new(0.1, 0.1).expect("a"), NARROW_LOBE),
-        warp_case("ggx", warp::Ggx::new(0.3, 0.3).expect("a"), LOBE),
-        warp_case("ggx", warp::Ggx::new(0.5, 0.5).expect("a"), LOBE),
-        warp_case("ggx", warp::Ggx::new(0.2, 0.6).expect("a"), None),
-        warp_case(
-            "ggx_visible",
-            warp::GgxVisible::new(DVec3::new(0.3, 0.2, s(0.36)), 0.5, 0.5).expect("v"),
-            None,
-        ),
-        warp_case(
-            "ggx_visible",
-            warp::GgxVisible::new(DVec3::new(0.9, 0.0, s(0.9)), 0.2, 0.6).expect("v"),
-            None,
-        ),
-        warp_case(
-            "ggx_visible",
-            warp::GgxVisible::new(DVec3::Z, 0.3, 0.3).expect("v"),
-            None,
-        ),
-        warp_case("light_triangle_area", light, None),
-        warp_case("light_triangle_area", near_light, None),
-        warp_case("light_parallelogram_area", quad, None),
-        warp_case("light_parallelogram_area", grazing_quad, None),
-        warp_case(
-            "spherical_triangle",
-            warp::SphericalTriangle::from_light(&light).expect("st"),
-            None,
-        ),
-        warp_case(
-            "spherical_triangle",
-            warp::SphericalTriangle::from_light(&near_light).expect("st"),
-            None,
-        ),
-        warp_case("linear_1d", warp::Linear1D::new(1.0, 3.0).expect("l"), None),
-        warp_case("linear_1d", warp::Linear1D::new(2.0, 0.0).expect("l"), None),
-        warp_case("tent_1d", warp::Tent1D::new(0.7).expect("t"), None),
-        warp_case(
+        )]
+    }),
+    ("exponential_1d", || {
+        vec![warp_case(
             "exponential_1d",
             warp::Exponential1D::new(3.0, 2.0).expect("e"),
             None,
-        ),
-        warp_case(
+        )]
+    }),
+    ("piecewise_constant_1d", || {
+        vec![warp_case(
             "piecewise_constant_1d",
             warp::PiecewiseConstant1D::new(&[1.0, 0.0, 3.0, 0.5, 2.0, 0.0, 4.0]).expect("p"),
             Some([50, 1]),
-        ),
-    ]
+        )]
+    }),
+];
+
+/// Every correct warp of the library, at two or three parameter settings each.
+pub fn correct_cases() -> Vec<Case> {
+    correct_where(|_| true)
+}
+
+/// The correct cases whose id satisfies `wanted`, in suite order; the others are not built.
+pub fn correct_where(wanted: impl Fn(&str) -> bool) -> Vec<Case> {
+    CORRECT
+        .iter()
+        .filter(|(id, _)| wanted(id))
+        .flat_map(|(_, build)| build())
+        .collect()
 }
 
 /// The planted bugs.
@@ -374,9 +490,26 @@ pub fn planted_cases() -> Vec<Case> {
 
 /// The whole suite: correct cases first, then planted bugs.
 pub fn suite() -> Vec<Case> {
-    let mut v = correct_cases();
-    v.extend(planted_cases());
+    suite_where(|_| true)
+}
+
+/// The cases of [`suite`] whose id satisfies `wanted` (planted ones only if `planted`), in suite
+/// order. Correct cases of other ids are not built.
+pub fn suite_where(wanted: impl Fn(&str) -> bool) -> Vec<Case> {
+    let mut v = correct_where(&wanted);
+    v.extend(planted_cases().into_iter().filter(|c| wanted(c.id)));
     v
+}
+
+/// Whether `pattern` may match some case of id `id` (see [`matches`]): case names are the id or
+/// the id followed by its parameters in parentheses, so a pattern without wildcards can only match
+/// such a name if it starts with the id and a parenthesis.
+pub fn may_match(pattern: &str, id: &str) -> bool {
+    glob(pattern, id)
+        || pattern.contains(['*', '?'])
+        || pattern
+            .strip_prefix(id)
+            .is_some_and(|rest| rest.starts_with('('))
 }
 
 /// Whether `pattern` matches a case: equal to its id or name, or a glob (`*` any run, `?` one
@@ -433,5 +566,46 @@ mod tests {
         names.dedup();
         assert_eq!(n, names.len(), "duplicate case names");
         assert!(s.iter().filter(|c| c.planted).count() >= 10);
+    }
+
+    /// Lazy selection relies on names being the id or the id with parameters in parentheses, and
+    /// must pick exactly the cases a filter over the whole suite would.
+    #[test]
+    fn lazy_selection_equals_filtering_the_whole_suite() {
+        let all = suite();
+        for c in &all {
+            assert!(
+                c.name == c.id || c.name.starts_with(&format!("{}(", c.id)),
+                "{} / {}",
+                c.id,
+                c.name
+            );
+        }
+        for p in [
+            "cosine_hemisphere",
+            "uniform_cone(cos_max=0.5)",
+            "ggx*",
+            "*disk*",
+            "g?x",
+            "planted_*",
+            "nothing",
+        ] {
+            let lazy: Vec<String> = suite_where(|id| may_match(p, id))
+                .into_iter()
+                .filter(|c| matches(p, c))
+                .map(|c| c.name)
+                .collect();
+            let eager: Vec<String> = all
+                .iter()
+                .filter(|c| matches(p, c))
+                .map(|c| c.name.clone())
+                .collect();
+            assert_eq!(lazy, eager, "{p}");
+        }
+        // An exact id builds that id's cases only.
+        assert_eq!(
+            suite_where(|id| may_match("cosine_hemisphere", id)).len(),
+            1
+        );
     }
 }

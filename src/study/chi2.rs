@@ -194,10 +194,13 @@ impl PowerSpec {
 
 /// The cases of the registry matching `patterns`, planted ones only if `planted`.
 pub fn select(patterns: &[String], planted: bool) -> Result<Vec<Case>, SpecError> {
-    let cases: Vec<Case> = catalog::suite()
-        .into_iter()
-        .filter(|c| (planted || !c.planted) && patterns.iter().any(|p| catalog::matches(p, c)))
-        .collect();
+    let cases: Vec<Case> = catalog::suite_where(|id| {
+        (planted || !id.starts_with("planted_"))
+            && patterns.iter().any(|p| catalog::may_match(p, id))
+    })
+    .into_iter()
+    .filter(|c| (planted || !c.planted) && patterns.iter().any(|p| catalog::matches(p, c)))
+    .collect();
     if cases.is_empty() {
         let ids: std::collections::BTreeSet<&str> = catalog::suite()
             .iter()
