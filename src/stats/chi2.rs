@@ -778,27 +778,9 @@ where
         }
     };
 
-    // 1. Histogram, and validity of every sample.
-    let (observed, bad) = histogram(src, &grid, cfg.samples);
-    if let Some((i, why, p)) = bad {
-        let msg = match why {
-            Invalid::NonFinite => format!("sample {i} is not finite: {}", fmt_point(p)),
-            Invalid::Outside => format!(
-                "sample {i} lies outside the {} domain: {}",
-                P::DOMAIN,
-                fmt_point(p)
-            ),
-            Invalid::NotUnit(len) => format!(
-                "sample {i} is not a unit vector (length {len}): {}",
-                fmt_point(p)
-            ),
-        };
-        out.reason = msg;
-        return Ok(out);
-    }
-
-    // 2. and 3.: the density and inverse checks of the first samples and the expected counts do
-    // not depend on each other; side by side they make one parallel phase instead of two.
+    // 1.-3. The histogram (with the validity of every sample), the density and inverse checks of
+    // the first samples, and the expected counts do not depend on each other: side by side they
+    // make one parallel phase instead of two.
     let compute = || cell_integrals(&grid, support, |c| pdf(P::from_param(c)));
     let n_first = cfg
         .pdf_checks
@@ -853,13 +835,35 @@ where
             .collect();
         (first, checks, points)
     };
-    let (integrals, (first, checks, points)) = rayon::join(
-        || match cache {
-            Some(c) => c.get_or_compute(name, &grid, compute),
-            None => compute().map(std::sync::Arc::new),
+    let ((observed, bad), (integrals, (first, checks, points))) = rayon::join(
+        || histogram(src, &grid, cfg.samples),
+        || {
+            rayon::join(
+                || match cache {
+                    Some(c) => c.get_or_compute(name, &grid, compute),
+                    None => compute().map(std::sync::Arc::new),
+                },
+                first_checks,
+            )
         },
-        first_checks,
     );
+    if let Some((i, why, p)) = bad {
+        let msg = match why {
+            Invalid::NonFinite => format!("sample {i} is not finite: {}", fmt_point(p)),
+            Invalid::Outside => format!(
+                "sample {i} lies outside the {} domain: {}",
+                P::DOMAIN,
+                fmt_point(p)
+            ),
+            Invalid::NotUnit(len) => format!(
+                "sample {i} is not a unit vector (length {len}): {}",
+                fmt_point(p)
+            ),
+        };
+        out.reason = msg;
+        return Ok(out);
+    }
+
     out.points = points;
     if let Some((i, v)) = checks.bad_pdf {
         let p = first[i];
