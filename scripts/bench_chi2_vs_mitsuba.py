@@ -6,13 +6,24 @@ kernel cache, the way Mitsuba's own numbers are quoted).
 Optional tooling: needs `pip install mitsuba` (and Debian's libllvm19 for the llvm variant). The Rust
 tests never run it.
 
-    python3 scripts/bench_chi2_vs_mitsuba.py [--repeat 30] [--threads 2]
+    cargo build --release && python3 scripts/bench_chi2_vs_mitsuba.py [--repeat 30] [--threads 2]
 """
 import argparse
 import os
 import statistics
 import subprocess
 import time
+
+
+def find_exe():
+    """The newest release build: target/<host triple>/release/mcverify (see .cargo/config.toml) or
+    target/release/mcverify."""
+    import glob
+    root = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "target")
+    found = glob.glob(os.path.join(root, "*", "release", "mcverify")) + glob.glob(os.path.join(root, "release", "mcverify"))
+    if not found:
+        raise SystemExit("no release build of mcverify: run `cargo build --release` first")
+    return max(found, key=os.path.getmtime)
 
 
 def make_mitsuba_test(variant, threads):
@@ -67,7 +78,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=30)
     ap.add_argument("--threads", type=int, default=2)
-    ap.add_argument("--exe", default=os.path.join(os.path.dirname(__file__), "..", "target", "release", "mcverify"))
+    ap.add_argument("--exe", default=find_exe())
     ap.add_argument("--variant", default="llvm_ad_rgb")
     a = ap.parse_args()
     ours, theirs, res = bench(a.exe, a.variant, a.repeat, a.threads)

@@ -31,9 +31,20 @@ def mitsuba_rate(variant, spp, res):
     return res * res * spp / dt, res * res * spp / cpu
 
 
+def find_exe():
+    """The newest release build: target/<host triple>/release/mcverify (see .cargo/config.toml) or
+    target/release/mcverify."""
+    import glob
+
+    found = glob.glob("target/*/release/mcverify") + glob.glob("target/release/mcverify")
+    if not found:
+        raise SystemExit("no release build of mcverify: run `cargo build --release` first")
+    return max(found, key=os.path.getmtime)
+
+
 def mcverify_rates(spp, res):
     out = subprocess.run(
-        ["target/release/mcverify", "bench", "render", "--scene", SCENE, "--res", str(res), "--spp", str(spp), "--repeat", "1", "--big-mesh", "1000000", "--json", "/tmp/mcverify-bench.json"],
+        [find_exe(), "bench", "render", "--scene", SCENE, "--res", str(res), "--spp", str(spp), "--repeat", "1", "--big-mesh", "1000000", "--json", "/tmp/mcverify-bench.json"],
         check=True, capture_output=True, text=True,
     )
     rep = json.load(open("/tmp/mcverify-bench.json"))
