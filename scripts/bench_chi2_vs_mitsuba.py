@@ -78,9 +78,10 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=30)
     ap.add_argument("--threads", type=int, default=2)
-    ap.add_argument("--exe", default=find_exe())
+    ap.add_argument("--exe", default=None, help="the mcverify binary (default: the newest release build)")
     ap.add_argument("--variant", default="llvm_ad_rgb")
     a = ap.parse_args()
+    a.exe = a.exe or find_exe()
     ours, theirs, res = bench(a.exe, a.variant, a.repeat, a.threads)
     print(f"threads: {a.threads}, repetitions: {a.repeat}")
     print(f"mcverify chi2 --warp cosine_hemisphere --samples 1000000 (whole process, 101 x 50 cells): "

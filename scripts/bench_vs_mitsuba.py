@@ -15,6 +15,8 @@ import os
 import subprocess
 import time
 
+from bench_chi2_vs_mitsuba import find_exe  # the newest release build (scripts/ is on sys.path)
+
 SCENE = "experiments/scenes/cornell-box/cornell_box.xml"
 
 
@@ -29,17 +31,6 @@ def mitsuba_rate(variant, spp, res):
     _ = float(img.numpy().sum()) if hasattr(img, "numpy") else img  # force evaluation
     dt, cpu = time.perf_counter() - t0, time.process_time() - c0
     return res * res * spp / dt, res * res * spp / cpu
-
-
-def find_exe():
-    """The newest release build: target/<host triple>/release/mcverify (see .cargo/config.toml) or
-    target/release/mcverify."""
-    import glob
-
-    found = glob.glob("target/*/release/mcverify") + glob.glob("target/release/mcverify")
-    if not found:
-        raise SystemExit("no release build of mcverify: run `cargo build --release` first")
-    return max(found, key=os.path.getmtime)
 
 
 def mcverify_rates(spp, res):

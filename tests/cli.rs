@@ -15,6 +15,36 @@ fn tmp(name: &str) -> std::path::PathBuf {
     d
 }
 
+/// Each subcommand's help starts with the one-line description `mcverify --help` lists (its
+/// arguments are built only when invoked, and a doc comment on an `Args` struct would replace it).
+#[test]
+fn subcommand_help_starts_with_its_listed_description() {
+    let top = String::from_utf8_lossy(&mcverify(&["--help"]).stdout).to_string();
+    let mut checked = 0;
+    for line in top
+        .lines()
+        .skip_while(|l| !l.starts_with("Commands:"))
+        .skip(1)
+    {
+        let Some((name, about)) = line.trim().split_once(char::is_whitespace) else {
+            break;
+        };
+        if name == "help" {
+            continue;
+        }
+        let o = mcverify(&[name, "--help"]);
+        assert_eq!(o.status.code(), Some(0), "{name}");
+        let help = String::from_utf8_lossy(&o.stdout);
+        assert!(
+            help.starts_with(about.trim()),
+            "{name}: {about:?} vs {:?}",
+            help.lines().next()
+        );
+        checked += 1;
+    }
+    assert!(checked >= 10, "{top}");
+}
+
 #[test]
 fn bad_usage_exits_2_with_a_message() {
     for args in [

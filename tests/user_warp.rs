@@ -199,3 +199,46 @@ fn absurd_test_settings_are_refused_before_sampling() {
         assert!(e.contains(needle), "{e}");
     }
 }
+
+/// A warp whose sampler itself runs rayon jobs (or, as its twin of the same name and so the same
+/// stream, does not): while it waits for them, its thread may pick up another unit of the same
+/// histogram. The test must neither deadlock nor miscount.
+struct ParallelInside(bool);
+
+impl Warp for ParallelInside {
+    type Point = DVec3;
+    fn name(&self) -> String {
+        "parallel_inside".into()
+    }
+    fn sample(&self, u: DVec2) -> DVec3 {
+        if self.0 {
+            rayon::join(|| MyCosine.sample(u), || ()).0
+        } else {
+            MyCosine.sample(u)
+        }
+    }
+    fn pdf(&self, w: DVec3) -> f64 {
+        MyCosine.pdf(w)
+    }
+    fn support(&self) -> Support {
+        Support::hemisphere()
+    }
+}
+
+#[test]
+fn a_sampler_that_runs_rayon_jobs_itself_is_counted_like_any_other() {
+    let cfg = Config {
+        seed: 3,
+        samples: 200_000,
+        ..Config::default()
+    };
+    let inside = test_warp(&ParallelInside(true), &cfg).unwrap();
+    let plain = test_warp(&ParallelInside(false), &cfg).unwrap();
+    // Same uniforms, same points: the same histogram, hence the same statistic.
+    assert_eq!(inside.statistic, plain.statistic);
+    assert_eq!(
+        inside.histogram.unwrap().observed,
+        plain.histogram.unwrap().observed
+    );
+    assert!(inside.accepted, "{}", inside.reason);
+}

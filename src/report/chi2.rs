@@ -163,8 +163,7 @@ pub fn write(
             write_json(
                 &dir.join("result.json"),
                 &Envelope::new("chi2", spec.seed, spec, result),
-            )?;
-            write_text(&dir.join("index.html"), &index_html(spec, result))
+            )
         },
         || {
             result
@@ -188,7 +187,8 @@ pub fn write(
     );
     json?;
     pngs?;
-    Ok(())
+    // Last, so that it never points at a plot that failed to be written.
+    write_text(&dir.join("index.html"), &index_html(spec, result))
 }
 
 /// The index page of a chi-square run: the verdict, and per case its statistic and plot.

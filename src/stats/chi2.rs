@@ -208,11 +208,11 @@ impl<F> MapSource<F> {
 }
 
 impl<P: DomainPoint, F: Fn(DVec2) -> P + Sync> Source<P> for MapSource<F> {
+    const UNIT: u64 = MAP_UNIT;
+
     /// Sampling and fast binning are fused in one branch-free loop (the point never leaves
     /// registers, so the loop vectorises); the rare samples the fast path cannot place are redrawn
     /// from their index and placed exactly.
-    const UNIT: u64 = MAP_UNIT;
-
     #[inline(always)]
     fn fill(&self, unit: u64, n: usize, grid: &Grid, hist: &mut [u32]) -> Bad<P> {
         let mut bad = None;
@@ -346,7 +346,7 @@ fn earliest<P>(a: Bad<P>, b: Bad<P>) -> Bad<P> {
     }
 }
 
-/// Sample one chunk and add it to `hist`; returns the chunk's first invalid sample.
+/// Sample one work unit and add it to `hist`; returns the unit's first invalid sample.
 #[inline(always)]
 fn process_chunk<P: DomainPoint, S: Source<P>>(
     src: &S,
@@ -429,7 +429,7 @@ pub fn histogram<P: DomainPoint, S: Source<P>>(
     grid: &Grid,
     samples: u64,
 ) -> (Vec<u64>, Bad<P>) {
-    use std::sync::{Mutex, PoisonError};
+    use std::sync::{Mutex, PoisonError, TryLockError};
     let cells = grid.cells();
     let units = samples.div_ceil(S::UNIT);
     // Counts are u32 within a pass (half the cache footprint of u64, which the scatter feels); a
@@ -439,6 +439,14 @@ pub fn histogram<P: DomainPoint, S: Source<P>>(
     let accs: Vec<Mutex<(Vec<u32>, Bad<P>)>> = (0..rayon::current_num_threads())
         .map(|_| Mutex::new((Vec::new(), None)))
         .collect();
+    let spill: Mutex<Vec<(Vec<u32>, Bad<P>)>> = Mutex::new(Vec::new());
+    let add_unit = |(h, b): &mut (Vec<u32>, Bad<P>), u: u64, n: usize| {
+        if h.is_empty() {
+            h.resize(cells, 0);
+        }
+        let found = dispatch::process(src, grid, u, n, h);
+        *b = earliest(b.take(), found);
+    };
     let mut total = vec![0u64; cells];
     let mut bad = None;
     let mut first = 0;
@@ -450,25 +458,33 @@ pub fn histogram<P: DomainPoint, S: Source<P>>(
             .for_each(|u| {
                 let u = u as u64;
                 let n = (samples - u * S::UNIT).min(S::UNIT) as usize;
-                // `fill` makes no rayon calls, so no other unit runs on this thread while it holds the
-                // lock: the lock is never contended.
                 let slot = rayon::current_thread_index().unwrap_or(0) % accs.len();
-                let mut acc = accs[slot].lock().unwrap_or_else(PoisonError::into_inner);
-                let (h, b) = &mut *acc;
-                if h.is_empty() {
-                    h.resize(cells, 0);
+                match accs[slot].try_lock() {
+                    Ok(mut acc) => add_unit(&mut acc, u, n),
+                    Err(TryLockError::Poisoned(e)) => add_unit(&mut e.into_inner(), u, n),
+                    // Only if the sampler itself calls rayon and this thread, waiting inside it,
+                    // takes another unit: count that unit apart (never block on our own lock).
+                    Err(TryLockError::WouldBlock) => {
+                        let mut own = (Vec::new(), None);
+                        add_unit(&mut own, u, n);
+                        spill
+                            .lock()
+                            .unwrap_or_else(PoisonError::into_inner)
+                            .push(own);
+                    }
                 }
-                let found = dispatch::process(src, grid, u, n, h);
-                *b = earliest(b.take(), found);
             });
+        let mut spilled =
+            std::mem::take(&mut *spill.lock().unwrap_or_else(PoisonError::into_inner));
         for acc in &accs {
             let mut acc = acc.lock().unwrap_or_else(PoisonError::into_inner);
-            let (h, b) = &mut *acc;
-            for (t, v) in total.iter_mut().zip(h.iter_mut()) {
+            spilled.push(std::mem::take(&mut *acc));
+        }
+        for (h, b) in spilled {
+            for (t, v) in total.iter_mut().zip(&h) {
                 *t += *v as u64;
-                *v = 0;
             }
-            bad = earliest(bad, b.take());
+            bad = earliest(bad, b);
         }
         first = last;
     }
@@ -799,6 +815,11 @@ where
         };
         let probe = |i: usize, p: P| {
             let mut c = Checks::default();
+            // A sample the histogram rejects (not finite, outside the domain) ends the test with
+            // that reason; the density and inverse are never asked about it.
+            if p.bin_fast(&grid) == SLOW && p.bin_exact(&grid).is_err() {
+                return c;
+            }
             if i < n_pdf {
                 let v = pdf(p);
                 if !(v > 0.0) {

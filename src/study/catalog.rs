@@ -493,8 +493,8 @@ pub fn suite() -> Vec<Case> {
     suite_where(|_| true)
 }
 
-/// The cases of [`suite`] whose id satisfies `wanted` (planted ones only if `planted`), in suite
-/// order. Correct cases of other ids are not built.
+/// The cases of [`suite`] whose id satisfies `wanted`, in suite order. Correct cases of other ids
+/// are not built.
 pub fn suite_where(wanted: impl Fn(&str) -> bool) -> Vec<Case> {
     let mut v = correct_where(&wanted);
     v.extend(planted_cases().into_iter().filter(|c| wanted(c.id)));
