@@ -3,6 +3,7 @@
 use super::Status;
 use mcverify::report;
 use mcverify::study::chi2::{Spec, SuiteResult, run};
+use std::io::Write as _;
 use std::path::PathBuf;
 use std::time::{Instant, SystemTime};
 
@@ -45,9 +46,12 @@ fn fmt_opt(v: Option<f64>, prec: usize) -> String {
     })
 }
 
-/// Print the suite as a table.
-pub fn print_table(r: &SuiteResult) {
-    println!(
+/// The suite as a table (printed in one write: each line written to a pipe wakes the reader).
+pub fn table(r: &SuiteResult) -> String {
+    use std::fmt::Write as _;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
         "{:<58} {:>8} {:>10} {:>6} {:>10}  verdict",
         "case", "planted", "chi2", "dof", "p"
     );
@@ -64,7 +68,8 @@ pub fn print_table(r: &SuiteResult) {
             (false, true) => "FAIL (planted bug accepted)",
             (false, false) => "FAIL (rejected)",
         };
-        println!(
+        let _ = writeln!(
+            s,
             "{:<58} {:>8} {:>10} {:>6} {:>10}  {verdict}",
             name,
             if c.planted { "yes" } else { "" },
@@ -73,10 +78,11 @@ pub fn print_table(r: &SuiteResult) {
             fmt_opt(o.p_value, 4)
         );
         if !c.pass || (c.planted && o.p_value.is_none_or(|p| p >= o.alpha)) {
-            println!("    {}", o.reason);
+            let _ = writeln!(s, "    {}", o.reason);
         }
     }
-    println!(
+    let _ = writeln!(
+        s,
         "{} cases ({} planted), alpha = {} family-wise, {:.3e} per test: {}",
         r.cases.len(),
         r.cases.iter().filter(|c| c.planted).count(),
@@ -88,6 +94,7 @@ pub fn print_table(r: &SuiteResult) {
             format!("FAIL ({} cases)", r.failures.len())
         }
     );
+    s
 }
 
 /// Run the gate.
@@ -115,8 +122,15 @@ pub fn main(args: Args) -> anyhow::Result<Status> {
     if args.json {
         println!("{}", serde_json::to_string_pretty(&result)?);
     } else {
-        print_table(&result);
-        println!("wrote {}", args.out.join("result.json").display());
+        let mut text = table(&result);
+        text.push_str(&format!(
+            "wrote {}\n",
+            args.out.join("result.json").display()
+        ));
+        // One write for the whole table (see `table`).
+        let mut out = std::io::stdout().lock();
+        out.write_all(text.as_bytes())?;
+        out.flush()?;
     }
     Ok(if result.passed {
         Status::Pass

@@ -65,8 +65,7 @@ impl Image {
             .to_buffered(&mut bytes)
             .map_err(|e| RenderError::file(path, format!("cannot write EXR: {e}")))?;
         let bytes = bytes.into_inner();
-        crate::report::write_atomic(path, |out| out.write_all(&bytes))
-            .map_err(|e| RenderError::file(path, e.to_string()))
+        crate::report::write_bytes(path, &bytes).map_err(|e| RenderError::file(path, e.to_string()))
     }
 
     /// Read the first RGB(A) layer of an OpenEXR file (alpha is dropped).

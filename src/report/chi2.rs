@@ -158,13 +158,9 @@ pub fn write(
         }
     }
     // The files are independent: write them in parallel (file creation dominates small writes).
-    let (json, pngs) = rayon::join(
-        || {
-            write_json(
-                &dir.join("result.json"),
-                &Envelope::new("chi2", spec.seed, spec, result),
-            )
-        },
+    // The plots take longest, so this thread draws them and the JSON is the half another thread
+    // may take: this thread then never waits for (or has to be woken by) the other one.
+    let (pngs, json) = rayon::join(
         || {
             result
                 .cases
@@ -183,6 +179,12 @@ pub fn write(
                         _ => Ok(()),
                     },
                 })
+        },
+        || {
+            write_json(
+                &dir.join("result.json"),
+                &Envelope::new("chi2", spec.seed, spec, result),
+            )
         },
     );
     json?;

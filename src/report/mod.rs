@@ -338,9 +338,45 @@ pub fn write_json<T: Serialize + ?Sized>(path: &Path, value: &T) -> Result<(), R
     write_text(path, &text)
 }
 
-/// Write `text` to `path` atomically (see [`write_atomic`]), creating parent directories.
+/// Write `text` to `path` atomically (see [`write_bytes`]), creating parent directories.
 pub fn write_text(path: &Path, text: &str) -> Result<(), ReportError> {
-    write_atomic(path, |w| w.write_all(text.as_bytes()))
+    write_bytes(path, text.as_bytes())
+}
+
+/// Write `bytes` to `path` atomically (see [`write_atomic`]), unless `path` already holds exactly
+/// these bytes: then the file is left as it is (contents and modification time). Results are
+/// reproducible, so a repeated run mostly finds its files unchanged; comparing costs a `stat` and
+/// a read from the page cache, far less than creating, renaming and unlinking a file on ext4.
+pub fn write_bytes(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
+    if holds(path, bytes) {
+        return Ok(());
+    }
+    write_atomic(path, |w| w.write_all(bytes))
+}
+
+/// Whether the regular file at `path` holds exactly `bytes` (false on any error).
+fn holds(path: &Path, bytes: &[u8]) -> bool {
+    use std::io::Read;
+    let Ok(mut f) = std::fs::File::open(path) else {
+        return false;
+    };
+    match f.metadata() {
+        Ok(m) if m.is_file() && m.len() == bytes.len() as u64 => {}
+        _ => return false,
+    }
+    // Compared piece by piece (no copy of a large file in memory); the file must end where
+    // `bytes` ends, in case it grew since the `stat`.
+    let mut buf = [0u8; 16 * 1024];
+    let mut rest = bytes;
+    loop {
+        match f.read(&mut buf) {
+            Ok(0) => return rest.is_empty(),
+            Ok(n) if n <= rest.len() && buf[..n] == rest[..n] => rest = &rest[n..],
+            Ok(_) => return false,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(_) => return false,
+        }
+    }
 }
 
 /// Encode an 8-bit RGB image (`rgb.len() == 3 * width * height`) as PNG bytes.
@@ -375,7 +411,7 @@ pub fn write_png_rgb(path: &Path, width: u32, height: u32, rgb: &[u8]) -> Result
         path: path.to_path_buf(),
         msg,
     })?;
-    write_atomic(path, |w| w.write_all(&bytes))
+    write_bytes(path, &bytes)
 }
 
 /// Encode an 8-bit palette image (`px.len() == width * height`, every index below
@@ -420,7 +456,7 @@ pub fn write_png_indexed(
             .map_err(|e| png_err(e.to_string()))?;
         writer.finish().map_err(|e| png_err(e.to_string()))?;
     }
-    write_atomic(path, |w| w.write_all(&out))
+    write_bytes(path, &out)
 }
 
 #[cfg(test)]
@@ -464,6 +500,39 @@ mod tests {
         assert!(e.contains("a.json is a file, not a directory"), "{e}");
         // A bad PNG buffer is an error, not a panic.
         assert!(write_png_rgb(&d.join("x.png"), 4, 4, &[0; 5]).is_err());
+        assert!(leftovers(&d).is_empty());
+    }
+
+    #[test]
+    fn unchanged_files_are_left_alone_and_changed_ones_rewritten() {
+        let d = scratch("unchanged");
+        let p = d.join("r.json");
+        let ino = |p: &Path| {
+            use std::os::unix::fs::MetadataExt;
+            std::fs::metadata(p).unwrap().ino()
+        };
+        write_text(&p, "same\n").unwrap();
+        let first = ino(&p);
+        // Same bytes: the very same file stays (a rewrite would rename a new inode into place).
+        write_text(&p, "same\n").unwrap();
+        assert_eq!(ino(&p), first);
+        // Same length, other bytes; a prefix; a longer text: each is written.
+        for text in ["SAME\n", "sam", "same\nmore\n"] {
+            write_text(&p, text).unwrap();
+            assert_eq!(std::fs::read_to_string(&p).unwrap(), text);
+        }
+        assert_ne!(ino(&p), first);
+        // Larger than one comparison block, differing only in its last byte.
+        let mut big = vec![7u8; 40_000];
+        write_bytes(&p, &big).unwrap();
+        let before = ino(&p);
+        write_bytes(&p, &big).unwrap();
+        assert_eq!(ino(&p), before);
+        *big.last_mut().unwrap() = 8;
+        write_bytes(&p, &big).unwrap();
+        assert_eq!(std::fs::read(&p).unwrap(), big);
+        // A directory where the file should be is not "unchanged": the write reports it.
+        assert!(write_text(&d, "x").is_err());
         assert!(leftovers(&d).is_empty());
     }
 

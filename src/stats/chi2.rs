@@ -166,8 +166,11 @@ fn count<P: DomainPoint>(
     hist: &mut [u32],
     bad: &mut Bad<P>,
 ) {
-    if b != SLOW {
-        hist[b as usize] += 1;
+    // One bounds check decides both "fast bin" and "in range": SLOW (u32::MAX) is never a cell
+    // index (grids have at most 4096^2 cells), so it falls through to the exact path. Testing
+    // `b != SLOW` before an indexed add cost two branches per sample (the loop took ~2.5x longer).
+    if let Some(c) = hist.get_mut(b as usize) {
+        *c += 1;
         return;
     }
     let p = p();
@@ -546,44 +549,62 @@ fn pearson(observed: &[u64], expected: &[f64], min_expected: f64) -> Pearson {
     // Sorted by (expected, index): a total order, so the unstable sort is deterministic. The keys
     // are the bits of positive doubles (NaN and zero are left out), which order like the numbers,
     // and sort as plain integer pairs (faster than comparing through the indices).
-    let mut keys: Vec<(u64, u32)> = (0..expected.len())
-        .filter(|&i| expected[i] > 0.0)
-        .map(|i| (expected[i].to_bits(), i as u32))
-        .collect();
+    let mut keys: Vec<(u64, u32)> = Vec::with_capacity(expected.len());
+    keys.extend(
+        (0..expected.len())
+            .filter(|&i| expected[i] > 0.0)
+            .map(|i| (expected[i].to_bits(), i as u32)),
+    );
     keys.sort_unstable();
-    let idx = keys.iter().map(|&(_, i)| i as usize);
-    let mut terms: Vec<(f64, f64)> = Vec::new();
+    // Terms are summed in order as they are closed (the sum starts at -0.0, as `Iterator::sum`
+    // does); the latest term stays open, because a final pool below `min_expected` joins it.
+    fn close(
+        term: (f64, f64),
+        last: &mut Option<(f64, f64)>,
+        statistic: &mut f64,
+        cells: &mut u32,
+    ) {
+        if let Some((o, e)) = last.replace(term) {
+            *statistic += (o - e) * (o - e) / e;
+        }
+        *cells += 1;
+    }
+    let (mut statistic, mut cells, mut last) = (-0.0f64, 0u32, None::<(f64, f64)>);
     let (mut po, mut pe, mut pooled, mut in_pool) = (0.0, 0.0, 0u32, 0u32);
-    for i in idx {
+    for &(_, i) in &keys {
+        let i = i as usize;
         let (o, e) = (observed[i] as f64, expected[i]);
         if e < min_expected || in_pool > 0 {
             po += o;
             pe += e;
             in_pool += 1;
             if pe >= min_expected {
-                terms.push((po, pe));
+                close((po, pe), &mut last, &mut statistic, &mut cells);
                 if in_pool > 1 {
                     pooled += in_pool;
                 }
                 (po, pe, in_pool) = (0.0, 0.0, 0);
             }
         } else {
-            terms.push((o, e));
+            close((o, e), &mut last, &mut statistic, &mut cells);
         }
     }
     if in_pool > 0 {
-        if let Some(last) = terms.last_mut() {
-            last.0 += po;
-            last.1 += pe;
-        } else {
-            terms.push((po, pe));
+        match last.as_mut() {
+            Some(l) => {
+                l.0 += po;
+                l.1 += pe;
+            }
+            None => close((po, pe), &mut last, &mut statistic, &mut cells),
         }
         pooled += in_pool;
     }
-    let statistic = terms.iter().map(|&(o, e)| (o - e) * (o - e) / e).sum();
+    if let Some((o, e)) = last {
+        statistic += (o - e) * (o - e) / e;
+    }
     Pearson {
         statistic,
-        cells: terms.len() as u32,
+        cells,
         pooled,
     }
 }
