@@ -92,11 +92,15 @@ pub fn sin_cos_quarter(r: f64) -> (f64, f64) {
     (s, c)
 }
 
-/// `atan2(y, x)` in [-pi, pi], with absolute error below 1.2e-5 rad (Abramowitz & Stegun 4.4.49); branch-free so that loops
-/// vectorise. Used only to *guess* a histogram bin, which is then confirmed exactly (see
-/// `stats::domain`), never to compute a reported value.
+/// `atan2(y, x)` in [-pi, pi] in single precision, with absolute error below 1.3e-5 rad
+/// (Abramowitz & Stegun 4.4.49, whose own error is 1e-5, plus f32 rounding); branch-free so that
+/// loops vectorise. Used only to *guess* a histogram bin, which is then confirmed exactly (see
+/// `stats::domain`), never to compute a reported value. Single precision because it is only a
+/// guess: eight f32 lanes fill half a 512-bit register and its divider is far cheaper than the
+/// f64 one, which made the whole sampling-and-binning loop of a sphere test ~12% faster.
 #[inline(always)]
-pub fn atan2_approx(y: f64, x: f64) -> f64 {
+pub fn atan2_approx_f32(y: f32, x: f32) -> f32 {
+    use std::f32::consts::{FRAC_PI_2, PI};
     let ax = x.abs();
     let ay = y.abs();
     let mx = ax.max(ay);
@@ -105,7 +109,7 @@ pub fn atan2_approx(y: f64, x: f64) -> f64 {
     // Abramowitz & Stegun 4.4.49: odd polynomial for atan on [0, 1], |error| <= 1e-5.
     let t2 = t * t;
     let p = t
-        * (0.999_866_0
+        * (0.999_866
             + t2 * (-0.330_299_5 + t2 * (0.180_141 + t2 * (-0.085_133 + t2 * 0.020_835_1))));
     let a = if ay > ax { FRAC_PI_2 - p } else { p };
     let a = if x < 0.0 { PI - a } else { a };
@@ -194,15 +198,18 @@ mod tests {
 
     #[test]
     fn atan2_approx_is_close() {
+        // Dense in angle, at several radii (the f32 inputs round differently at each).
         let mut worst = 0.0f64;
-        for i in 0..10000 {
-            let a = i as f64 / 10000.0 * TAU - PI;
-            let (s, c) = (a.sin() * 3.0, a.cos() * 3.0);
-            let d = (atan2_approx(s, c) - s.atan2(c)).abs();
+        for i in 0..1_000_000 {
+            let a = i as f64 / 1_000_000.0 * TAU - PI;
+            let r = [1.0, 3.0, 1e-3, 7e4][i % 4];
+            let (s, c) = (a.sin() * r, a.cos() * r);
+            let d = (atan2_approx_f32(s as f32, c as f32) as f64 - s.atan2(c)).abs();
             let d = d.min((d - TAU).abs());
             worst = worst.max(d);
         }
-        assert!(worst < 1.2e-5, "worst {worst}");
+        assert!(worst < 1.3e-5, "worst {worst}");
+        assert_eq!(atan2_approx_f32(0.0, 0.0), 0.0);
     }
 
     #[test]

@@ -37,7 +37,14 @@ fn viridis_index(t: f64) -> u8 {
     } else {
         0.0
     };
-    (VIRIDIS0 + (t * (VIRIDIS_LEVELS - 1) as f64).round() as usize) as u8
+    (VIRIDIS0 + round_non_negative(t * (VIRIDIS_LEVELS - 1) as f64)) as u8
+}
+
+/// `x.round() as usize` for `x >= 0`: `round` is a libm call on baseline x86-64 (no SSE4.1),
+/// and the maps below run once per cell, 15 000 times for a sphere case.
+#[inline]
+fn round_non_negative(x: f64) -> usize {
+    (x + 0.5) as usize
 }
 
 /// Palette index of `t` in [-1, 1] on the diverging map (non-finite values are white).
@@ -48,7 +55,7 @@ fn diverging_index(t: f64) -> u8 {
         0.0
     };
     let half = (DIVERGING_LEVELS / 2) as f64;
-    (DIVERGING0 + ((t + 1.0) * half).round() as usize) as u8
+    (DIVERGING0 + round_non_negative((t + 1.0) * half)) as u8
 }
 
 /// Draw one case's panels (fast palette raster, no text: the HTML index labels them).
@@ -118,8 +125,9 @@ pub fn draw_case(o: &Outcome) -> Option<IndexedCanvas> {
         } else {
             t.y
         };
-        let px = x0 + (t.x * (pw - 1) as f64).round() as i64;
-        let py = gap + ((1.0 - ty) * (ph - 1) as f64).round() as i64;
+        // Points of the domain have t in [0, 1] (the clamp keeps a stray one on the frame).
+        let px = x0 + round_non_negative(t.x.clamp(0.0, 1.0) * (pw - 1) as f64) as i64;
+        let py = gap + round_non_negative((1.0 - ty).clamp(0.0, 1.0) * (ph - 1) as f64) as i64;
         c.put(px, py, 2);
     }
     Some(c)

@@ -436,7 +436,10 @@ pub fn write_png_indexed(
             palette.len()
         )));
     }
-    if let Some(&i) = px.iter().find(|&&i| i as usize >= palette.len()) {
+    // The largest index first (a fold vectorises; `find` runs byte by byte), then the culprit.
+    if px.iter().fold(0u8, |a, &b| a.max(b)) as usize >= palette.len()
+        && let Some(&i) = px.iter().find(|&&i| i as usize >= palette.len())
+    {
         return Err(png_err(format!(
             "index {i} outside a palette of {} colours",
             palette.len()

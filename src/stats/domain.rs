@@ -13,7 +13,7 @@
 //! smooth functions with adaptive Gauss-Legendre cubature ([`super::quadrature`]).
 
 use super::quadrature::{Tolerance, integrate_line, integrate_rect, take_unconverged};
-use crate::math::{TAU, atan2_approx, cross2, sin_cos};
+use crate::math::{TAU, atan2_approx_f32, cross2, sin_cos};
 use crate::support::{PlanarPiece, SphericalPiece, Support};
 use glam::{DVec2, DVec3};
 use rayon::prelude::*;
@@ -115,8 +115,10 @@ impl Grid {
             return Err(DomainError::Empty(domain));
         }
         let inv_d = DVec2::new(nx as f64, ny as f64) / (hi - lo);
-        // atan2_approx errs by < 1.2e-5 rad; keep a margin of 2x.
-        let phi_eps = 2.4e-5 * inv_d.x;
+        // The fast bin's cell coordinate `phi * nx / (2 pi)` is computed in f32: atan2_approx_f32
+        // errs by < 1.3e-5 rad (kept with a margin of ~2x), and the product itself by a few f32
+        // ulps of a value up to nx.
+        let phi_eps = 2.4e-5 * inv_d.x + 8.0 * nx as f64 * f32::EPSILON as f64;
         let last = DVec2::new((nx - 1) as f64, (ny - 1) as f64);
         Ok(Grid {
             domain,
@@ -255,11 +257,20 @@ impl DomainPoint for DVec3 {
     fn bin_fast(self, grid: &Grid) -> u32 {
         let len2 = self.length_squared();
         let unit = (len2 - 1.0).abs() <= UNIT_TOLERANCE;
-        let phi = atan2_approx(self.y, self.x);
-        let phi = if phi < 0.0 { phi + TAU } else { phi };
-        let fx = (phi * grid.inv_d.x).max(0.0).min(grid.last.x + 1.0);
-        let (fl, ix) = floor_u32(fx);
-        let frac = fx - fl;
+        // The azimuth's cell in single precision (see `Grid::new` for the error budget).
+        let phi = atan2_approx_f32(self.y as f32, self.x as f32);
+        let phi = if phi < 0.0 {
+            phi + std::f32::consts::TAU
+        } else {
+            phi
+        };
+        let fx = (phi * grid.inv_d.x as f32)
+            .max(0.0)
+            .min(grid.last.x as f32 + 1.0);
+        let fl = fx.floor();
+        // floor(fx) < 2^23 as an integer from the mantissa of fl + 2^23 (as in `floor_u32`).
+        let ix = (fl + 8_388_608.0).to_bits() & 0x7f_ffff;
+        let frac = (fx - fl) as f64;
         let near_edge = frac < grid.phi_eps || frac > 1.0 - grid.phi_eps;
         let (_, iz) = floor_u32(((self.z + 1.0) * grid.inv_d.y).max(0.0).min(grid.last.y));
         // A unit vector's z is within [-1, 1] up to the unit tolerance, and iz is clamped.
@@ -964,16 +975,40 @@ mod tests {
 
     #[test]
     fn binning_agrees_with_the_exact_path() {
-        let g = Grid::new(Domain::Sphere, [101, 50]).unwrap();
-        let mut rng = crate::rng::Counter::new(1, "bin", 0);
-        let _ = &mut rng;
-        for i in 0..100_000u64 {
-            let u = DVec2::new(rng.f64_at(2 * i), rng.f64_at(2 * i + 1));
-            let w = crate::warp::square_to_uniform_sphere(u);
-            let fast = w.bin_fast(&g);
-            let exact = w.bin_exact(&g).unwrap();
-            assert!(fast == SLOW || fast == exact, "{w:?}: {fast} vs {exact}");
+        let rng = crate::rng::Counter::new(1, "bin", 0);
+        for res in [[101, 50], [7, 3], [1, 1], [4096, 4096], [4095, 17]] {
+            let g = Grid::new(Domain::Sphere, res).unwrap();
+            let dphi = TAU / res[0] as f64;
+            let mut slow = 0;
+            let n = 200_000u64;
+            for i in 0..n {
+                let u = DVec2::new(rng.f64_at(2 * i), rng.f64_at(2 * i + 1));
+                let w = if i % 2 == 0 {
+                    crate::warp::square_to_uniform_sphere(u)
+                } else {
+                    // Right at a cell edge in phi, give or take a few ulps to 1e-5 cells.
+                    let k = (u.x * res[0] as f64).floor();
+                    let off = [0.0, 1e-15, -1e-15, 1e-9, -1e-9, 1e-5, -1e-5][i as usize / 2 % 7];
+                    DVec3::from_param(DVec2::new((k + off) * dphi, 2.0 * u.y - 1.0))
+                };
+                let fast = w.bin_fast(&g);
+                let exact = w.bin_exact(&g).unwrap();
+                assert!(
+                    fast == SLOW || fast == exact,
+                    "{res:?} {w:?}: {fast} vs {exact}"
+                );
+                slow += u64::from(fast == SLOW && i % 2 == 0);
+            }
+            // Random directions need the exact path about as often as they fall within the
+            // margin of an edge (2 phi_eps of each cell's width): 0.08% at 101 cells, 4% at 4096.
+            let expect = (n / 2) as f64 * 2.0 * g.phi_eps;
+            assert!(
+                (slow as f64) < 1.3 * expect + 50.0,
+                "{res:?}: {slow} of {} slow, expected about {expect:.0}",
+                n / 2
+            );
         }
+        let g = Grid::new(Domain::Sphere, [101, 50]).unwrap();
         assert_eq!(DVec3::new(f64::NAN, 0.0, 1.0).bin_fast(&g), SLOW);
         assert_eq!(
             DVec3::new(0.0, 0.0, 1.1).bin_exact(&g),
