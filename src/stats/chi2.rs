@@ -877,9 +877,20 @@ where
             .collect();
         (first, checks, points)
     };
+    let (caller, caller_cpu) = (
+        rayon::current_thread_index(),
+        crate::placement::current_cpu(),
+    );
     let ((observed, bad), (integrals, (first, checks, points))) = rayon::join(
         || histogram(src, &grid, cfg.samples),
         || {
+            // A worker that takes this half must not share a CPU with the caller, which samples
+            // meanwhile (see `placement`).
+            if let Some(cpu) = caller_cpu
+                && rayon::current_thread_index() != caller
+            {
+                crate::placement::move_off(cpu, rayon::current_num_threads());
+            }
             rayon::join(
                 || match cache {
                     Some(c) => c.get_or_compute(name, &grid, compute),
