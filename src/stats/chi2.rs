@@ -556,20 +556,8 @@ fn pearson(observed: &[u64], expected: &[f64], min_expected: f64) -> Pearson {
             .map(|i| (expected[i].to_bits(), i as u32)),
     );
     keys.sort_unstable();
-    // Terms are summed in order as they are closed (the sum starts at -0.0, as `Iterator::sum`
-    // does); the latest term stays open, because a final pool below `min_expected` joins it.
-    fn close(
-        term: (f64, f64),
-        last: &mut Option<(f64, f64)>,
-        statistic: &mut f64,
-        cells: &mut u32,
-    ) {
-        if let Some((o, e)) = last.replace(term) {
-            *statistic += (o - e) * (o - e) / e;
-        }
-        *cells += 1;
-    }
-    let (mut statistic, mut cells, mut last) = (-0.0f64, 0u32, None::<(f64, f64)>);
+    // At most one term per cell: allocated once (no regrowth, whose fresh pages fault).
+    let mut terms: Vec<(f64, f64)> = Vec::with_capacity(keys.len());
     let (mut po, mut pe, mut pooled, mut in_pool) = (0.0, 0.0, 0u32, 0u32);
     for &(_, i) in &keys {
         let i = i as usize;
@@ -579,32 +567,29 @@ fn pearson(observed: &[u64], expected: &[f64], min_expected: f64) -> Pearson {
             pe += e;
             in_pool += 1;
             if pe >= min_expected {
-                close((po, pe), &mut last, &mut statistic, &mut cells);
+                terms.push((po, pe));
                 if in_pool > 1 {
                     pooled += in_pool;
                 }
                 (po, pe, in_pool) = (0.0, 0.0, 0);
             }
         } else {
-            close((o, e), &mut last, &mut statistic, &mut cells);
+            terms.push((o, e));
         }
     }
     if in_pool > 0 {
-        match last.as_mut() {
-            Some(l) => {
-                l.0 += po;
-                l.1 += pe;
-            }
-            None => close((po, pe), &mut last, &mut statistic, &mut cells),
+        if let Some(last) = terms.last_mut() {
+            last.0 += po;
+            last.1 += pe;
+        } else {
+            terms.push((po, pe));
         }
         pooled += in_pool;
     }
-    if let Some((o, e)) = last {
-        statistic += (o - e) * (o - e) / e;
-    }
+    let statistic = terms.iter().map(|&(o, e)| (o - e) * (o - e) / e).sum();
     Pearson {
         statistic,
-        cells,
+        cells: terms.len() as u32,
         pooled,
     }
 }

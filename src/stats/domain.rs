@@ -273,8 +273,11 @@ impl DomainPoint for DVec3 {
         let frac = (fx - fl) as f64;
         let near_edge = frac < grid.phi_eps || frac > 1.0 - grid.phi_eps;
         let (_, iz) = floor_u32(((self.z + 1.0) * grid.inv_d.y).max(0.0).min(grid.last.y));
+        // Near a pole x and y may be too small for f32 to keep their ratio (subnormal or zero):
+        // such points take the exact path.
+        let tiny = self.x.abs().max(self.y.abs()) < 1e-30;
         // A unit vector's z is within [-1, 1] up to the unit tolerance, and iz is clamped.
-        let ok = unit && !near_edge && ix < grid.nx;
+        let ok = unit && !near_edge && !tiny && ix < grid.nx;
         if ok { iz * grid.nx + ix } else { SLOW }
     }
     fn bin_exact(self, grid: &Grid) -> Result<u32, Invalid> {
@@ -1009,6 +1012,17 @@ mod tests {
             );
         }
         let g = Grid::new(Domain::Sphere, [101, 50]).unwrap();
+        // At a pole, azimuths of directions whose x and y underflow f32 are still placed exactly.
+        for (x, y) in [
+            (1.0e-45, 1.9e-45),
+            (1e-44, 2e-44),
+            (-3e-40, 1e-40),
+            (1e-200, -1e-200),
+        ] {
+            let w = DVec3::new(x, y, 1.0);
+            let exact = w.bin_exact(&g).unwrap();
+            assert!(w.bin_fast(&g) == SLOW || w.bin_fast(&g) == exact, "{w:?}");
+        }
         assert_eq!(DVec3::new(f64::NAN, 0.0, 1.0).bin_fast(&g), SLOW);
         assert_eq!(
             DVec3::new(0.0, 0.0, 1.1).bin_exact(&g),
