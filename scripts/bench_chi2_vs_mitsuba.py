@@ -6,7 +6,11 @@ kernel cache, the way Mitsuba's own numbers are quoted).
 Optional tooling: needs `pip install mitsuba` (and Debian's libllvm19 for the llvm variant). The Rust
 tests never run it.
 
-    cargo build --release && python3 scripts/bench_chi2_vs_mitsuba.py [--repeat 30] [--threads 2]
+    python3 scripts/bench_chi2_vs_mitsuba.py [--repeat 30] [--threads 2] [--rounds 1]
+
+With `--rounds R` the whole comparison runs R times (host noise on a shared VM moves both sides
+from one minute to the next) and a summary gives the rounds each side won and the median over all
+runs of each.
 """
 import argparse
 import os
@@ -16,10 +20,15 @@ import time
 
 
 def find_exe():
-    """The newest release build: target/<host triple>/release/mcverify (see .cargo/config.toml) or
-    target/release/mcverify."""
+    """Build (`cargo build --release`, a no-op when up to date) and return the binary a user gets:
+    target/<host triple>/release/mcverify (see .cargo/config.toml) or target/release/mcverify.
+    Building here matters: `cargo test --release` leaves a binary built with the dev-dependencies'
+    features at the same path, and any two builds can differ by a few tenths of a millisecond per
+    run through code layout alone (measured here), so compare the build users run."""
     import glob
-    root = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "target")
+    repo = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
+    subprocess.run(["cargo", "build", "--release", "--quiet", "--bin", "mcverify"], cwd=repo, check=True)
+    root = os.path.join(repo, "target")
     found = glob.glob(os.path.join(root, "*", "release", "mcverify")) + glob.glob(os.path.join(root, "release", "mcverify"))
     if not found:
         raise SystemExit("no release build of mcverify: run `cargo build --release` first")
@@ -59,11 +68,14 @@ def bench(exe, variant, repeat, threads):
     a kernel and would slow whatever runs next on this 2-core machine."""
     env = dict(os.environ, RAYON_NUM_THREADS=str(threads))
     cmd = [exe, "chi2", "--warp", "cosine_hemisphere", "--samples", "1000000", "--out", "/tmp/mcverify-bench-chi2"]
-    subprocess.run(cmd, env=env, check=True, capture_output=True)  # warm the page cache
+    # Warm the page cache; a failure shows its output.
+    subprocess.run(cmd, env=env, check=True, capture_output=True)
+    # Timed runs write to /dev/null, as hyperfine does by default: reading a pipe would wake this
+    # script while the process is still running and compete with it for one of the two cores.
     ours, theirs = [], []
     for _ in range(repeat):
         t = time.perf_counter()
-        subprocess.run(cmd, env=env, check=True, capture_output=True)
+        subprocess.run(cmd, env=env, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         ours.append(time.perf_counter() - t)
     make, res = make_mitsuba_test(variant, threads)
     for _ in range(repeat):
@@ -78,16 +90,30 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=30)
     ap.add_argument("--threads", type=int, default=2)
-    ap.add_argument("--exe", default=None, help="the mcverify binary (default: the newest release build)")
+    ap.add_argument("--exe", default=None, help="the mcverify binary (default: build with `cargo build --release` and use that)")
     ap.add_argument("--variant", default="llvm_ad_rgb")
+    ap.add_argument("--rounds", type=int, default=1)
     a = ap.parse_args()
     a.exe = a.exe or find_exe()
-    ours, theirs, res = bench(a.exe, a.variant, a.repeat, a.threads)
-    print(f"threads: {a.threads}, repetitions: {a.repeat}")
-    print(f"mcverify chi2 --warp cosine_hemisphere --samples 1000000 (whole process, 101 x 50 cells): "
-          f"median {statistics.median(ours) * 1e3:.2f} ms, min {min(ours) * 1e3:.2f} ms")
-    print(f"Mitsuba {a.variant} ChiSquareTest.run() at 10^6 samples, res {res} (in process, warm): "
-          f"median {statistics.median(theirs) * 1e3:.2f} ms, min {min(theirs) * 1e3:.2f} ms")
+    all_ours, all_theirs, wins = [], [], 0
+    for r in range(a.rounds):
+        ours, theirs, res = bench(a.exe, a.variant, a.repeat, a.threads)
+        all_ours += ours
+        all_theirs += theirs
+        wins += statistics.median(ours) < statistics.median(theirs)
+        if a.rounds > 1:
+            print(f"round {r + 1}: ", end="")
+        print(f"threads: {a.threads}, repetitions: {a.repeat}")
+        print(f"mcverify chi2 --warp cosine_hemisphere --samples 1000000 (whole process, 101 x 50 cells): "
+              f"median {statistics.median(ours) * 1e3:.2f} ms, min {min(ours) * 1e3:.2f} ms")
+        print(f"Mitsuba {a.variant} ChiSquareTest.run() at 10^6 samples, res {res} (in process, warm): "
+              f"median {statistics.median(theirs) * 1e3:.2f} ms, min {min(theirs) * 1e3:.2f} ms", flush=True)
+    if a.rounds > 1:
+        q = lambda v, f: sorted(v)[int(f * (len(v) - 1))] * 1e3
+        print(f"summary over {a.rounds} rounds: mcverify's median lower in {wins}, Mitsuba's in {a.rounds - wins}")
+        for name, v in (("mcverify", all_ours), ("Mitsuba", all_theirs)):
+            print(f"  {name}: all {len(v)} runs: p25 {q(v, 0.25):.2f} ms, median {q(v, 0.5):.2f} ms, "
+                  f"p75 {q(v, 0.75):.2f} ms, min {min(v) * 1e3:.2f} ms")
 
 
 if __name__ == "__main__":

@@ -15,7 +15,7 @@ import os
 import subprocess
 import time
 
-from bench_chi2_vs_mitsuba import find_exe  # the newest release build (scripts/ is on sys.path)
+from bench_chi2_vs_mitsuba import find_exe  # builds and returns the release binary (scripts/ is on sys.path)
 
 SCENE = "experiments/scenes/cornell-box/cornell_box.xml"
 
