@@ -23,8 +23,8 @@ def find_exe():
     """Build (`cargo build --release`, a no-op when up to date) and return the binary a user gets:
     target/<host triple>/release/mcverify (see .cargo/config.toml) or target/release/mcverify.
     Building here matters: `cargo test --release` leaves a binary built with the dev-dependencies'
-    features at the same path, and any two builds can differ by a few tenths of a millisecond per
-    run through code layout alone (measured here), so compare the build users run."""
+    features at the same path, and here the two builds of one source differed by 0.2-0.5 ms per
+    run (in either direction), so compare the build users run."""
     import glob
     repo = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
     subprocess.run(["cargo", "build", "--release", "--quiet", "--bin", "mcverify"], cwd=repo, check=True)
