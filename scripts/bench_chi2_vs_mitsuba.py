@@ -31,7 +31,7 @@ def find_exe():
     root = os.path.join(repo, "target")
     found = glob.glob(os.path.join(root, "*", "release", "mcverify")) + glob.glob(os.path.join(root, "release", "mcverify"))
     if not found:
-        raise SystemExit("no release build of mcverify: run `cargo build --release` first")
+        raise SystemExit("`cargo build --release` left no mcverify binary under target/")
     return max(found, key=os.path.getmtime)
 
 

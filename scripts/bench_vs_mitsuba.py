@@ -7,7 +7,7 @@ renderers `--rounds` times and keeping each one's best time (the machine may be 
 Mitsuba's `scalar_rgb` always runs; `llvm_ad_rgb` runs if it loads (needs Debian's libllvm19); a
 warm-up render first pays for its JIT compilation.
 
-    cargo build --release && python3 scripts/bench_vs_mitsuba.py [--spp 64] [--json out.json]
+    python3 scripts/bench_vs_mitsuba.py [--spp 64] [--json out.json]
 """
 import argparse
 import json
@@ -33,9 +33,9 @@ def mitsuba_rate(variant, spp, res):
     return res * res * spp / dt, res * res * spp / cpu
 
 
-def mcverify_rates(spp, res):
+def mcverify_rates(exe, spp, res):
     out = subprocess.run(
-        [find_exe(), "bench", "render", "--scene", SCENE, "--res", str(res), "--spp", str(spp), "--repeat", "1", "--big-mesh", "1000000", "--json", "/tmp/mcverify-bench.json"],
+        [exe, "bench", "render", "--scene", SCENE, "--res", str(res), "--spp", str(spp), "--repeat", "1", "--big-mesh", "1000000", "--json", "/tmp/mcverify-bench.json"],
         check=True, capture_output=True, text=True,
     )
     rep = json.load(open("/tmp/mcverify-bench.json"))
@@ -64,13 +64,14 @@ def main():
     except Exception as e:  # noqa: BLE001 - report and go on
         print("llvm_ad_rgb unavailable:", e)
     bvh = None
+    exe = find_exe()  # once: it runs `cargo build`
     for _ in range(a.rounds):
         for v in variants:
             # Each Mitsuba variant in its own process, so variants and JITs do not interfere.
             code = f"import sys; sys.path.insert(0, 'scripts'); import bench_vs_mitsuba as b; r, c = b.mitsuba_rate('{v}', {a.spp}, {a.res}); print(r, c)"
             r, c = map(float, subprocess.run(["python3", "-c", code], check=True, capture_output=True, text=True).stdout.split()[-2:])
             keep("mitsuba " + v, r, c)
-        ours, bvh = mcverify_rates(a.spp, a.res)
+        ours, bvh = mcverify_rates(exe, a.spp, a.res)
         for k, r in ours.items():
             keep("mcverify " + k, r["camera_samples_per_s"], r["camera_samples_per_cpu_s"], {"rays_per_s": r["rays_per_s"]})
     base = best["mitsuba scalar_rgb"]["camera_samples_per_s"]
