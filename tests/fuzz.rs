@@ -31,8 +31,8 @@
 use mcverify::render::scene::SceneDesc;
 use mcverify::render::world::World;
 use mcverify::render::{MAX_PIXELS, MAX_SPP, mesh};
+use mcverify::study;
 use mcverify::study::pointsets::PointsetsSpec;
-use mcverify::study::{self, Experiment};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngAlgorithm, TestCaseError, TestRng, TestRunner};
 use std::path::{Path, PathBuf};
@@ -479,22 +479,30 @@ fn check_spec(text: &str) -> Result<(), TestCaseError> {
         Ok(exp) => {
             if exp.validate().is_ok() {
                 // What validates respects the documented limits.
-                match &exp {
-                    Experiment::Chi2(s) => prop_assert!(s.samples >= 1 && s.samples <= 1 << 40),
-                    Experiment::Chi2FalseAlarm(s) => {
-                        prop_assert!(s.samples.saturating_mul(s.seeds as u64) <= 1 << 44)
-                    }
-                    Experiment::Chi2Power(s) => prop_assert!(s.seeds <= 1 << 16),
-                    Experiment::Convergence(s) => {
-                        prop_assert!(s.replicates <= 1 << 16 && s.n.iter().all(|&n| n <= 1 << 24))
-                    }
-                    Experiment::Pointsets(s) => prop_assert!(s.n <= 1 << 16),
-                    Experiment::Render(s) => prop_assert!(s.res <= 4096 && s.max_spp <= 1 << 16),
-                    Experiment::Lecture(s) => prop_assert!(
+                use mcverify::study::{chi2, convergence, lecture, pointsets, render};
+                if let Some(s) = exp.spec::<chi2::Chi2>() {
+                    prop_assert!(s.samples >= 1 && s.samples <= 1 << 40)
+                }
+                if let Some(s) = exp.spec::<chi2::Chi2FalseAlarm>() {
+                    prop_assert!(s.samples.saturating_mul(s.seeds as u64) <= 1 << 44)
+                }
+                if let Some(s) = exp.spec::<chi2::Chi2Power>() {
+                    prop_assert!(s.seeds <= 1 << 16)
+                }
+                if let Some(s) = exp.spec::<convergence::Convergence>() {
+                    prop_assert!(s.replicates <= 1 << 16 && s.n.iter().all(|&n| n <= 1 << 24))
+                }
+                if let Some(s) = exp.spec::<pointsets::Pointsets>() {
+                    prop_assert!(s.n <= 1 << 16)
+                }
+                if let Some(s) = exp.spec::<render::Render>() {
+                    prop_assert!(s.res <= 4096 && s.max_spp <= 1 << 16)
+                }
+                if let Some(s) = exp.spec::<lecture::Lecture>() {
+                    prop_assert!(
                         s.samples <= mcverify::study::lecture::MAX_SAMPLES
                             && s.scatter_points <= 1_000_000
-                    ),
-                    Experiment::Bench(_) => {}
+                    )
                 }
             }
         }

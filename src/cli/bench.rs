@@ -5,7 +5,7 @@
 use super::Status;
 use mcverify::stats::chi2::Config;
 use mcverify::study::{self, bench, catalog, chi2};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 // Arguments of `mcverify bench`.
@@ -131,75 +131,11 @@ fn bench_chi2(repeat: usize) -> anyhow::Result<Status> {
     Ok(Status::Pass)
 }
 
-/// The bench arm of `mcverify run` (and `mcverify bench` without a subcommand): run the whole
-/// benchmark, printing one line per measurement on stderr, and write its report into `out`.
-pub fn run_spec(spec: &bench::Spec, out: &Path) -> anyhow::Result<(Status, String)> {
-    eprintln!(
-        "mcverify bench: {} ({} rayon threads; each time is the fastest of at least {} runs adding up to {} s)",
-        spec.parts.join(", "),
-        rayon::current_num_threads(),
-        spec.repeats,
-        spec.min_seconds
-    );
-    let r = bench::run_with_progress(spec, &mut |line| eprintln!("  {line}"))?;
-    mcverify::report::bench::write(out, spec, &r)?;
-    let mut parts = Vec::new();
-    if let Some(rows) = &r.chi2
-        && let Some(w) = rows.iter().find(|w| w.id == "cosine_hemisphere")
-    {
-        parts.push(format!(
-            "cosine_hemisphere 10^{:.0}: {:.2} ms whole, {:.0} M samples/s sampling+binning",
-            (w.samples as f64).log10(),
-            w.whole_test.best * 1e3,
-            w.sampling_binning_samples_per_s / 1e6
-        ));
-    }
-    if let Some(c) = &r.chi2_scaling {
-        let sl = |f: &Option<mcverify::stats::fit::PowerLaw>| {
-            f.map_or("-".to_string(), |f| format!("{:.2}", f.slope))
-        };
-        parts.push(format!(
-            "chi2 slope vs N {}, vs cells {}",
-            sl(&c.whole_test_vs_samples),
-            sl(&c.whole_test_vs_cells)
-        ));
-    }
-    if let Some(t) = &r.render_scaling {
-        let sl = |f: &Option<mcverify::stats::fit::PowerLaw>| {
-            f.map_or("-".to_string(), |f| format!("{:.2}", f.slope))
-        };
-        parts.push(format!(
-            "render slope vs triangles {}, BVH build slope {}",
-            sl(&t.render_vs_triangles),
-            sl(&t.bvh_build_vs_triangles)
-        ));
-    }
-    if let Some(rows) = &r.render {
-        for l in rows {
-            parts.push(format!(
-                "{} {:.2} M camera samples/s",
-                l.integrator,
-                l.camera_samples_per_s / 1e6
-            ));
-        }
-    }
-    let summary = format!(
-        "bench in {:.1} s: {}",
-        r.total_seconds,
-        if parts.is_empty() {
-            "done".to_string()
-        } else {
-            parts.join("; ")
-        }
-    );
-    Ok((Status::Pass, summary))
-}
-
 /// Run a benchmark.
 pub fn main(args: Args) -> anyhow::Result<Status> {
     match args.target {
         None => {
-            let exp = study::Experiment::Bench(Box::default());
+            let exp = study::Experiment::new::<bench::Bench>(Box::default());
             let (status, summary) = super::run::run_experiment(&exp, &args.out)?;
             println!("{summary}");
             println!(

@@ -1,11 +1,10 @@
 //! `mcverify chi2`: the chi-square gate over the registered warps and planted bugs.
 
 use super::Status;
-use mcverify::report;
-use mcverify::study::chi2::{Spec, SuiteResult, run};
+use mcverify::study::chi2::{Chi2, Spec, SuiteResult};
+use mcverify::study::{Executed, WriteOptions, execute};
 use std::io::Write as _;
 use std::path::PathBuf;
-use std::time::{Instant, SystemTime};
 
 // Arguments of `mcverify chi2`.
 #[derive(clap::Args, Debug)]
@@ -99,8 +98,6 @@ pub fn table(r: &SuiteResult) -> String {
 
 /// Run the gate.
 pub fn main(args: Args) -> anyhow::Result<Status> {
-    let started = SystemTime::now();
-    let t0 = Instant::now();
     let spec = Spec {
         samples: args.samples,
         seed: args.seed,
@@ -113,12 +110,11 @@ pub fn main(args: Args) -> anyhow::Result<Status> {
         planted: !args.no_planted,
         resolution: None,
     };
-    let result = run(&spec)?;
-    let t_run = t0.elapsed().as_secs_f64();
-    report::chi2::write(&args.out, &spec, &result, !args.no_plots)?;
-    let mut info = report::RunInfo::collect(started, t0.elapsed().as_secs_f64());
-    info.timings.insert("tests".into(), t_run);
-    report::write_json(&args.out.join("run.json"), &info)?;
+    let opts = WriteOptions {
+        plots: !args.no_plots,
+    };
+    let Executed { result, .. } =
+        execute::<Chi2>(&spec, &args.out, opts, &mut super::run::progress)?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&result)?);
     } else {

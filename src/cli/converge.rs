@@ -1,10 +1,10 @@
 //! `mcverify converge`: the convergence study, and with `--gate` its CI-scale gate.
 
 use super::Status;
-use mcverify::report;
-use mcverify::study::convergence::{Spec, run};
+use mcverify::study::convergence::{Convergence, Spec};
+use mcverify::study::{Executed, WriteOptions, execute};
 use std::path::PathBuf;
-use std::time::{Instant, SystemTime};
+use std::time::Instant;
 
 // Arguments of `mcverify converge`.
 #[derive(clap::Args, Debug)]
@@ -29,7 +29,6 @@ pub struct Args {
 
 /// Run the study.
 pub fn main(args: Args) -> anyhow::Result<Status> {
-    let started = SystemTime::now();
     let t0 = Instant::now();
     let spec = Spec {
         seed: args.seed,
@@ -39,7 +38,6 @@ pub fn main(args: Args) -> anyhow::Result<Status> {
             Spec::default()
         }
     };
-    let r = run(&spec)?;
     let out = args.out.unwrap_or_else(|| {
         PathBuf::from(if args.gate {
             "reports/convergence-gate"
@@ -47,11 +45,12 @@ pub fn main(args: Args) -> anyhow::Result<Status> {
             "reports/convergence"
         })
     });
+    let opts = WriteOptions {
+        plots: !args.no_plots,
+    };
+    let Executed { result: r, .. } =
+        execute::<Convergence>(&spec, &out, opts, &mut super::run::progress)?;
     let elapsed = t0.elapsed().as_secs_f64();
-    report::convergence::write(&out, &spec, &r, !args.no_plots)?;
-    let mut info = report::RunInfo::collect(started, t0.elapsed().as_secs_f64());
-    info.timings.insert("study".into(), elapsed);
-    report::write_json(&out.join("run.json"), &info)?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&r)?);
     } else {

@@ -341,7 +341,14 @@ pub struct PointsetsArgs {
 
 /// Run `pointsets`.
 pub fn pointsets(a: &PointsetsArgs) -> anyhow::Result<Status> {
-    let r = study::run_spec_file(&a.spec, &a.out)?;
+    let spec = mcverify::study::load_kind::<study::Pointsets>(&a.spec, Default::default())?;
+    let r = mcverify::study::execute::<study::Pointsets>(
+        &spec,
+        &a.out,
+        Default::default(),
+        &mut super::run::progress,
+    )?
+    .result;
     for g in &r.gates {
         println!(
             "{} {}: {}",

@@ -8,7 +8,7 @@ use mcverify::render::integrator::{self, Integrator, RenderOptions};
 use mcverify::render::samplers;
 use mcverify::render::scene::SceneDesc;
 use mcverify::render::world::World;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 // Arguments of `mcverify render`.
 #[derive(Args, Debug)]
@@ -268,69 +268,4 @@ pub fn bench(a: BenchRenderArgs) -> Result<Status> {
         mcverify::report::write_json(j, &rep)?;
     }
     Ok(Status::Pass)
-}
-
-/// The render arm of `mcverify run`: runs the study into `out` (result.json, images, plots) and
-/// adds its volatile facts to the run's timings.
-pub fn run_study(
-    spec: &mcverify::study::render::Spec,
-    out: &Path,
-    timings: &mut std::collections::BTreeMap<String, f64>,
-) -> Result<(Status, String)> {
-    use mcverify::study::render as study;
-    let (outcome, facts) = study::run(spec, out)?;
-    let env = mcverify::report::Envelope::new("render", spec.seed, spec, &outcome);
-    mcverify::report::write_json(&out.join("result.json"), &env)?;
-    timings.extend(facts.timings.clone());
-    timings.insert(
-        "reference_reused".into(),
-        if facts.reference_reused { 1.0 } else { 0.0 },
-    );
-    let curves: Vec<String> = outcome
-        .curves
-        .iter()
-        .map(|c| {
-            let last = c.points.last().expect("ladder is non-empty");
-            format!(
-                "{}/{} RMSE {:.4} @{} slope {:.3}±{:.3}",
-                c.strategy, c.sampler, last.rmse, last.spp, c.slope, c.slope_se
-            )
-        })
-        .collect();
-    let mitsuba = outcome.mitsuba.as_ref().map_or(String::new(), |m| {
-        let a = &m.agreement;
-        format!(
-            "; vs Mitsuba 3 ({} {} spp): channel mean diffs {:+.2e} {:+.2e} {:+.2e}, mean z^2 {:.3}, median |z| {:.3}: {}",
-            m.strategy,
-            m.spp,
-            a.mean_rel_diff[0],
-            a.mean_rel_diff[1],
-            a.mean_rel_diff[2],
-            a.z2_mean,
-            a.median_abs_z,
-            if m.passed {
-                "AGREE".to_string()
-            } else {
-                format!("DISAGREE: {}", m.failures.join(", "))
-            }
-        )
-    });
-    let summary = format!(
-        "render {} ({} reference {} spp, {}): {}{mitsuba}",
-        spec.name,
-        outcome.reference_strategy,
-        outcome.reference_spp,
-        if facts.reference_reused {
-            "reused"
-        } else {
-            "rendered"
-        },
-        curves.join("; ")
-    );
-    let status = if outcome.passed() {
-        Status::Pass
-    } else {
-        Status::GateFailed
-    };
-    Ok((status, summary))
 }

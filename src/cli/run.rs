@@ -5,7 +5,7 @@ use super::Status;
 use mcverify::report;
 use mcverify::study::{self, Experiment};
 use std::path::{Path, PathBuf};
-use std::time::{Instant, SystemTime};
+use std::time::Instant;
 
 // Arguments of `mcverify run`.
 #[derive(clap::Args, Debug)]
@@ -35,7 +35,7 @@ pub struct ReportArgs {
 }
 
 /// `Pass` when `passed`, else `GateFailed`.
-fn gate(passed: bool) -> Status {
+pub fn gate(passed: bool) -> Status {
     if passed {
         Status::Pass
     } else {
@@ -43,115 +43,15 @@ fn gate(passed: bool) -> Status {
     }
 }
 
-/// `PASS`, or `FAIL: ` and what failed.
-fn verdict<S: AsRef<str>>(passed: bool, failures: &[S], sep: &str) -> String {
-    if passed {
-        "PASS".into()
-    } else {
-        let f: Vec<&str> = failures.iter().map(AsRef::as_ref).collect();
-        format!("FAIL: {}", f.join(sep))
-    }
+/// Progress lines of a run go to stderr (stdout carries the summary and tables).
+pub fn progress(line: &str) {
+    eprintln!("{line}");
 }
 
 /// Run one experiment into `out`; returns its status and a one-line summary.
 pub fn run_experiment(exp: &Experiment, out: &Path) -> anyhow::Result<(Status, String)> {
-    let started = SystemTime::now();
-    let t0 = Instant::now();
-    let mut timings = std::collections::BTreeMap::new();
-    let (status, summary) = match exp {
-        Experiment::Bench(spec) => super::bench::run_spec(spec, out)?,
-        Experiment::Chi2(spec) => {
-            let r = study::chi2::run(spec)?;
-            report::chi2::write(out, spec, &r, true)?;
-            let s = format!(
-                "chi-square gate: {} cases ({} planted bugs) at N = {}: {}",
-                r.cases.len(),
-                r.cases.iter().filter(|c| c.planted).count(),
-                spec.samples,
-                verdict(r.passed, &r.failures, ", ")
-            );
-            (gate(r.passed), s)
-        }
-        Experiment::Chi2FalseAlarm(spec) => {
-            let r = study::chi2::run_false_alarm(spec)?;
-            report::chi2_studies::write_false_alarm(out, spec, &r)?;
-            let s = format!(
-                "chi-square false alarms: {} / {} = {:.4} at alpha = {}, 99% interval [{:.4}, {:.4}]: {}",
-                r.rejections,
-                r.tests,
-                r.rate,
-                r.alpha,
-                r.interval_99[0],
-                r.interval_99[1],
-                if r.consistent {
-                    "consistent"
-                } else {
-                    "INCONSISTENT"
-                }
-            );
-            (gate(r.consistent), s)
-        }
-        Experiment::Chi2Power(spec) => {
-            let r = study::chi2::run_power(spec)?;
-            report::chi2_studies::write_power(out, spec, &r)?;
-            let uncertain: Vec<&str> = r
-                .cases
-                .iter()
-                .filter(|c| c.certain_at.is_none())
-                .map(|c| c.name.as_str())
-                .collect();
-            let s = format!(
-                "chi-square power: {} planted bugs; not certain within the ladder: {:?}",
-                r.cases.len(),
-                uncertain
-            );
-            (Status::Pass, s)
-        }
-        Experiment::Convergence(spec) => {
-            let r = study::convergence::run(spec)?;
-            report::convergence::write(out, spec, &r, true)?;
-            let s = format!(
-                "convergence: {} series, {}",
-                r.series.len(),
-                verdict(r.passed, &r.failures, "; ")
-            );
-            (gate(r.passed), s)
-        }
-        Experiment::Pointsets(spec) => {
-            let r = study::pointsets::run(spec)?;
-            study::pointsets::write_report(out, spec, &r)?;
-            let failed: Vec<&str> = r
-                .gates
-                .iter()
-                .filter(|g| !g.pass)
-                .map(|g| g.name.as_str())
-                .collect();
-            let s = format!(
-                "point sets: {} gates, {}",
-                r.gates.len(),
-                verdict(failed.is_empty(), &failed, ", ")
-            );
-            (gate(r.passed()), s)
-        }
-        Experiment::Render(spec) => super::render::run_study(spec, out, &mut timings)?,
-        Experiment::Lecture(spec) => {
-            let r = study::lecture::run(spec)?;
-            report::lecture::write(out, spec, &r)?;
-            let s = format!(
-                "lecture figures: naive polar {:.3} inside r < 1/2 (uniform 0.25), rejection acceptance {:.4} (pi/4 = 0.7854), mean cos uniform {:.3} / cosine {:.3}: {}",
-                r.disks[0].inner_fraction.measured,
-                r.rejection.acceptance.measured,
-                r.hemispheres[0].mean_cos[0],
-                r.hemispheres[1].mean_cos[0],
-                verdict(r.passed, &r.failures, "; ")
-            );
-            (gate(r.passed), s)
-        }
-    };
-    let mut info = report::RunInfo::collect(started, t0.elapsed().as_secs_f64());
-    info.timings.extend(timings);
-    report::write_json(&out.join("run.json"), &info)?;
-    Ok((status, summary))
+    let v = exp.execute(out, study::WriteOptions::default(), &mut progress)?;
+    Ok((gate(v.passed), v.summary))
 }
 
 fn default_out(spec: &Path, root: &Path) -> PathBuf {
@@ -176,24 +76,9 @@ pub fn run(args: RunArgs) -> anyhow::Result<Status> {
     Ok(status)
 }
 
-/// The order in which `mcverify report` runs and lists the experiments it finds (spec file names);
-/// any other spec in the folder follows, alphabetically.
-pub const REPORT_ORDER: &[&str] = &[
-    "lecture.toml",
-    "chi2.toml",
-    "chi2-false-alarm.toml",
-    "chi2-power.toml",
-    "pointsets.toml",
-    "convergence.toml",
-    "convergence-lecture.toml",
-    "render-cornell.toml",
-    "render-small-light.toml",
-    "render-ao-detail.toml",
-    "bench.toml",
-];
-
-/// The spec files of `dir` in report order.
-fn report_specs(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
+/// The spec files of `dir` in report order: by kind in registry order (an unreadable spec last,
+/// so that parsing names it), then by file name.
+fn report_specs(dir: &Path, scale: study::Scale) -> anyhow::Result<Vec<(PathBuf, Experiment)>> {
     let rd = std::fs::read_dir(dir)
         .map_err(|e| anyhow::anyhow!("cannot read experiments folder {}: {e}", dir.display()))?;
     let mut names: Vec<String> = rd
@@ -201,36 +86,33 @@ fn report_specs(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
         .map(|e| e.file_name().to_string_lossy().to_string())
         .filter(|n| n.ends_with(".toml"))
         .collect();
-    let rank = |n: &String| {
-        REPORT_ORDER
-            .iter()
-            .position(|o| o == n)
-            .unwrap_or(REPORT_ORDER.len())
-    };
-    names.sort_by(|a, b| rank(a).cmp(&rank(b)).then(a.cmp(b)));
     if names.is_empty() {
         anyhow::bail!("no experiment specs (*.toml) in {}", dir.display());
     }
-    Ok(names.into_iter().map(|n| dir.join(n)).collect())
+    names.sort();
+    // Parse every spec first: a typo in the last one is reported before an hour of work.
+    let mut specs = names
+        .into_iter()
+        .map(|n| -> anyhow::Result<(PathBuf, Experiment)> {
+            let p = dir.join(n);
+            let exp = study::load_scaled(&p, scale)?;
+            exp.validate()
+                .map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?;
+            Ok((p, exp))
+        })
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let stem = |p: &Path| p.file_stem().map(|s| s.to_string_lossy().to_string());
+    specs.sort_by_key(|(p, e)| (study::registry::rank(e.kind()), stem(p)));
+    Ok(specs)
 }
 
 /// `mcverify report`.
 pub fn report(args: ReportArgs) -> anyhow::Result<Status> {
-    let specs = report_specs(&args.experiments)?;
-    // Parse every spec first: a typo in the last one is reported before an hour of work.
-    let exps = specs
-        .iter()
-        .map(|p| -> anyhow::Result<Experiment> {
-            let exp = study::load_scaled(p, args.scale)?;
-            exp.validate()
-                .map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?;
-            Ok(exp)
-        })
-        .collect::<anyhow::Result<Vec<_>>>()?;
+    let specs = report_specs(&args.experiments, args.scale)?;
     let mut status = Status::Pass;
     let mut rows = Vec::new();
     let t_all = Instant::now();
-    for (k, (path, exp)) in specs.iter().zip(&exps).enumerate() {
+    for (k, (path, exp)) in specs.iter().enumerate() {
         let out = default_out(path, &args.out);
         println!(
             "[{}/{}] {} ({} scale) ...",

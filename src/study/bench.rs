@@ -1489,6 +1489,91 @@ pub fn run_with_progress(
     Ok(res)
 }
 
+/// The benchmark (`kind = "bench"`): timings, written to `bench.json`, not `result.json`.
+pub struct Bench;
+
+impl super::Kind for Bench {
+    const NAME: &'static str = "bench";
+    type Spec = Box<Spec>;
+    type Result = BenchResult;
+    fn seed(_: &Box<Spec>) -> u64 {
+        0
+    }
+    fn validate(spec: &Box<Spec>) -> Result<(), SpecError> {
+        spec.validate()
+    }
+    fn run(spec: &Box<Spec>, env: &mut super::Env) -> Result<BenchResult, super::Error> {
+        (env.progress)(&format!(
+            "mcverify bench: {} ({} rayon threads; each time is the fastest of at least {} runs adding up to {} s)",
+            spec.parts.join(", "),
+            rayon::current_num_threads(),
+            spec.repeats,
+            spec.min_seconds
+        ));
+        run_with_progress(spec, &mut |line| (env.progress)(&format!("  {line}")))
+            .map_err(super::Error::other)
+    }
+    fn write(
+        dir: &std::path::Path,
+        spec: &Box<Spec>,
+        r: &BenchResult,
+        _: super::WriteOptions,
+    ) -> Result<(), super::Error> {
+        Ok(crate::report::bench::write(dir, spec, r)?)
+    }
+    fn verdict(_: &Box<Spec>, r: &BenchResult) -> super::Verdict {
+        let mut parts = Vec::new();
+        if let Some(rows) = &r.chi2
+            && let Some(w) = rows.iter().find(|w| w.id == "cosine_hemisphere")
+        {
+            parts.push(format!(
+                "cosine_hemisphere 10^{:.0}: {:.2} ms whole, {:.0} M samples/s sampling+binning",
+                (w.samples as f64).log10(),
+                w.whole_test.best * 1e3,
+                w.sampling_binning_samples_per_s / 1e6
+            ));
+        }
+        let sl = |f: &Option<crate::stats::fit::PowerLaw>| {
+            f.map_or("-".to_string(), |f| format!("{:.2}", f.slope))
+        };
+        if let Some(c) = &r.chi2_scaling {
+            parts.push(format!(
+                "chi2 slope vs N {}, vs cells {}",
+                sl(&c.whole_test_vs_samples),
+                sl(&c.whole_test_vs_cells)
+            ));
+        }
+        if let Some(t) = &r.render_scaling {
+            parts.push(format!(
+                "render slope vs triangles {}, BVH build slope {}",
+                sl(&t.render_vs_triangles),
+                sl(&t.bvh_build_vs_triangles)
+            ));
+        }
+        if let Some(rows) = &r.render {
+            for l in rows {
+                parts.push(format!(
+                    "{} {:.2} M camera samples/s",
+                    l.integrator,
+                    l.camera_samples_per_s / 1e6
+                ));
+            }
+        }
+        super::Verdict {
+            passed: true,
+            summary: format!(
+                "bench in {:.1} s: {}",
+                r.total_seconds,
+                if parts.is_empty() {
+                    "done".to_string()
+                } else {
+                    parts.join("; ")
+                }
+            ),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -526,6 +526,133 @@ pub fn run_power(spec: &PowerSpec) -> Result<PowerResult, SpecError> {
     })
 }
 
+/// The chi-square gate suite (`kind = "chi2"`).
+pub struct Chi2;
+
+impl super::Kind for Chi2 {
+    const NAME: &'static str = "chi2";
+    type Spec = Spec;
+    type Result = SuiteResult;
+    fn seed(spec: &Spec) -> u64 {
+        spec.seed
+    }
+    fn validate(spec: &Spec) -> Result<(), SpecError> {
+        spec.validate()
+    }
+    fn run(spec: &Spec, _: &mut super::Env) -> Result<SuiteResult, super::Error> {
+        Ok(run(spec)?)
+    }
+    fn write(
+        dir: &std::path::Path,
+        spec: &Spec,
+        r: &SuiteResult,
+        opts: super::WriteOptions,
+    ) -> Result<(), super::Error> {
+        Ok(crate::report::chi2::write(dir, spec, r, opts.plots)?)
+    }
+    fn verdict(spec: &Spec, r: &SuiteResult) -> super::Verdict {
+        super::Verdict {
+            passed: r.passed,
+            summary: format!(
+                "chi-square gate: {} cases ({} planted bugs) at N = {}: {}",
+                r.cases.len(),
+                r.cases.iter().filter(|c| c.planted).count(),
+                spec.samples,
+                super::experiment::verdict_text(r.passed, &r.failures, ", ")
+            ),
+        }
+    }
+}
+
+/// The chi-square false-alarm study (`kind = "chi2_false_alarm"`).
+pub struct Chi2FalseAlarm;
+
+impl super::Kind for Chi2FalseAlarm {
+    const NAME: &'static str = "chi2_false_alarm";
+    type Spec = FalseAlarmSpec;
+    type Result = FalseAlarmResult;
+    fn seed(spec: &FalseAlarmSpec) -> u64 {
+        spec.seed
+    }
+    fn validate(spec: &FalseAlarmSpec) -> Result<(), SpecError> {
+        spec.validate()
+    }
+    fn run(spec: &FalseAlarmSpec, _: &mut super::Env) -> Result<FalseAlarmResult, super::Error> {
+        Ok(run_false_alarm(spec)?)
+    }
+    fn write(
+        dir: &std::path::Path,
+        spec: &FalseAlarmSpec,
+        r: &FalseAlarmResult,
+        _: super::WriteOptions,
+    ) -> Result<(), super::Error> {
+        Ok(crate::report::chi2_studies::write_false_alarm(
+            dir, spec, r,
+        )?)
+    }
+    fn verdict(_: &FalseAlarmSpec, r: &FalseAlarmResult) -> super::Verdict {
+        super::Verdict {
+            passed: r.consistent,
+            summary: format!(
+                "chi-square false alarms: {} / {} = {:.4} at alpha = {}, 99% interval [{:.4}, {:.4}]: {}",
+                r.rejections,
+                r.tests,
+                r.rate,
+                r.alpha,
+                r.interval_99[0],
+                r.interval_99[1],
+                if r.consistent {
+                    "consistent"
+                } else {
+                    "INCONSISTENT"
+                }
+            ),
+        }
+    }
+}
+
+/// The chi-square power study (`kind = "chi2_power"`).
+pub struct Chi2Power;
+
+impl super::Kind for Chi2Power {
+    const NAME: &'static str = "chi2_power";
+    type Spec = PowerSpec;
+    type Result = PowerResult;
+    fn seed(spec: &PowerSpec) -> u64 {
+        spec.seed
+    }
+    fn validate(spec: &PowerSpec) -> Result<(), SpecError> {
+        spec.validate()
+    }
+    fn run(spec: &PowerSpec, _: &mut super::Env) -> Result<PowerResult, super::Error> {
+        Ok(run_power(spec)?)
+    }
+    fn write(
+        dir: &std::path::Path,
+        spec: &PowerSpec,
+        r: &PowerResult,
+        _: super::WriteOptions,
+    ) -> Result<(), super::Error> {
+        Ok(crate::report::chi2_studies::write_power(dir, spec, r)?)
+    }
+    fn verdict(_: &PowerSpec, r: &PowerResult) -> super::Verdict {
+        let uncertain: Vec<&str> = r
+            .cases
+            .iter()
+            .filter(|c| c.certain_at.is_none())
+            .map(|c| c.name.as_str())
+            .collect();
+        super::Verdict {
+            passed: true,
+            summary: format!(
+                "chi-square power: {} planted bugs; not certain within the ladder: {:?}",
+                r.cases.len(),
+                uncertain
+            ),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

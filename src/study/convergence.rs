@@ -960,3 +960,39 @@ pub fn run_with(
         failures,
     })
 }
+
+/// The convergence study (`kind = "convergence"`).
+pub struct Convergence;
+
+impl super::Kind for Convergence {
+    const NAME: &'static str = "convergence";
+    type Spec = Spec;
+    type Result = ConvergenceResult;
+    fn seed(spec: &Spec) -> u64 {
+        spec.seed
+    }
+    fn validate(spec: &Spec) -> Result<(), SpecError> {
+        spec.validate()
+    }
+    fn run(spec: &Spec, _: &mut super::Env) -> Result<ConvergenceResult, super::Error> {
+        Ok(run(spec)?)
+    }
+    fn write(
+        dir: &std::path::Path,
+        spec: &Spec,
+        r: &ConvergenceResult,
+        opts: super::WriteOptions,
+    ) -> Result<(), super::Error> {
+        Ok(crate::report::convergence::write(dir, spec, r, opts.plots)?)
+    }
+    fn verdict(_: &Spec, r: &ConvergenceResult) -> super::Verdict {
+        super::Verdict {
+            passed: r.passed,
+            summary: format!(
+                "convergence: {} series, {}",
+                r.series.len(),
+                super::experiment::verdict_text(r.passed, &r.failures, "; ")
+            ),
+        }
+    }
+}

@@ -424,6 +424,45 @@ pub fn run(spec: &Spec) -> Result<LectureResult, SpecError> {
     })
 }
 
+/// The lecture's sampling figures with their numbers (`kind = "lecture"`).
+pub struct Lecture;
+
+impl super::Kind for Lecture {
+    const NAME: &'static str = "lecture";
+    type Spec = Spec;
+    type Result = LectureResult;
+    fn seed(spec: &Spec) -> u64 {
+        spec.seed
+    }
+    fn validate(spec: &Spec) -> Result<(), SpecError> {
+        spec.validate()
+    }
+    fn run(spec: &Spec, _: &mut super::Env) -> Result<LectureResult, super::Error> {
+        Ok(run(spec)?)
+    }
+    fn write(
+        dir: &std::path::Path,
+        spec: &Spec,
+        r: &LectureResult,
+        _: super::WriteOptions,
+    ) -> Result<(), super::Error> {
+        Ok(crate::report::lecture::write(dir, spec, r)?)
+    }
+    fn verdict(_: &Spec, r: &LectureResult) -> super::Verdict {
+        super::Verdict {
+            passed: r.passed,
+            summary: format!(
+                "lecture figures: naive polar {:.3} inside r < 1/2 (uniform 0.25), rejection acceptance {:.4} (pi/4 = 0.7854), mean cos uniform {:.3} / cosine {:.3}: {}",
+                r.disks[0].inner_fraction.measured,
+                r.rejection.acceptance.measured,
+                r.hemispheres[0].mean_cos[0],
+                r.hemispheres[1].mean_cos[0],
+                super::experiment::verdict_text(r.passed, &r.failures, "; ")
+            ),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -26,6 +26,12 @@ pub mod lecture;
 pub mod pointsets;
 pub mod render;
 
+pub mod experiment;
+pub mod registry;
+
+pub use experiment::{Env, Error, Executed, Kind, Verdict, WriteOptions, execute};
+pub use registry::{Experiment, kind_names};
+
 use std::path::Path;
 
 /// A malformed spec.
@@ -47,6 +53,9 @@ pub enum SpecError {
         /// Cause (names the field).
         msg: String,
     },
+    /// A spec whose fields are each well-formed but do not fit together (the message names them).
+    #[error("{0}")]
+    Invalid(String),
     /// A field has an invalid value.
     #[error("field `{field}` = {value} is invalid: must be {expected}{hint}")]
     Field {
@@ -94,73 +103,6 @@ impl SpecError {
         }
     }
 }
-
-/// An experiment read from a spec file.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Experiment {
-    /// The chi-square gate suite.
-    Chi2(chi2::Spec),
-    /// The chi-square false-alarm study.
-    Chi2FalseAlarm(chi2::FalseAlarmSpec),
-    /// The chi-square power study.
-    Chi2Power(chi2::PowerSpec),
-    /// The benchmark (timings; writes `bench.json`, not `result.json`).
-    Bench(Box<bench::Spec>),
-    /// The convergence study.
-    Convergence(convergence::Spec),
-    /// The point-set study.
-    Pointsets(Box<pointsets::PointsetsSpec>),
-    /// Renderer convergence (RMSE vs spp per strategy x sampler).
-    Render(render::Spec),
-    /// The lecture's sampling figures with their numbers.
-    Lecture(lecture::Spec),
-}
-
-impl Experiment {
-    /// The spec's `kind`.
-    pub fn kind(&self) -> &'static str {
-        match self {
-            Experiment::Chi2(_) => "chi2",
-            Experiment::Chi2FalseAlarm(_) => "chi2_false_alarm",
-            Experiment::Chi2Power(_) => "chi2_power",
-            Experiment::Convergence(_) => "convergence",
-            Experiment::Pointsets(_) => "pointsets",
-            Experiment::Render(_) => "render",
-            Experiment::Lecture(_) => "lecture",
-            Experiment::Bench(_) => "bench",
-        }
-    }
-}
-
-impl Experiment {
-    /// Check the values the spec's types cannot (ranges, and the upper limits that keep a run
-    /// from allocating or computing without bound); the message names the field and the limit.
-    /// Every study's `run` checks this too before it allocates; files (scenes) are not opened.
-    pub fn validate(&self) -> Result<(), String> {
-        match self {
-            Experiment::Chi2(s) => s.validate().map_err(|e| e.to_string()),
-            Experiment::Chi2FalseAlarm(s) => s.validate().map_err(|e| e.to_string()),
-            Experiment::Chi2Power(s) => s.validate().map_err(|e| e.to_string()),
-            Experiment::Convergence(s) => s.validate().map_err(|e| e.to_string()),
-            Experiment::Pointsets(s) => s.validate().map_err(|e| e.to_string()),
-            Experiment::Render(s) => s.validate(),
-            Experiment::Lecture(s) => s.validate().map_err(|e| e.to_string()),
-            Experiment::Bench(s) => s.validate().map_err(|e| e.to_string()),
-        }
-    }
-}
-
-/// Known experiment kinds.
-pub const KINDS: &[&str] = &[
-    "bench",
-    "chi2",
-    "chi2_false_alarm",
-    "chi2_power",
-    "convergence",
-    "lecture",
-    "pointsets",
-    "render",
-];
 
 /// How big a run is: `quick` for CI and the committed report, `full` for publication-quality
 /// numbers. Selects the `[scale.quick]` or `[scale.full]` overrides of a spec.
@@ -248,16 +190,6 @@ pub(crate) fn apply_scale(
     Ok(())
 }
 
-fn parse_as<T: serde::de::DeserializeOwned>(
-    path: &str,
-    table: toml::Table,
-) -> Result<T, SpecError> {
-    T::deserialize(toml::Value::Table(table)).map_err(|e| SpecError::Parse {
-        path: path.into(),
-        msg: e.to_string().trim().to_string(),
-    })
-}
-
 /// Parse an experiment from TOML text at the quick scale (`path` is only used in messages).
 pub fn parse(path: &str, text: &str) -> Result<Experiment, SpecError> {
     parse_scaled(path, text, Scale::Quick)
@@ -282,37 +214,42 @@ pub fn parse_scaled(path: &str, text: &str, scale: Scale) -> Result<Experiment, 
         None => {
             return Err(SpecError::Parse {
                 path: path.into(),
-                msg: format!("missing field `kind` (one of {})", KINDS.join(", ")),
+                msg: format!("missing field `kind` (one of {})", kind_names().join(", ")),
             });
         }
     };
     apply_scale(path, &mut table, scale)?;
-    match kind.as_str() {
-        "chi2" => Ok(Experiment::Chi2(parse_as(path, table)?)),
-        "chi2_false_alarm" => Ok(Experiment::Chi2FalseAlarm(parse_as(path, table)?)),
-        "chi2_power" => Ok(Experiment::Chi2Power(parse_as(path, table)?)),
-        "bench" => {
-            let spec: bench::Spec = parse_as(path, table)?;
-            spec.validate()?;
-            Ok(Experiment::Bench(Box::new(spec)))
-        }
-        "convergence" => Ok(Experiment::Convergence(parse_as(path, table)?)),
-        "pointsets" => Ok(Experiment::Pointsets(Box::new(parse_as(path, table)?))),
-        "render" => Ok(Experiment::Render(parse_as(path, table)?)),
-        "lecture" => Ok(Experiment::Lecture(parse_as(path, table)?)),
-        k => Err(SpecError::Parse {
-            path: path.into(),
-            msg: format!(
-                "unknown experiment kind `{k}` (known: {})",
-                KINDS.join(", ")
-            ),
-        }),
-    }
+    registry::parse(path, &kind, table)
 }
 
-/// Read and parse an experiment file at the quick scale.
-pub fn load(path: &Path) -> Result<Experiment, SpecError> {
-    load_scaled(path, Scale::Quick)
+/// Read a spec file of kind `K` (a subcommand's own spec, where `kind` may be left out), applying
+/// the overrides of `scale`.
+pub fn load_kind<K: Kind>(path: &Path, scale: Scale) -> Result<K::Spec, SpecError> {
+    let p = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| SpecError::Read {
+        path: p.clone(),
+        msg: e.to_string(),
+    })?;
+    let err = |msg: String| SpecError::Parse {
+        path: p.clone(),
+        msg,
+    };
+    let mut table: toml::Table = text
+        .parse()
+        .map_err(|e: toml::de::Error| err(e.to_string().trim().to_string()))?;
+    match table.remove("kind") {
+        None => {}
+        Some(toml::Value::String(k)) if k == K::NAME => {}
+        Some(v) => {
+            return Err(err(format!(
+                "field `kind` must be \"{}\", found {v}",
+                K::NAME
+            )));
+        }
+    }
+    apply_scale(&p, &mut table, scale)?;
+    <K::Spec as serde::Deserialize>::deserialize(toml::Value::Table(table))
+        .map_err(|e| err(e.to_string().trim().to_string()))
 }
 
 /// Read and parse an experiment file, applying the overrides of `scale`.
@@ -338,20 +275,21 @@ mod tests {
         let e = parse("x.toml", "kind = \"nope\"\n").unwrap_err();
         assert!(e.to_string().contains("nope"), "{e}");
         assert!(
-            matches!(parse("x.toml", "kind = \"chi2\"\nseed = 3\n").unwrap(), Experiment::Chi2(s) if s.seed == 3)
+            parse("x.toml", "kind = \"chi2\"\nseed = 3\n")
+                .unwrap()
+                .spec::<chi2::Chi2>()
+                .is_some_and(|s| s.seed == 3)
         );
     }
 
     #[test]
     fn scale_overrides_merge_over_the_top_level() {
         let text = "kind = \"chi2\"\nseed = 3\nsamples = 1000\n[scale.full]\nsamples = 5000\n[scale.quick]\nseed = 4\n";
-        let Experiment::Chi2(q) = parse_scaled("x.toml", text, Scale::Quick).unwrap() else {
-            panic!()
-        };
+        let q = parse_scaled("x.toml", text, Scale::Quick).unwrap();
+        let q = q.spec::<chi2::Chi2>().unwrap();
         assert_eq!((q.seed, q.samples), (4, 1000));
-        let Experiment::Chi2(f) = parse_scaled("x.toml", text, Scale::Full).unwrap() else {
-            panic!()
-        };
+        let f = parse_scaled("x.toml", text, Scale::Full).unwrap();
+        let f = f.spec::<chi2::Chi2>().unwrap();
         assert_eq!((f.seed, f.samples), (3, 5000));
         // Unknown scales and unknown fields inside an override are named.
         let e = parse("x.toml", "kind = \"chi2\"\n[scale.huge]\nseed = 1\n").unwrap_err();

@@ -1292,17 +1292,46 @@ pub fn summary_markdown(spec: &PointsetsSpec, r: &PointsetsResult) -> String {
     s
 }
 
-/// Load a spec file, run it and write the report into `out_dir`: the entry point of
-/// `mcverify run experiments/pointsets.toml`. Returns the result (check [`PointsetsResult::passed`]).
-pub fn run_spec_file(path: &Path, out_dir: &Path) -> Result<PointsetsResult, StudyError> {
-    let spec = PointsetsSpec::load(path)?;
-    let started = std::time::SystemTime::now();
-    let t0 = std::time::Instant::now();
-    let result = run(&spec)?;
-    let elapsed = t0.elapsed().as_secs_f64();
-    write_report(out_dir, &spec, &result)?;
-    let mut info = report::RunInfo::collect(started, elapsed);
-    info.timings.insert("run".into(), elapsed);
-    report::write_json(&out_dir.join("run.json"), &info)?;
-    Ok(result)
+/// The point-set study (`kind = "pointsets"`).
+pub struct Pointsets;
+
+impl super::Kind for Pointsets {
+    const NAME: &'static str = "pointsets";
+    type Spec = Box<PointsetsSpec>;
+    type Result = PointsetsResult;
+    fn seed(spec: &Box<PointsetsSpec>) -> u64 {
+        spec.seed
+    }
+    fn validate(spec: &Box<PointsetsSpec>) -> Result<(), super::SpecError> {
+        spec.validate()
+            .map_err(|e| super::SpecError::Invalid(e.to_string()))
+    }
+    fn run(spec: &Box<PointsetsSpec>, _: &mut super::Env) -> Result<PointsetsResult, super::Error> {
+        run(spec).map_err(super::Error::other)
+    }
+    fn write(
+        dir: &Path,
+        spec: &Box<PointsetsSpec>,
+        r: &PointsetsResult,
+        _: super::WriteOptions,
+    ) -> Result<(), super::Error> {
+        write_report(dir, spec, r).map_err(super::Error::other)?;
+        Ok(())
+    }
+    fn verdict(_: &Box<PointsetsSpec>, r: &PointsetsResult) -> super::Verdict {
+        let failed: Vec<&str> = r
+            .gates
+            .iter()
+            .filter(|g| !g.pass)
+            .map(|g| g.name.as_str())
+            .collect();
+        super::Verdict {
+            passed: r.passed(),
+            summary: format!(
+                "point sets: {} gates, {}",
+                r.gates.len(),
+                super::experiment::verdict_text(failed.is_empty(), &failed, ", ")
+            ),
+        }
+    }
 }

@@ -679,6 +679,80 @@ fn write_grid(path: &Path, images: &[(String, Image)], spp: u32) -> Result<(), S
     Ok(())
 }
 
+/// Renderer convergence, RMSE against spp per strategy and sampler (`kind = "render"`).
+pub struct Render;
+
+impl super::Kind for Render {
+    const NAME: &'static str = "render";
+    type Spec = Spec;
+    type Result = Outcome;
+    fn seed(spec: &Spec) -> u64 {
+        spec.seed
+    }
+    fn validate(spec: &Spec) -> Result<(), super::SpecError> {
+        spec.validate().map_err(super::SpecError::Invalid)
+    }
+    fn run(spec: &Spec, env: &mut super::Env) -> Result<Outcome, super::Error> {
+        let (outcome, facts) = run(spec, env.cache_dir).map_err(super::Error::other)?;
+        env.facts.extend(facts.timings);
+        env.facts.insert(
+            "reference_reused".into(),
+            if facts.reference_reused { 1.0 } else { 0.0 },
+        );
+        Ok(outcome)
+    }
+    fn write(
+        dir: &Path,
+        spec: &Spec,
+        r: &Outcome,
+        _: super::WriteOptions,
+    ) -> Result<(), super::Error> {
+        let env = crate::report::Envelope::new("render", spec.seed, spec, r);
+        Ok(crate::report::write_json(&dir.join("result.json"), &env)?)
+    }
+    fn verdict(spec: &Spec, outcome: &Outcome) -> super::Verdict {
+        let curves: Vec<String> = outcome
+            .curves
+            .iter()
+            .filter_map(|c| {
+                let last = c.points.last()?;
+                Some(format!(
+                    "{}/{} RMSE {:.4} @{} slope {:.3}±{:.3}",
+                    c.strategy, c.sampler, last.rmse, last.spp, c.slope, c.slope_se
+                ))
+            })
+            .collect();
+        let mitsuba = outcome.mitsuba.as_ref().map_or(String::new(), |m| {
+            let a = &m.agreement;
+            format!(
+                "; vs Mitsuba 3 ({} {} spp): channel mean diffs {:+.2e} {:+.2e} {:+.2e}, mean z^2 {:.3}, median |z| {:.3}: {}",
+                m.strategy,
+                m.spp,
+                a.mean_rel_diff[0],
+                a.mean_rel_diff[1],
+                a.mean_rel_diff[2],
+                a.z2_mean,
+                a.median_abs_z,
+                if m.passed {
+                    "AGREE".to_string()
+                } else {
+                    format!("DISAGREE: {}", m.failures.join(", "))
+                }
+            )
+        });
+        super::Verdict {
+            passed: outcome.passed(),
+            summary: format!(
+                "render {} ({} reference {} spp): {}{mitsuba}",
+                spec.name,
+                outcome.reference_strategy,
+                outcome.reference_spp,
+                curves.join("; ")
+            ),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -697,8 +771,7 @@ mod tests {
     fn spec_errors_name_the_field() {
         let base = "kind = \"render\"\nname = \"x\"\nscene = \"s.xml\"\nintegrator = \"direct\"\nstrategies = [\"mis\"]\nseed = 1\n";
         let spec = |text: &str| match crate::study::parse("x.toml", text) {
-            Ok(crate::study::Experiment::Render(s)) => s.validate(),
-            Ok(_) => panic!("not a render spec"),
+            Ok(e) => e.spec::<Render>().expect("a render spec").validate(),
             Err(e) => Err(e.to_string()),
         };
         assert!(spec(base).is_ok());
