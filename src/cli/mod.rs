@@ -11,6 +11,10 @@ mod render;
 mod run;
 use std::process::ExitCode;
 
+/// Where ad-hoc runs write by default: a scratch directory, so that only `mcverify report` (or an
+/// explicit `--out`) replaces the committed `reports/`.
+pub const SCRATCH: &str = "target/mcverify";
+
 /// How a successful command ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Status {

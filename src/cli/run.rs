@@ -12,7 +12,8 @@ use std::time::Instant;
 pub struct RunArgs {
     /// The experiment spec (TOML with a `kind` field).
     spec: PathBuf,
-    /// Output directory (default: `reports/<spec file stem>`).
+    /// Output directory (default: `target/mcverify/<spec file stem>`, a scratch directory: only
+    /// `mcverify report` or an explicit `--out` writes the committed `reports/`).
     #[arg(long)]
     out: Option<PathBuf>,
     /// Which of the spec's `[scale.*]` overrides to apply.
@@ -32,6 +33,10 @@ pub struct ReportArgs {
     /// Which of the specs' `[scale.*]` overrides to apply (quick: CI and the committed report).
     #[arg(long, default_value = "quick")]
     scale: study::Scale,
+    /// Also re-run the kinds whose results are timings of this machine (the benchmark); without
+    /// it their last committed results are linked as they are.
+    #[arg(long)]
+    bench: bool,
 }
 
 /// `Pass` when `passed`, else `GateFailed`.
@@ -69,7 +74,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<Status> {
         .map_err(|e| anyhow::anyhow!("{}: {e}", args.spec.display()))?;
     let out = args
         .out
-        .unwrap_or_else(|| default_out(&args.spec, Path::new("reports")));
+        .unwrap_or_else(|| default_out(&args.spec, Path::new(super::SCRATCH)));
     let (status, summary) = run_experiment(&exp, &out)?;
     println!("{summary}");
     println!("wrote {}", out.display());
@@ -114,6 +119,30 @@ pub fn report(args: ReportArgs) -> anyhow::Result<Status> {
     let t_all = Instant::now();
     for (k, (path, exp)) in specs.iter().enumerate() {
         let out = default_out(path, &args.out);
+        let volatile = study::registry::entry(exp.kind()).is_some_and(|e| e.volatile);
+        if volatile && !args.bench {
+            println!(
+                "[{}/{}] {}: timings, not re-run (--bench re-runs it)",
+                k + 1,
+                specs.len(),
+                path.display()
+            );
+            if out.is_dir() {
+                rows.push(report::index::Row {
+                    dir: out
+                        .strip_prefix(&args.out)
+                        .unwrap_or(&out)
+                        .display()
+                        .to_string(),
+                    spec: path.display().to_string(),
+                    kind: exp.kind().to_string(),
+                    passed: true,
+                    summary: "timings of the machine that last ran `mcverify report --bench` (a plain report leaves them alone)".into(),
+                    seconds: 0.0,
+                });
+            }
+            continue;
+        }
         println!(
             "[{}/{}] {} ({} scale) ...",
             k + 1,

@@ -71,6 +71,10 @@ pub struct Env<'a> {
 pub trait Kind: 'static {
     /// The `kind` of its spec files.
     const NAME: &'static str;
+    /// Whether its results are measurements of this machine (timings) rather than of the code:
+    /// `mcverify report` then re-runs it only when asked (`--bench`), so that a plain report run
+    /// leaves the committed report alone.
+    const VOLATILE: bool = false;
     /// What a spec file (after the `[scale.*]` overrides) deserialises into.
     type Spec: serde::de::DeserializeOwned
         + serde::Serialize

@@ -25,6 +25,8 @@ type ParseFn = fn(&str, toml::Table) -> Result<Box<dyn Loaded>, SpecError>;
 pub struct Entry {
     /// The `kind` of its spec files.
     pub name: &'static str,
+    /// [`Kind::VOLATILE`].
+    pub volatile: bool,
     parse: ParseFn,
 }
 
@@ -33,6 +35,7 @@ impl Entry {
     pub const fn of<K: Kind>() -> Entry {
         Entry {
             name: K::NAME,
+            volatile: K::VOLATILE,
             parse: parse_kind::<K>,
         }
     }
@@ -43,6 +46,11 @@ pub fn kind_names() -> Vec<&'static str> {
     REGISTRY.iter().map(|e| e.name).collect()
 }
 
+/// The registered kind `name`.
+pub fn entry(name: &str) -> Option<&'static Entry> {
+    REGISTRY.iter().find(|e| e.name == name)
+}
+
 /// The registry position of kind `name` (`None` for an unknown kind).
 pub fn rank(name: &str) -> Option<usize> {
     REGISTRY.iter().position(|e| e.name == name)
@@ -50,10 +58,7 @@ pub fn rank(name: &str) -> Option<usize> {
 
 /// Parse the fields of a spec (its `kind` and `scale` already taken out) as kind `kind`.
 pub(crate) fn parse(path: &str, kind: &str, table: toml::Table) -> Result<Experiment, SpecError> {
-    let entry = REGISTRY
-        .iter()
-        .find(|e| e.name == kind)
-        .ok_or_else(|| SpecError::Parse {
+    let entry = entry(kind).ok_or_else(|| SpecError::Parse {
             path: path.into(),
             msg: format!(
                 "unknown experiment kind `{kind}` (known: {})",
