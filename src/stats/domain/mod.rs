@@ -1,0 +1,408 @@
+//! Histogram domains for goodness-of-fit tests: a grid of cells over a parameter rectangle, fast
+//! exact binning, and the exact probability of every cell under a density.
+//!
+//! Parameter coordinates, in which cells are rectangles and the measure is plain `dx dy`:
+//! - line: `x` (cells are intervals; the second coordinate is unused);
+//! - plane: `(x, y)`, measure area;
+//! - sphere: `(phi, z)` with `phi` in [0, 2 pi) and `z = cos theta` in [-1, 1]: the cylindrical
+//!   equal-area map, since `d omega = dz d phi`, so equal rectangles are equal solid angles.
+//!
+//! Cell probabilities are computed by cutting each cell along every boundary of every smooth piece
+//! of the support ([`Support`]) — exactly: polygons are clipped, disks handled in polar coordinates,
+//! spherical polygons by solving where their great circles cross the cell — then integrating only
+//! smooth functions with adaptive Gauss-Legendre cubature ([`super::quadrature`]).
+//!
+//! This file holds the domain, the grid and binning; [`integrals`] the cell probabilities, with
+//! the exact cuts of planar pieces in `plane` and of spherical pieces in `sphere`.
+
+mod integrals;
+mod plane;
+mod sphere;
+
+pub use integrals::{CellIntegrals, DensityFault, cell_integrals};
+
+use crate::math::{TAU, atan2_approx_f32, sin_cos};
+use crate::support::PointKind;
+use glam::{DVec2, DVec3};
+
+/// The region a histogram covers.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Domain {
+    /// The interval [min, max].
+    Line {
+        /// Lower end.
+        min: f64,
+        /// Upper end.
+        max: f64,
+    },
+    /// The rectangle [min, max].
+    Plane {
+        /// Lower corner.
+        min: DVec2,
+        /// Upper corner.
+        max: DVec2,
+    },
+    /// The unit sphere, in (phi, z) cells.
+    Sphere,
+}
+
+impl Domain {
+    /// The kind of point the domain holds.
+    pub fn kind(&self) -> PointKind {
+        match self {
+            Domain::Line { .. } => PointKind::Line,
+            Domain::Plane { .. } => PointKind::Plane,
+            Domain::Sphere => PointKind::Sphere,
+        }
+    }
+
+    /// The domain of a kind over the box `(lo, hi)`: `x` components on a line, the box in the
+    /// plane; the sphere ignores it.
+    pub fn of_kind(kind: PointKind, (lo, hi): (DVec2, DVec2)) -> Domain {
+        match kind {
+            PointKind::Line => Domain::Line {
+                min: lo.x,
+                max: hi.x,
+            },
+            PointKind::Plane => Domain::Plane { min: lo, max: hi },
+            PointKind::Sphere => Domain::Sphere,
+        }
+    }
+}
+
+/// Bad domain or grid parameters.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DomainError {
+    /// The resolution is zero or too large.
+    #[error("histogram resolution {0} x {1} is invalid: each side must be in 1..=4096")]
+    Resolution(u32, u32),
+    /// The domain is empty or not finite.
+    #[error("domain {0:?} is empty or not finite")]
+    Empty(Domain),
+    /// A test setting is out of range (the message gives the limit).
+    #[error("chi-square config: {0}")]
+    Config(String),
+    /// The support does not describe this kind of domain.
+    #[error("the support {support} does not fit a {domain} domain")]
+    SupportMismatch {
+        /// Support kind.
+        support: &'static str,
+        /// Domain kind.
+        domain: &'static str,
+    },
+}
+
+/// A grid of `nx` x `ny` cells over a [`Domain`] (for the sphere, `nx` cells in phi and `ny` in z;
+/// for a line, `nx` cells and `ny = 1`). Cell `(ix, iy)` has index `iy * nx + ix`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Grid {
+    /// The domain.
+    pub domain: Domain,
+    /// Cells along the first coordinate.
+    pub nx: u32,
+    /// Cells along the second coordinate.
+    pub ny: u32,
+    lo: DVec2,
+    hi: DVec2,
+    inv_d: DVec2,
+    /// Largest cell index along each axis, as floats (for clamping before the cast).
+    last: DVec2,
+    /// Half-width (in units of one phi cell) of the band around phi-cell edges inside which the fast
+    /// atan2 cannot be trusted to pick the cell.
+    phi_eps: f64,
+}
+
+/// Why a sample could not be binned.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Invalid {
+    /// A coordinate is NaN or infinite.
+    NonFinite,
+    /// The point lies outside the domain.
+    Outside,
+    /// A direction is not of unit length (its length is given).
+    NotUnit(f64),
+}
+
+/// Bin code meaning "decide with the exact, slow path".
+pub const SLOW: u32 = u32::MAX;
+
+impl Grid {
+    /// A grid; `res = [nx, ny]` (ny is forced to 1 on a line).
+    pub fn new(domain: Domain, res: [u32; 2]) -> Result<Grid, DomainError> {
+        let (nx, ny) = match domain {
+            Domain::Line { .. } => (res[0], 1),
+            _ => (res[0], res[1]),
+        };
+        if !(1..=4096).contains(&nx) || !(1..=4096).contains(&ny) {
+            return Err(DomainError::Resolution(res[0], res[1]));
+        }
+        let (lo, hi) = match domain {
+            Domain::Line { min, max } => (DVec2::new(min, 0.0), DVec2::new(max, 1.0)),
+            Domain::Plane { min, max } => (min, max),
+            Domain::Sphere => (DVec2::new(0.0, -1.0), DVec2::new(TAU, 1.0)),
+        };
+        if !(lo.is_finite() && hi.is_finite() && hi.x > lo.x && hi.y > lo.y) {
+            return Err(DomainError::Empty(domain));
+        }
+        let inv_d = DVec2::new(nx as f64, ny as f64) / (hi - lo);
+        // The fast bin's cell coordinate `phi * nx / (2 pi)` is computed in f32: atan2_approx_f32
+        // errs by < 1.3e-5 rad (kept with a margin of ~2x), and the product itself by a few f32
+        // ulps of a value up to nx.
+        let phi_eps = 2.4e-5 * inv_d.x + 8.0 * nx as f64 * f32::EPSILON as f64;
+        let last = DVec2::new((nx - 1) as f64, (ny - 1) as f64);
+        Ok(Grid {
+            domain,
+            nx,
+            ny,
+            lo,
+            hi,
+            inv_d,
+            last,
+            phi_eps,
+        })
+    }
+
+    /// Number of cells.
+    pub fn cells(&self) -> usize {
+        self.nx as usize * self.ny as usize
+    }
+
+    /// Lower and upper corners of cell `(ix, iy)` in parameter coordinates.
+    pub fn cell_rect(&self, ix: u32, iy: u32) -> (DVec2, DVec2) {
+        let d = (self.hi - self.lo) / DVec2::new(self.nx as f64, self.ny as f64);
+        let a = self.lo + d * DVec2::new(ix as f64, iy as f64);
+        // The last cell ends exactly at the domain's end.
+        let bx = if ix + 1 == self.nx {
+            self.hi.x
+        } else {
+            self.lo.x + d.x * (ix + 1) as f64
+        };
+        let by = if iy + 1 == self.ny {
+            self.hi.y
+        } else {
+            self.lo.y + d.y * (iy + 1) as f64
+        };
+        (a, DVec2::new(bx, by))
+    }
+
+    /// The domain's extent in parameter coordinates.
+    pub fn extent(&self) -> (DVec2, DVec2) {
+        (self.lo, self.hi)
+    }
+
+    /// Cell coordinates of `c` (clamped to the grid, so a point on the far edge lands in the last
+    /// cell), and whether `c` lies in the closed domain. `max`/`min` then truncate, instead of
+    /// `floor`, `clamp` (which can panic) or 64-bit casts, keeps this vectorisable.
+    #[inline(always)]
+    fn index_fast(&self, c: DVec2) -> (u32, u32, bool) {
+        let f = (c - self.lo) * self.inv_d;
+        let (_, ix) = floor_u32(f.x.max(0.0).min(self.last.x));
+        let (_, iy) = floor_u32(f.y.max(0.0).min(self.last.y));
+        let inside = c.x >= self.lo.x && c.x <= self.hi.x && c.y >= self.lo.y && c.y <= self.hi.y;
+        (ix, iy, inside)
+    }
+}
+
+/// `(floor(x), floor(x) as u32)` for `x` in [0, 2^31], NaN excluded: `floor`, then the integer
+/// read from the low mantissa bits of `floor(x) + 2^52` (whose ulp is 1). Unlike a float-to-int
+/// cast, whose saturating semantics LLVM lowers lane by lane, this vectorises.
+#[inline(always)]
+fn floor_u32(x: f64) -> (f64, u32) {
+    let f = x.floor();
+    (f, (f + 4_503_599_627_370_496.0).to_bits() as u32)
+}
+
+/// A point type the histogram can bin: f64 (line), DVec2 (plane), DVec3 (sphere).
+pub trait DomainPoint: Copy + Default + Send + Sync + std::fmt::Debug + 'static {
+    /// The kind of domain this point type lives in.
+    const KIND: PointKind;
+    /// Cell index, or [`SLOW`] when the exact path must decide (invalid points, or points too close
+    /// to a cell edge for the fast arithmetic). Branch-free so that batches vectorise.
+    fn bin_fast(self, grid: &Grid) -> u32;
+    /// Exact cell index, or why there is none.
+    fn bin_exact(self, grid: &Grid) -> Result<u32, Invalid>;
+    /// Parameter coordinates of the point (see the module docs).
+    fn to_param(self) -> DVec2;
+    /// The point at parameter coordinates `c`.
+    fn from_param(c: DVec2) -> Self;
+}
+
+impl DomainPoint for f64 {
+    const KIND: PointKind = PointKind::Line;
+    #[inline(always)]
+    fn bin_fast(self, grid: &Grid) -> u32 {
+        let (ix, _, inside) = grid.index_fast(DVec2::new(self, 0.5));
+        if inside { ix } else { SLOW }
+    }
+    fn bin_exact(self, grid: &Grid) -> Result<u32, Invalid> {
+        if !self.is_finite() {
+            return Err(Invalid::NonFinite);
+        }
+        let (ix, _, inside) = grid.index_fast(DVec2::new(self, 0.5));
+        if inside {
+            Ok(ix)
+        } else {
+            Err(Invalid::Outside)
+        }
+    }
+    fn to_param(self) -> DVec2 {
+        DVec2::new(self, 0.5)
+    }
+    fn from_param(c: DVec2) -> f64 {
+        c.x
+    }
+}
+
+impl DomainPoint for DVec2 {
+    const KIND: PointKind = PointKind::Plane;
+    #[inline(always)]
+    fn bin_fast(self, grid: &Grid) -> u32 {
+        let (ix, iy, inside) = grid.index_fast(self);
+        if inside { iy * grid.nx + ix } else { SLOW }
+    }
+    fn bin_exact(self, grid: &Grid) -> Result<u32, Invalid> {
+        if !self.is_finite() {
+            return Err(Invalid::NonFinite);
+        }
+        let (ix, iy, inside) = grid.index_fast(self);
+        if !inside {
+            return Err(Invalid::Outside);
+        }
+        Ok(iy * grid.nx + ix)
+    }
+    fn to_param(self) -> DVec2 {
+        self
+    }
+    fn from_param(c: DVec2) -> DVec2 {
+        c
+    }
+}
+
+/// Directions farther than this from unit length are rejected as outside the sphere.
+pub const UNIT_TOLERANCE: f64 = 1e-6;
+
+impl DomainPoint for DVec3 {
+    const KIND: PointKind = PointKind::Sphere;
+    #[inline(always)]
+    fn bin_fast(self, grid: &Grid) -> u32 {
+        let len2 = self.length_squared();
+        let unit = (len2 - 1.0).abs() <= UNIT_TOLERANCE;
+        // The azimuth's cell in single precision (see `Grid::new` for the error budget).
+        let phi = atan2_approx_f32(self.y as f32, self.x as f32);
+        let phi = if phi < 0.0 {
+            phi + std::f32::consts::TAU
+        } else {
+            phi
+        };
+        let fx = (phi * grid.inv_d.x as f32)
+            .max(0.0)
+            .min(grid.last.x as f32 + 1.0);
+        let fl = fx.floor();
+        // floor(fx) < 2^23 as an integer from the mantissa of fl + 2^23 (as in `floor_u32`).
+        let ix = (fl + 8_388_608.0).to_bits() & 0x7f_ffff;
+        let frac = (fx - fl) as f64;
+        let near_edge = frac < grid.phi_eps || frac > 1.0 - grid.phi_eps;
+        let (_, iz) = floor_u32(((self.z + 1.0) * grid.inv_d.y).max(0.0).min(grid.last.y));
+        // Near a pole x and y may be too small for f32 to keep their ratio (subnormal or zero):
+        // such points take the exact path.
+        let tiny = self.x.abs().max(self.y.abs()) < 1e-30;
+        // A unit vector's z is within [-1, 1] up to the unit tolerance, and iz is clamped.
+        let ok = unit && !near_edge && !tiny && ix < grid.nx;
+        if ok { iz * grid.nx + ix } else { SLOW }
+    }
+    fn bin_exact(self, grid: &Grid) -> Result<u32, Invalid> {
+        if !self.is_finite() {
+            return Err(Invalid::NonFinite);
+        }
+        if (self.length_squared() - 1.0).abs() > UNIT_TOLERANCE {
+            return Err(Invalid::NotUnit(self.length()));
+        }
+        let c = self.to_param();
+        let (ix, iy, _) = grid.index_fast(DVec2::new(c.x, c.y.clamp(-1.0, 1.0)));
+        Ok(iy * grid.nx + ix)
+    }
+    fn to_param(self) -> DVec2 {
+        let phi = self.y.atan2(self.x);
+        DVec2::new(if phi < 0.0 { phi + TAU } else { phi }, self.z)
+    }
+    #[inline(always)]
+    fn from_param(c: DVec2) -> DVec3 {
+        let r = (1.0 - c.y * c.y).max(0.0).sqrt();
+        let (s, co) = sin_cos(c.x);
+        DVec3::new(r * co, r * s, c.y)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn binning_agrees_with_the_exact_path() {
+        let rng = crate::rng::Counter::new(1, "bin", 0);
+        for res in [[101, 50], [7, 3], [1, 1], [4096, 4096], [4095, 17]] {
+            let g = Grid::new(Domain::Sphere, res).unwrap();
+            let dphi = TAU / res[0] as f64;
+            let mut slow = 0;
+            let n = 200_000u64;
+            for i in 0..n {
+                let u = DVec2::new(rng.f64_at(2 * i), rng.f64_at(2 * i + 1));
+                let w = if i % 2 == 0 {
+                    // A uniform direction (Archimedes' map, written out: no warps in stats).
+                    DVec3::from_param(DVec2::new(TAU * u.x, 1.0 - 2.0 * u.y))
+                } else {
+                    // Right at a cell edge in phi, give or take a few ulps to 1e-5 cells.
+                    let k = (u.x * res[0] as f64).floor();
+                    let off = [0.0, 1e-15, -1e-15, 1e-9, -1e-9, 1e-5, -1e-5][i as usize / 2 % 7];
+                    DVec3::from_param(DVec2::new((k + off) * dphi, 2.0 * u.y - 1.0))
+                };
+                let fast = w.bin_fast(&g);
+                let exact = w.bin_exact(&g).unwrap();
+                assert!(
+                    fast == SLOW || fast == exact,
+                    "{res:?} {w:?}: {fast} vs {exact}"
+                );
+                slow += u64::from(fast == SLOW && i % 2 == 0);
+            }
+            // Random directions need the exact path about as often as they fall within the
+            // margin of an edge (2 phi_eps of each cell's width): 0.08% at 101 cells, 4% at 4096.
+            let expect = (n / 2) as f64 * 2.0 * g.phi_eps;
+            assert!(
+                (slow as f64) < 1.3 * expect + 50.0,
+                "{res:?}: {slow} of {} slow, expected about {expect:.0}",
+                n / 2
+            );
+        }
+        let g = Grid::new(Domain::Sphere, [101, 50]).unwrap();
+        // At a pole, azimuths of directions whose x and y underflow f32 are still placed exactly.
+        for (x, y) in [
+            (1.0e-45, 1.9e-45),
+            (1e-44, 2e-44),
+            (-3e-40, 1e-40),
+            (1e-200, -1e-200),
+        ] {
+            let w = DVec3::new(x, y, 1.0);
+            let exact = w.bin_exact(&g).unwrap();
+            assert!(w.bin_fast(&g) == SLOW || w.bin_fast(&g) == exact, "{w:?}");
+        }
+        assert_eq!(DVec3::new(f64::NAN, 0.0, 1.0).bin_fast(&g), SLOW);
+        assert_eq!(
+            DVec3::new(0.0, 0.0, 1.1).bin_exact(&g),
+            Err(Invalid::NotUnit(1.1))
+        );
+        let p = Grid::new(
+            Domain::Plane {
+                min: DVec2::ZERO,
+                max: DVec2::ONE,
+            },
+            [4, 4],
+        )
+        .unwrap();
+        assert_eq!(DVec2::new(1.0, 1.0).bin_exact(&p), Ok(15));
+        assert_eq!(
+            DVec2::new(1.0 + 1e-12, 0.5).bin_exact(&p),
+            Err(Invalid::Outside)
+        );
+    }
+}
