@@ -6,9 +6,53 @@
 //! a fraction of the cell, and a large-N test then rejects a correct warp (Mitsuba 3's `chi2` does so
 //! for its own uniform triangle, cone and disk). A warp therefore describes its support exactly, as a
 //! union of disjoint pieces inside each of which its density is smooth; `stats::domain` intersects
-//! every cell with every piece exactly and integrates only smooth functions.
+//! every cell with every piece exactly and integrates only smooth functions. [`PointKind`] names
+//! the kind of point (line, plane, sphere) for warps and statistics alike.
 
 use glam::{DVec2, DVec3};
+
+/// The kind of point a density is defined on, which fixes the measure its values are taken in:
+/// length on a line, area in the plane, solid angle on the unit sphere. One tag for both the warps
+/// (the type of their output) and the statistics (the kind of histogram domain).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PointKind {
+    /// A real number; densities w.r.t. length.
+    Line,
+    /// A point of the plane; densities w.r.t. area.
+    Plane,
+    /// A unit direction; densities w.r.t. solid angle (steradians).
+    Sphere,
+}
+
+impl PointKind {
+    /// The name used in messages and JSON: `"line"`, `"plane"` or `"sphere"`.
+    pub const fn name(self) -> &'static str {
+        match self {
+            PointKind::Line => "line",
+            PointKind::Plane => "plane",
+            PointKind::Sphere => "sphere",
+        }
+    }
+
+    /// The measure densities on this kind of point are taken with respect to.
+    pub const fn measure(self) -> &'static str {
+        match self {
+            PointKind::Line => "length",
+            PointKind::Plane => "area",
+            PointKind::Sphere => "solid angle",
+        }
+    }
+
+    /// The default bounding box of a warp's output, the one place it is defined: `[0, 1]` on a line
+    /// (`x` components; `y` unused), `[-1, 1]^2` otherwise (the sphere ignores it).
+    pub const fn default_bounds(self) -> (DVec2, DVec2) {
+        match self {
+            PointKind::Line => (DVec2::new(0.0, 0.0), DVec2::new(1.0, 1.0)),
+            _ => (DVec2::splat(-1.0), DVec2::splat(1.0)),
+        }
+    }
+}
 
 /// A planar piece on which the density is smooth (as a function of x and y, except as noted).
 #[derive(Debug, Clone, PartialEq)]
@@ -104,6 +148,16 @@ impl Support {
     /// The rectangle [min, max].
     pub fn rect(min: DVec2, max: DVec2) -> Support {
         Support::Plane(vec![PlanarPiece::Rect { min, max }])
+    }
+
+    /// The kind of point the pieces describe (`None` for [`Support::Whole`], which fits any).
+    pub fn kind(&self) -> Option<PointKind> {
+        match self {
+            Support::Whole => None,
+            Support::Line(_) => Some(PointKind::Line),
+            Support::Plane(_) => Some(PointKind::Plane),
+            Support::Sphere(_) => Some(PointKind::Sphere),
+        }
     }
 
     /// Whether the planar point `p` lies in the support (closed pieces). `Whole` contains everything.

@@ -3,9 +3,10 @@
 
 use glam::{DVec2, DVec3};
 use mcverify::rng::Counter;
-use mcverify::stats::chi2::{default_resolution, warp_domain};
+use mcverify::stats::chi2::default_resolution;
 use mcverify::stats::domain::{DomainPoint, Grid, cell_integrals};
 use mcverify::support::Support;
+use mcverify::warp::check::warp_domain;
 use mcverify::warp::*;
 
 fn uniforms(n: u64, seed: u64) -> impl Iterator<Item = DVec2> {
@@ -21,7 +22,7 @@ fn worst_round_trip<W: Warp>(w: &W) -> f64 {
         .map(|u| {
             let back = w.inverse(w.sample(u)).expect("warp has an inverse");
             let d = back - u;
-            if <W::Point as WarpPoint>::MEASURE == Measure::Length {
+            if <W::Point as WarpPoint>::KIND == PointKind::Line {
                 d.x.abs()
             } else {
                 d.abs().max_element()

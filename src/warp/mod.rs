@@ -6,54 +6,42 @@
 //! density at the output point (exactly 0 off the support) and `cosine_hemisphere_to_square(w)` the
 //! inverse. The struct `CosineHemisphere` implements [`Warp`] for the test harness.
 //!
-//! Densities are with respect to the measure of the output domain ([`Measure`]): length on a line,
+//! Densities are with respect to the measure of the output domain ([`PointKind`]): length on a line,
 //! area in the plane, solid angle on the sphere. The density of a map `T` at `y = T(u)` is
 //! `1 / |det J_T(u)|` for a uniform `u` (the change-of-variables rule, PBRT 4th ed. §2.4.1).
 
 use glam::{DVec2, DVec3};
 
-pub use crate::support::{PlanarPiece, SphericalPiece, Support};
-
-/// The measure a density is expressed in.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Measure {
-    /// Length on the real line (1D warps).
-    Length,
-    /// Area in the plane.
-    Area,
-    /// Solid angle on the unit sphere (steradians).
-    SolidAngle,
-}
+pub use crate::support::{PlanarPiece, PointKind, SphericalPiece, Support};
 
 /// A point type a warp can produce: a real number, a planar point or a unit direction.
 pub trait WarpPoint: Copy + Send + Sync + std::fmt::Debug + 'static {
-    /// The measure densities on this point type are taken with respect to.
-    const MEASURE: Measure;
+    /// The kind of point, which fixes the measure densities on it are taken with respect to.
+    const KIND: PointKind;
 }
 
 impl WarpPoint for f64 {
-    const MEASURE: Measure = Measure::Length;
+    const KIND: PointKind = PointKind::Line;
 }
 impl WarpPoint for DVec2 {
-    const MEASURE: Measure = Measure::Area;
+    const KIND: PointKind = PointKind::Plane;
 }
 impl WarpPoint for DVec3 {
-    const MEASURE: Measure = Measure::SolidAngle;
+    const KIND: PointKind = PointKind::Sphere;
 }
 
 /// A warp from [0, 1)^2 with a claimed density. Implement it for your own type to test it with
-/// [`crate::stats::chi2::test_warp`].
+/// [`check::test_warp`].
 pub trait Warp: Send + Sync {
     /// Output point type.
     type Point: WarpPoint;
-    /// The measure of [`Warp::pdf`]; fixed by the point type.
-    const MEASURE: Measure = <Self::Point as WarpPoint>::MEASURE;
+    /// The kind of point, and with it the measure of [`Warp::pdf`]; fixed by the point type.
+    const KIND: PointKind = <Self::Point as WarpPoint>::KIND;
     /// Id plus parameters, e.g. `"uniform_cone(cos_max=0.5)"`.
     fn name(&self) -> String;
     /// The forward map. 1D warps read `u.x` only.
     fn sample(&self, u: DVec2) -> Self::Point;
-    /// The claimed density at `p` w.r.t. [`Warp::MEASURE`]; 0 off the support.
+    /// The claimed density at `p` w.r.t. the measure of [`Warp::KIND`]; 0 off the support.
     fn pdf(&self, p: Self::Point) -> f64;
     /// The inverse map, where one exists.
     fn inverse(&self, _p: Self::Point) -> Option<DVec2> {
@@ -66,14 +54,13 @@ pub trait Warp: Send + Sync {
     }
     /// For planar warps: the bounding box of the output, which becomes the histogram's domain
     /// (default [-1, 1]^2). For 1D warps: `x` components give the interval (default [0, 1]).
+    /// The defaults are [`PointKind::default_bounds`].
     fn bounds(&self) -> (DVec2, DVec2) {
-        match <Self::Point as WarpPoint>::MEASURE {
-            Measure::Length => (DVec2::new(0.0, 0.0), DVec2::new(1.0, 1.0)),
-            _ => (DVec2::splat(-1.0), DVec2::splat(1.0)),
-        }
+        Self::KIND.default_bounds()
     }
 }
 
+pub mod check;
 mod disk;
 mod distribution;
 mod light;
