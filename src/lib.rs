@@ -4,7 +4,6 @@
 //!
 //! Layers, bottom to top (dependencies point down only):
 //! - [`math`], [`rng`], [`support`]: numeric helpers, the one owner of randomness, support geometry;
-//!   [`placement`]: which CPU a thread of a parallel phase runs on;
 //! - [`warp`], [`sampler`]: pure maps from the unit square and sample generators;
 //! - [`stats`]: chi-square goodness of fit and other statistics; takes closures, not warps;
 //! - [`render`]: a small ray tracer (Mitsuba-XML scenes, AO and direct lighting) driven by any sampler;
@@ -14,7 +13,6 @@
 
 pub mod estimate;
 pub mod math;
-pub mod placement;
 pub mod render;
 pub mod report;
 pub mod rng;
