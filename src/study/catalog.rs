@@ -2,11 +2,10 @@
 //! settings, and the planted bugs of [`crate::warp::planted`]. Each case erases its warp behind a
 //! closure that runs the generic test, so the hot loop stays monomorphised per warp.
 
-use crate::stats::chi2::{
-    self, Config, IntegralCache, MapSource, Outcome, StreamSource, case_key, test_warp_cached,
-};
+use crate::stats::chi2::{self, Config, IntegralCache, MapSource, Outcome, StreamSource, case_key};
 use crate::stats::domain::{Domain, DomainError, DomainPoint};
 use crate::support::Support;
+use crate::warp::check::test_warp_cached;
 use crate::warp::{self, Warp, planted};
 use glam::{DVec2, DVec3};
 use rand::Rng;

@@ -1,0 +1,284 @@
+//! The test itself: validate the settings and the grid, run the parallel phase (histogram, cell
+//! integrals and the first samples' checks side by side), then judge its findings in order; the
+//! outcome's reason is the first failed check (see [`super::reasons`]).
+
+use super::binning::histogram;
+use super::cache::{IntegralCache, Integrals};
+use super::checks::{Checks, check_first};
+use super::config::{Config, default_resolution};
+use super::pearson::{chi2_sf, pearson};
+use super::reasons::{self, Reason};
+use super::source::{Bad, Source};
+use super::{Histogram, Outcome};
+use crate::stats::domain::{Domain, DomainError, DomainPoint, Grid, cell_integrals};
+use crate::support::Support;
+use glam::DVec2;
+
+/// Test `samples` drawn by `src` against the density `pdf` on `domain`, whose support is described
+/// by `support`; `inverse` (for maps) is checked on the first samples. See the module docs.
+#[allow(clippy::too_many_arguments)]
+pub fn run<P, S, D, I>(
+    name: &str,
+    domain: Domain,
+    support: &Support,
+    src: &S,
+    pdf: D,
+    inverse: Option<I>,
+    cfg: &Config,
+) -> Result<Outcome, DomainError>
+where
+    P: DomainPoint,
+    S: Source<P>,
+    D: Fn(P) -> f64 + Sync,
+    I: Fn(P) -> Option<DVec2> + Sync,
+{
+    run_cached(name, domain, support, src, pdf, inverse, cfg, None)
+}
+
+/// The text of a panic payload (`panic!` with a message carries a `&str` or a `String`).
+pub fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "(a panic without a message)".into())
+}
+
+/// [`run`] with an optional [`IntegralCache`] shared by repeated tests of the same density.
+///
+/// A panic in the code under test (the source, `pdf` or `inverse`, on any thread of the
+/// parallel passes) is caught: the outcome is rejected, its reason "the warp panicked: " and the
+/// panic's message. (The panic hook still prints the panic as usual, on standard error.)
+#[allow(clippy::too_many_arguments)]
+pub fn run_cached<P, S, D, I>(
+    name: &str,
+    domain: Domain,
+    support: &Support,
+    src: &S,
+    pdf: D,
+    inverse: Option<I>,
+    cfg: &Config,
+    cache: Option<&IntegralCache>,
+) -> Result<Outcome, DomainError>
+where
+    P: DomainPoint,
+    S: Source<P>,
+    D: Fn(P) -> f64 + Sync,
+    I: Fn(P) -> Option<DVec2> + Sync,
+{
+    cfg.validate()?;
+    let res = cfg
+        .resolution
+        .unwrap_or_else(|| default_resolution(&domain));
+    let grid = Grid::new(domain, res)?;
+    // Rayon re-raises a panic of any worker on this thread once the parallel pass has finished.
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        run_checked(name, grid, support, src, pdf, inverse, cfg, cache)
+    }))
+    .unwrap_or_else(|payload| {
+        Ok(Outcome::panicked(
+            name.to_string(),
+            domain,
+            res,
+            cfg,
+            &panic_message(payload.as_ref()),
+        ))
+    })
+}
+
+/// What the parallel phase found.
+struct Phase<P> {
+    observed: Vec<u64>,
+    bad: Bad<P>,
+    integrals: Result<Integrals, DomainError>,
+    first: Vec<P>,
+    checks: Checks,
+    points: Vec<DVec2>,
+}
+
+/// The body of [`run_cached`], on a validated config and grid: the checks in the order of the
+/// module docs, each noting its failure in `fail` (the first one noted is the reason).
+#[allow(clippy::too_many_arguments)]
+fn run_checked<P, S, D, I>(
+    name: &str,
+    grid: Grid,
+    support: &Support,
+    src: &S,
+    pdf: D,
+    inverse: Option<I>,
+    cfg: &Config,
+    cache: Option<&IntegralCache>,
+) -> Result<Outcome, DomainError>
+where
+    P: DomainPoint,
+    S: Source<P>,
+    D: Fn(P) -> f64 + Sync,
+    I: Fn(P) -> Option<DVec2> + Sync,
+{
+    let mut out = Outcome::blank(name.to_string(), grid.domain, [grid.nx, grid.ny], cfg);
+    let Phase {
+        observed,
+        bad,
+        integrals,
+        first,
+        checks,
+        points,
+    } = parallel_phase(
+        name,
+        &grid,
+        support,
+        src,
+        &pdf,
+        inverse.as_ref(),
+        cfg,
+        cache,
+    );
+    if let Some(bad) = bad {
+        out.reason = reasons::invalid_sample(bad);
+        return Ok(out);
+    }
+    let mut fail = Reason::default();
+    out.points = points;
+    reasons::note_checks(&checks, &first, &mut fail);
+    if inverse.is_some() {
+        out.max_inverse_error = checks.max_inverse_error;
+    }
+    drop(first);
+
+    // 3. Expected counts.
+    let integrals = integrals?;
+    let values = match integrals.as_ref() {
+        Ok(v) => {
+            out.unconverged_cells = v.unconverged;
+            &v.values
+        }
+        Err(fault) => {
+            fail.note(reasons::density_fault::<P>(fault));
+            out.reason = fail.take();
+            return Ok(out);
+        }
+    };
+    let (expected, stray) = expected_counts(values, &observed, &grid, cfg, &mut out, &mut fail);
+    pearson_test(observed, expected, stray, &grid, cfg, &mut out, &mut fail);
+    reasons::verdict(fail, &mut out, cfg);
+    Ok(out)
+}
+
+/// Steps 1-3: the histogram (with the validity of every sample), the density and inverse checks of
+/// first samples, and the cell integrals do not depend on each other: side by side they make one
+/// parallel phase instead of two.
+#[allow(clippy::too_many_arguments)]
+fn parallel_phase<P, S, D, I>(
+    name: &str,
+    grid: &Grid,
+    support: &Support,
+    src: &S,
+    pdf: &D,
+    inverse: Option<&I>,
+    cfg: &Config,
+    cache: Option<&IntegralCache>,
+) -> Phase<P>
+where
+    P: DomainPoint,
+    S: Source<P>,
+    D: Fn(P) -> f64 + Sync,
+    I: Fn(P) -> Option<DVec2> + Sync,
+{
+    let compute = || cell_integrals(grid, support, |c| pdf(P::from_param(c)));
+    let ((observed, bad), (integrals, (first, checks, points))) = rayon::join(
+        || histogram(src, grid, cfg.samples),
+        || {
+            rayon::join(
+                || match cache {
+                    Some(c) => c.get_or_compute(name, grid, compute),
+                    None => compute().map(std::sync::Arc::new),
+                },
+                || check_first(src, grid, pdf, inverse, cfg),
+            )
+        },
+    );
+    Phase {
+        observed,
+        bad,
+        integrals,
+        first,
+        checks,
+        points,
+    }
+}
+
+/// The expected counts `N x integral` per cell, and the samples that fell where the density
+/// integrates to 0; notes a total integral off 1 and such stray samples.
+fn expected_counts(
+    values: &[f64],
+    observed: &[u64],
+    grid: &Grid,
+    cfg: &Config,
+    out: &mut Outcome,
+    fail: &mut Reason,
+) -> (Vec<f64>, u64) {
+    let total: f64 = values.iter().sum();
+    out.pdf_integral = Some(total);
+    if (total - 1.0).abs() > cfg.integral_tolerance {
+        fail.note(format!(
+            "the pdf integrates to {total:.6} over the domain, not 1"
+        ));
+    }
+    let n = cfg.samples as f64;
+    let expected: Vec<f64> = values.iter().map(|v| v * n).collect();
+    let (mut stray, mut stray_cells, mut first_stray) = (0u64, 0u32, None);
+    for (i, (&o, &e)) in observed.iter().zip(&expected).enumerate() {
+        if e == 0.0 && o > 0 {
+            stray += o;
+            stray_cells += 1;
+            first_stray.get_or_insert(i);
+        }
+    }
+    if let Some(i) = first_stray {
+        fail.note(format!(
+            "{stray} samples fell in {stray_cells} cells where the pdf integrates to 0 (first: cell ({}, {}))",
+            i as u32 % grid.nx,
+            i as u32 / grid.nx
+        ));
+    }
+    (expected, stray)
+}
+
+/// Step 4: Pearson's statistic and its p-value, into `out` with the histogram; notes too few
+/// cells and, when no sample strayed (which already explains a rejection), a p-value below alpha.
+fn pearson_test(
+    observed: Vec<u64>,
+    expected: Vec<f64>,
+    stray: u64,
+    grid: &Grid,
+    cfg: &Config,
+    out: &mut Outcome,
+    fail: &mut Reason,
+) {
+    let pr = pearson(&observed, &expected, cfg.min_expected);
+    let dof = pr.cells.saturating_sub(1);
+    let p = chi2_sf(pr.statistic, dof);
+    out.statistic = Some(pr.statistic);
+    out.dof = Some(dof);
+    out.p_value = Some(p);
+    out.cells_used = pr.cells;
+    out.cells_pooled = pr.pooled;
+    out.histogram = Some(Histogram {
+        nx: grid.nx,
+        ny: grid.ny,
+        observed,
+        expected,
+    });
+    if dof == 0 {
+        fail.note(format!(
+            "too few samples for a test: after pooling cells with expected count < {}, {} cell(s) remain (dof = 0)",
+            cfg.min_expected, pr.cells
+        ));
+    }
+    if stray == 0 && !(p >= cfg.alpha) {
+        fail.note(format!(
+            "p = {p:.3e} < alpha = {:.3e}: the samples do not follow the claimed pdf (chi^2 = {:.1}, dof = {dof})",
+            cfg.alpha, pr.statistic
+        ));
+    }
+}

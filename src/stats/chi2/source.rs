@@ -1,0 +1,189 @@
+//! Where samples come from: a map of uniform points ([`MapSource`]) or a sampler consuming a stream
+//! ([`StreamSource`]), each filling a histogram one work unit at a time.
+
+use crate::rng::{self, Counter};
+use crate::stats::domain::{DomainPoint, Grid, Invalid};
+use glam::DVec2;
+use rand_pcg::Pcg64Mcg;
+use rayon::prelude::*;
+
+/// Samples per chunk of a stream-consuming sampler (each chunk reads its own keyed stream); fixed,
+/// never derived from the thread count.
+pub const CHUNK: u64 = 1 << 16;
+/// Samples per work unit of a map (its samples depend on their index only, so units can be small
+/// enough to balance the threads: at 5 ns per sample a unit is about 0.1 ms).
+pub const MAP_UNIT: u64 = 1 << 14;
+const BATCH: usize = 256;
+
+/// Where samples come from: either a deterministic map of uniform points, or a sampler that
+/// consumes a stream (rejection sampling).
+pub trait Source<P: DomainPoint>: Sync {
+    /// Samples per work unit: unit `k` holds samples `k * UNIT ..`.
+    const UNIT: u64;
+    /// Draw the `n` samples of unit `unit` and add them to `hist` (cells of `grid`); return the
+    /// unit's first invalid sample.
+    fn fill(&self, unit: u64, n: usize, grid: &Grid, hist: &mut [u32]) -> Bad<P>;
+    /// The first `n` samples in order (for checks and plots).
+    fn first(&self, n: u64) -> Vec<P>;
+    /// The uniform input of sample `i`, for maps (`None` for samplers consuming a stream).
+    fn input_of(&self, i: u64) -> Option<DVec2>;
+}
+
+/// Count one sample whose fast bin is `b` (exact path when `b` is [`SLOW`]).
+#[inline(always)]
+fn count<P: DomainPoint>(
+    b: u32,
+    index: u64,
+    p: impl FnOnce() -> P,
+    grid: &Grid,
+    hist: &mut [u32],
+    bad: &mut Bad<P>,
+) {
+    // One bounds check decides both "fast bin" and "in range": SLOW (u32::MAX) is never a cell
+    // index (grids have at most 4096^2 cells), so it falls through to the exact path. Testing
+    // `b != SLOW` before an indexed add cost two branches per sample (the loop took ~2.5x longer).
+    if let Some(c) = hist.get_mut(b as usize) {
+        *c += 1;
+        return;
+    }
+    let p = p();
+    match p.bin_exact(grid) {
+        Ok(c) => hist[c as usize] += 1,
+        Err(e) => {
+            if bad.is_none() {
+                *bad = Some((index, e, p));
+            }
+        }
+    }
+}
+
+/// A map `u -> P` of uniform points; sample `i` uses `u_i = (U(2i), U(2i+1))` of a counter-based
+/// stream, so it does not depend on chunking at all.
+pub struct MapSource<F> {
+    counter: Counter,
+    map: F,
+}
+
+impl<F> MapSource<F> {
+    /// The map `f`, fed by the stream with key `key`.
+    pub fn new(key: u64, map: F) -> Self {
+        MapSource {
+            counter: Counter { key },
+            map,
+        }
+    }
+
+    /// The uniform input of sample `i`.
+    #[inline(always)]
+    pub fn input(&self, i: u64) -> DVec2 {
+        DVec2::new(
+            rng::u64_to_unit52(self.counter.u64_at(2 * i)),
+            rng::u64_to_unit52(self.counter.u64_at(2 * i + 1)),
+        )
+    }
+}
+
+impl<P: DomainPoint, F: Fn(DVec2) -> P + Sync> Source<P> for MapSource<F> {
+    const UNIT: u64 = MAP_UNIT;
+
+    /// Sampling and fast binning are fused in one branch-free loop (the point never leaves
+    /// registers, so the loop vectorises); the rare samples the fast path cannot place are redrawn
+    /// from their index and placed exactly.
+    #[inline(always)]
+    fn fill(&self, unit: u64, n: usize, grid: &Grid, hist: &mut [u32]) -> Bad<P> {
+        let mut bad = None;
+        let mut bins = [0u32; BATCH];
+        let base = unit * MAP_UNIT;
+        let mut done = 0usize;
+        while done < n {
+            let m = BATCH.min(n - done);
+            let first = base + done as u64;
+            let bins = &mut bins[..m];
+            #[allow(clippy::needless_range_loop)]
+            for i in 0..bins.len() {
+                bins[i] = (self.map)(self.input(first + i as u64)).bin_fast(grid);
+            }
+            for (i, &b) in bins[..m].iter().enumerate() {
+                let k = first + i as u64;
+                count(b, k, || (self.map)(self.input(k)), grid, hist, &mut bad);
+            }
+            done += m;
+        }
+        bad
+    }
+
+    fn first(&self, n: u64) -> Vec<P> {
+        (0..n as usize)
+            .into_par_iter()
+            .with_min_len(512)
+            .map(|i| (self.map)(self.input(i as u64)))
+            .collect()
+    }
+
+    fn input_of(&self, i: u64) -> Option<DVec2> {
+        Some(self.input(i))
+    }
+}
+
+/// A sampler consuming a stream: chunk `c` reads the PCG stream keyed by `(key, c)`.
+pub struct StreamSource<F> {
+    key: u64,
+    sample: F,
+}
+
+impl<F> StreamSource<F> {
+    /// The sampler `f`, fed by streams derived from `key`.
+    pub fn new(key: u64, sample: F) -> Self {
+        StreamSource { key, sample }
+    }
+}
+
+impl<P: DomainPoint, F: Fn(&mut Pcg64Mcg) -> P + Sync> Source<P> for StreamSource<F> {
+    const UNIT: u64 = CHUNK;
+
+    fn fill(&self, chunk: u64, n: usize, grid: &Grid, hist: &mut [u32]) -> Bad<P> {
+        let mut rng = rng::stream_from_key(rng::derive(self.key, chunk));
+        let mut bad = None;
+        let base = chunk * CHUNK;
+        for i in 0..n {
+            let p = (self.sample)(&mut rng);
+            count(
+                p.bin_fast(grid),
+                base + i as u64,
+                || p,
+                grid,
+                hist,
+                &mut bad,
+            );
+        }
+        bad
+    }
+
+    fn first(&self, n: u64) -> Vec<P> {
+        let mut out = Vec::with_capacity(n as usize);
+        let mut chunk = 0;
+        while (out.len() as u64) < n {
+            let mut rng = rng::stream_from_key(rng::derive(self.key, chunk));
+            let take = (n - out.len() as u64).min(CHUNK);
+            out.extend((0..take).map(|_| (self.sample)(&mut rng)));
+            chunk += 1;
+        }
+        out
+    }
+
+    fn input_of(&self, _: u64) -> Option<DVec2> {
+        None
+    }
+}
+
+/// The first invalid sample of a work unit: its index, why, and the point.
+pub type Bad<P> = Option<(u64, Invalid, P)>;
+
+/// The lower-indexed of two findings (associative, so any split of the units gives the same).
+pub(super) fn earliest<P>(a: Bad<P>, b: Bad<P>) -> Bad<P> {
+    match (a, b) {
+        (Some(x), Some(y)) => Some(if y.0 < x.0 { y } else { x }),
+        (x, None) => x,
+        (None, y) => y,
+    }
+}

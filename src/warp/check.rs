@@ -1,0 +1,80 @@
+//! The adapter from a [`Warp`] to the chi-square test, which takes closures only: the warp's
+//! bounds become the histogram's domain, its map, density, support and inverse the test's inputs.
+//! It sits beside the warps but above the statistics it calls (`stats` knows nothing of warps).
+
+use super::{Warp, WarpPoint};
+use crate::stats::chi2::{
+    Config, IntegralCache, MapSource, Outcome, case_key, default_resolution, panic_message,
+    run_cached,
+};
+use crate::stats::domain::{Domain, DomainError, DomainPoint};
+
+/// Histogram domain for a warp: its bounding box in the plane or on the line, the sphere for
+/// directions.
+pub fn warp_domain<W: Warp>(w: &W) -> Domain
+where
+    W::Point: DomainPoint,
+{
+    Domain::of_kind(W::KIND, w.bounds())
+}
+
+/// Test a [`Warp`]: its samples of uniform points against its `pdf`, with its support, bounds and
+/// inverse. The stream is keyed by `(cfg.seed, warp name)`.
+///
+/// ```
+/// use mcverify::stats::chi2::{test_warp, Config};
+/// let out = test_warp(&mcverify::warp::CosineHemisphere, &Config { samples: 100_000, ..Config::default() }).unwrap();
+/// assert!(out.accepted, "{}", out.reason);
+/// ```
+pub fn test_warp<W: Warp>(w: &W, cfg: &Config) -> Result<Outcome, DomainError>
+where
+    W::Point: DomainPoint,
+{
+    test_warp_cached(w, cfg, None)
+}
+
+/// [`test_warp`] with an optional [`IntegralCache`].
+pub fn test_warp_cached<W: Warp>(
+    w: &W,
+    cfg: &Config,
+    cache: Option<&IntegralCache>,
+) -> Result<Outcome, DomainError>
+where
+    W::Point: DomainPoint,
+{
+    // The warp's own descriptions run under the same guard as its sampling (see `run_cached`).
+    let described = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        (w.name(), warp_domain(w), w.support())
+    }));
+    let (name, domain, support) = match described {
+        Ok(d) => d,
+        Err(payload) => {
+            // The domain the default bounds give, so the outcome still says where it would test.
+            let kind = <W::Point as WarpPoint>::KIND;
+            let domain = Domain::of_kind(kind, kind.default_bounds());
+            let res = cfg
+                .resolution
+                .unwrap_or_else(|| default_resolution(&domain));
+            let msg = panic_message(payload.as_ref());
+            return Ok(Outcome::panicked(
+                "(unnamed warp)".into(),
+                domain,
+                res,
+                cfg,
+                &format!("{msg} (in name, bounds or support)"),
+            ));
+        }
+    };
+    let key = case_key(cfg.seed, &name);
+    let src = MapSource::new(key, |u| w.sample(u));
+    run_cached(
+        &name,
+        domain,
+        &support,
+        &src,
+        |p| w.pdf(p),
+        Some(|p| w.inverse(p)),
+        cfg,
+        cache,
+    )
+}
