@@ -3,7 +3,7 @@
 
 use glam::UVec2;
 use mcverify::sampler::{Sampler, SamplerKind, SobolRandomize, sobol_u32};
-use mcverify::study::convergence::{Integrand, Spec, StudySampler, run, run_with};
+use mcverify::study::convergence::{Integrand, SamplerEntry, Spec, StudySampler, run, run_with};
 
 fn spec(
     integrands: &[&str],
@@ -14,13 +14,9 @@ fn spec(
     Spec {
         samplers: samplers
             .iter()
-            .map(|(s, r)| mcverify::sampler::SamplerSpec {
-                sampler: s.to_string(),
-                randomize: r.map(str::to_string),
-                strata: None,
-            })
+            .map(|(s, r)| SamplerEntry::named(s, *r).unwrap())
             .collect(),
-        integrands: integrands.iter().map(|s| s.to_string()).collect(),
+        integrands: integrands.iter().map(|s| s.parse().unwrap()).collect(),
         n: n.to_vec(),
         replicates,
         seed: 1,
@@ -140,7 +136,7 @@ fn the_gate_passes() {
 #[test]
 fn the_gate_fails_on_a_non_nested_scramble() {
     let mut s = Spec::gate();
-    s.integrands = vec!["gaussian".into()];
+    s.integrands = vec!["gaussian".parse().unwrap()];
     let broken = StudySampler::custom(
         "sobol-owen (really xor)",
         SamplerKind::Sobol {

@@ -13,7 +13,6 @@ use std::path::{Path, PathBuf};
 pub mod bench;
 pub mod chi2;
 pub mod chi2_studies;
-pub mod convergence;
 pub mod index;
 pub mod lecture;
 pub mod plot;

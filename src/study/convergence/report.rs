@@ -2,9 +2,9 @@
 //! sampler with error bars, theory slopes as dashed guides), and `summary.md` with the table of
 //! rates and of variance-reduction factors.
 
-use super::plot::{LinePlot, Series as PlotSeries, SeriesStyle};
-use super::{Envelope, ReportError, write_json, write_text};
-use crate::study::convergence::{ConvergenceResult, Spec};
+use super::{ConvergenceResult, Spec};
+use crate::report::plot::{LinePlot, Series as PlotSeries, SeriesStyle};
+use crate::report::{Envelope, ReportError, write_json, write_text};
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -15,6 +15,17 @@ fn slug(s: &str) -> String {
     s.chars()
         .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
         .collect()
+}
+
+/// The distinct values of `items`, in first-seen order.
+fn first_seen<'a>(items: impl Iterator<Item = &'a String>) -> Vec<String> {
+    let mut v: Vec<String> = Vec::new();
+    for s in items {
+        if !v.contains(s) {
+            v.push(s.clone());
+        }
+    }
+    v
 }
 
 /// Write the study's files under `dir`.
@@ -28,74 +39,81 @@ pub fn write(
         &dir.join("result.json"),
         &Envelope::new("convergence", spec.seed, spec, r),
     )?;
-    let m = spec.replicates as f64;
-    let mut integrands: Vec<String> = Vec::new();
-    for rec in &r.records {
-        if !integrands.contains(&rec.integrand) {
-            integrands.push(rec.integrand.clone());
-        }
-    }
+    let integrands = first_seen(r.records.iter().map(|x| &x.integrand));
     if plots {
         for f in &integrands {
-            let mut plot = LinePlot::new(
-                format!("RMSE vs N: {f}"),
-                "N (samples per estimate)",
-                "RMSE",
-            );
-            plot.log_x = true;
-            plot.log_y = true;
-            plot.size = (900, 620);
-            let mut by_sampler: BTreeMap<usize, SamplerLine> = BTreeMap::new();
-            let mut order: Vec<String> = Vec::new();
-            for rec in r.records.iter().filter(|x| &x.integrand == f) {
-                if !order.contains(&rec.sampler) {
-                    order.push(rec.sampler.clone());
-                }
-                let i = order
-                    .iter()
-                    .position(|s| s == &rec.sampler)
-                    .expect("pushed");
-                let e = by_sampler
-                    .entry(i)
-                    .or_insert_with(|| (rec.sampler.clone(), Vec::new(), Vec::new()));
-                e.1.push((rec.n as f64, rec.rmse));
-                // Standard error of the RMSE from that of the MSE: sd(e^2) / (2 RMSE sqrt(M)),
-                // approximated with the normal-theory sd(e^2) ~ sqrt(2) MSE.
-                e.2.push(rec.rmse / (2.0 * m).sqrt());
-            }
-            let (mut nmin, mut nmax, mut top) = (f64::INFINITY, 0.0f64, 0.0f64);
-            for (_, (label, pts, err)) in by_sampler {
-                for p in &pts {
-                    nmin = nmin.min(p.0);
-                    nmax = nmax.max(p.0);
-                    top = top.max(p.1);
-                }
-                let slope = r
-                    .series
-                    .iter()
-                    .find(|s| s.sampler == label && &s.integrand == f)
-                    .and_then(|s| s.slope);
-                plot.series.push(PlotSeries {
-                    label: match slope {
-                        Some(s) => format!("{label} ({s:.2})"),
-                        None => label,
-                    },
-                    points: pts,
-                    y_err: Some(err),
-                    style: SeriesStyle::Line,
-                });
-            }
-            for (g, name) in [(-0.5, "N^-1/2"), (-1.0, "N^-1"), (-1.5, "N^-3/2")] {
-                plot.series.push(PlotSeries {
-                    label: name.into(),
-                    points: vec![(nmin, top), (nmax, top * (nmax / nmin).powf(g))],
-                    y_err: None,
-                    style: SeriesStyle::Guide,
-                });
-            }
-            plot.write_png(&dir.join(format!("rmse_{}.png", slug(f))))?;
+            rmse_plot(spec, r, f).write_png(&dir.join(format!("rmse_{}.png", slug(f))))?;
         }
     }
+    write_text(&dir.join("summary.md"), &summary(spec, r, &integrands))
+}
+
+/// The log-log plot of RMSE against N on integrand `f`: one line per sampler (labelled with its
+/// fitted slope) and the N^-1/2, N^-1 and N^-3/2 guides.
+fn rmse_plot(spec: &Spec, r: &ConvergenceResult, f: &str) -> LinePlot {
+    let m = spec.replicates as f64;
+    let mut plot = LinePlot::new(
+        format!("RMSE vs N: {f}"),
+        "N (samples per estimate)",
+        "RMSE",
+    );
+    plot.log_x = true;
+    plot.log_y = true;
+    plot.size = (900, 620);
+    let mut by_sampler: BTreeMap<usize, SamplerLine> = BTreeMap::new();
+    let mut order: Vec<String> = Vec::new();
+    for rec in r.records.iter().filter(|x| x.integrand == f) {
+        if !order.contains(&rec.sampler) {
+            order.push(rec.sampler.clone());
+        }
+        let i = order
+            .iter()
+            .position(|s| s == &rec.sampler)
+            .expect("pushed");
+        let e = by_sampler
+            .entry(i)
+            .or_insert_with(|| (rec.sampler.clone(), Vec::new(), Vec::new()));
+        e.1.push((rec.n as f64, rec.rmse));
+        // Standard error of the RMSE from that of the MSE: sd(e^2) / (2 RMSE sqrt(M)),
+        // approximated with the normal-theory sd(e^2) ~ sqrt(2) MSE.
+        e.2.push(rec.rmse / (2.0 * m).sqrt());
+    }
+    let (mut nmin, mut nmax, mut top) = (f64::INFINITY, 0.0f64, 0.0f64);
+    for (_, (label, pts, err)) in by_sampler {
+        for p in &pts {
+            nmin = nmin.min(p.0);
+            nmax = nmax.max(p.0);
+            top = top.max(p.1);
+        }
+        let slope = r
+            .series
+            .iter()
+            .find(|s| s.sampler == label && s.integrand == f)
+            .and_then(|s| s.slope);
+        plot.series.push(PlotSeries {
+            label: match slope {
+                Some(s) => format!("{label} ({s:.2})"),
+                None => label,
+            },
+            points: pts,
+            y_err: Some(err),
+            style: SeriesStyle::Line,
+        });
+    }
+    for (g, name) in [(-0.5, "N^-1/2"), (-1.0, "N^-1"), (-1.5, "N^-3/2")] {
+        plot.series.push(PlotSeries {
+            label: name.into(),
+            points: vec![(nmin, top), (nmax, top * (nmax / nmin).powf(g))],
+            y_err: None,
+            style: SeriesStyle::Guide,
+        });
+    }
+    plot
+}
+
+/// `summary.md`: the verdict, the slope table, the variance reductions, the per-sample
+/// variances, the exact checks and the failures.
+fn summary(spec: &Spec, r: &ConvergenceResult, integrands: &[String]) -> String {
     let mut md = format!(
         "# Convergence study\n\n{} replicates per point, N in {:?}, fits over N >= {} (Sobol: powers of two only), 99 % bootstrap intervals ({} resamples). Verdict: **{}**.\n\n",
         spec.replicates,
@@ -104,6 +122,28 @@ pub fn write(
         spec.bootstrap,
         if r.passed { "PASS" } else { "FAIL" }
     );
+    slope_table(&mut md, r);
+    reduction_table(&mut md, spec, r, integrands);
+    if !r.variance_per_sample.is_empty() {
+        md.push_str("\n## Variance per sample of each estimator (independent sampler)\n\n| integrand / estimator | variance per sample |\n|---|---|\n");
+        for v in &r.variance_per_sample {
+            md.push_str(&format!(
+                "| {} | {:.6e} |\n",
+                v.integrand, v.variance_per_sample
+            ));
+        }
+    }
+    exact_section(&mut md, r);
+    if !r.failures.is_empty() {
+        md.push_str("\n## Failures\n\n");
+        for f in &r.failures {
+            md.push_str(&format!("- {f}\n"));
+        }
+    }
+    md
+}
+
+fn slope_table(md: &mut String, r: &ConvergenceResult) {
     md.push_str("## Fitted RMSE slopes\n\n| sampler | integrand | slope | 99 % interval | expected | band | bias p | verdict |\n|---|---|---|---|---|---|---|---|\n");
     for s in &r.series {
         md.push_str(&format!(
@@ -123,17 +163,12 @@ pub fn write(
             }
         ));
     }
+}
+
+/// The MSE ratios to the independent sampler at the largest N, integrands x samplers.
+fn reduction_table(md: &mut String, spec: &Spec, r: &ConvergenceResult, integrands: &[String]) {
     md.push_str("\n## Variance reduction at the largest N (MSE of independent / MSE of sampler)\n\n| integrand |");
-    let samplers: Vec<String> =
-        r.series
-            .iter()
-            .map(|s| s.sampler.clone())
-            .fold(Vec::new(), |mut v, s| {
-                if !v.contains(&s) {
-                    v.push(s);
-                }
-                v
-            });
+    let samplers = first_seen(r.series.iter().map(|s| &s.sampler));
     for s in &samplers {
         md.push_str(&format!(" {s} |"));
     }
@@ -143,7 +178,7 @@ pub fn write(
     }
     md.push('\n');
     let nmax = spec.n.iter().copied().max().unwrap_or(0);
-    for f in &integrands {
+    for f in integrands {
         md.push_str(&format!("| {f} |"));
         for s in &samplers {
             let v = r
@@ -158,42 +193,30 @@ pub fn write(
         }
         md.push('\n');
     }
-    if !r.variance_per_sample.is_empty() {
-        md.push_str("\n## Variance per sample of each estimator (independent sampler)\n\n| integrand / estimator | variance per sample |\n|---|---|\n");
-        for v in &r.variance_per_sample {
-            md.push_str(&format!(
-                "| {} | {:.6e} |\n",
-                v.integrand, v.variance_per_sample
-            ));
-        }
+}
+
+fn exact_section(md: &mut String, r: &ConvergenceResult) {
+    if r.exact_checks.is_empty() {
+        return;
     }
-    if !r.exact_checks.is_empty() {
-        md.push_str(
-            "\n## Exact check: independent sampler on indicators, RMSE sqrt(N) vs sqrt(p(1-p))\n\n",
-        );
-        for c in &r.exact_checks {
-            md.push_str(&format!(
-                "- {} (p = {:.5}): expected {:.5}; measured ",
-                c.integrand, c.p, c.expected
-            ));
-            let m: Vec<String> = c
-                .measured
-                .iter()
-                .map(|(n, v)| format!("{v:.4} at N = {n}"))
-                .collect();
-            md.push_str(&m.join(", "));
-            md.push_str(&format!(
-                "; pooled z = {:.2} ({})\n",
-                c.z,
-                if c.ok { "ok" } else { "FAIL" }
-            ));
-        }
+    md.push_str(
+        "\n## Exact check: independent sampler on indicators, RMSE sqrt(N) vs sqrt(p(1-p))\n\n",
+    );
+    for c in &r.exact_checks {
+        md.push_str(&format!(
+            "- {} (p = {:.5}): expected {:.5}; measured ",
+            c.integrand, c.p, c.expected
+        ));
+        let m: Vec<String> = c
+            .measured
+            .iter()
+            .map(|(n, v)| format!("{v:.4} at N = {n}"))
+            .collect();
+        md.push_str(&m.join(", "));
+        md.push_str(&format!(
+            "; pooled z = {:.2} ({})\n",
+            c.z,
+            if c.ok { "ok" } else { "FAIL" }
+        ));
     }
-    if !r.failures.is_empty() {
-        md.push_str("\n## Failures\n\n");
-        for f in &r.failures {
-            md.push_str(&format!("- {f}\n"));
-        }
-    }
-    write_text(&dir.join("summary.md"), &md)
 }
