@@ -4,9 +4,8 @@
 //! same inputs; no failure files are written):
 //! - the Mitsuba-XML scene parser ([`SceneDesc::parse`], then [`World::new`] on what it accepts),
 //!   fed mutations of every shipped scene (`experiments/scenes/**/*.xml`);
-//! - the experiment spec parser ([`mcverify::study::parse`] and [`Experiment::validate`], and the
-//!   point-set study's own [`PointsetsSpec::from_toml`]), fed mutations of every shipped spec
-//!   (`experiments/*.toml`);
+//! - the experiment spec parser ([`mcverify::study::parse`] and [`Experiment::validate`]), fed
+//!   mutations of every shipped spec (`experiments/*.toml`);
 //! - the mesh parsers of the files a scene refers to (PLY bytes and OBJ text), fed mutations of
 //!   small valid meshes.
 //!
@@ -32,7 +31,6 @@ use mcverify::render::scene::SceneDesc;
 use mcverify::render::world::World;
 use mcverify::render::{MAX_PIXELS, MAX_SPP, mesh};
 use mcverify::study;
-use mcverify::study::pointsets::PointsetsSpec;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngAlgorithm, TestCaseError, TestRng, TestRunner};
 use std::path::{Path, PathBuf};
@@ -512,9 +510,6 @@ fn check_spec(text: &str) -> Result<(), TestCaseError> {
     if let Ok(exp) = study::parse_scaled("fuzz.toml", text, study::Scale::Full) {
         let _ = exp.validate();
     }
-    if let Ok(s) = PointsetsSpec::from_toml(text, Path::new("fuzz.toml")) {
-        let _ = s.validate();
-    }
     Ok(())
 }
 
@@ -530,9 +525,14 @@ fn fuzz_spec_parser() {
             e.validate()
                 .unwrap_or_else(|e| panic!("{} ({scale:?}): {e}", p.display()));
         }
-        // `mcverify pointsets` reads its spec through its own entry point.
+        // `mcverify pointsets` reads its spec through the registry too: it is a pointsets spec.
         if text.contains("kind = \"pointsets\"") {
-            PointsetsSpec::from_toml(text, p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+            let e = study::parse(&p.display().to_string(), text).unwrap();
+            assert!(
+                e.spec::<study::pointsets::Pointsets>().is_some(),
+                "{}",
+                p.display()
+            );
         }
     }
     let t0 = std::time::Instant::now();

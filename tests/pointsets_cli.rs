@@ -3,8 +3,9 @@
 
 use mcverify::sampler::{SamplerKind, points, points::parse_csv};
 use mcverify::stats::discrepancy::{Method, discrepancy};
-use mcverify::study::pointsets::{PointsetsSpec, run};
-use std::path::{Path, PathBuf};
+use mcverify::study::pointsets::{Pointsets, PointsetsSpec, run};
+use mcverify::study::{self, SpecError};
+use std::path::PathBuf;
 use std::process::{Command, Output};
 
 fn bin() -> Command {
@@ -245,6 +246,12 @@ fn bad_input_exits_2_and_names_the_value() {
     assert!(stderr(&o).contains("star-ish"));
 }
 
+/// A spec as `mcverify run` reads it: through the registry, at the quick scale.
+fn parse_spec(text: &str) -> Result<Box<PointsetsSpec>, SpecError> {
+    let exp = study::parse("x.toml", &format!("kind = \"pointsets\"\n{text}"))?;
+    Ok(exp.spec::<Pointsets>().expect("a pointsets spec").clone())
+}
+
 fn quick_spec() -> &'static str {
     r#"
 seed = 3
@@ -276,7 +283,7 @@ n = 256
 
 #[test]
 fn study_is_identical_for_any_thread_count() {
-    let spec = PointsetsSpec::from_toml(quick_spec(), Path::new("quick.toml")).unwrap();
+    let spec = parse_spec(quick_spec()).unwrap();
     let with = |threads| {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
@@ -293,24 +300,52 @@ fn study_is_identical_for_any_thread_count() {
 
 #[test]
 fn spec_errors_name_the_field() {
-    let e = PointsetsSpec::from_toml("seed = 1\nreplicate = 4\n", Path::new("x.toml"))
+    let e = parse_spec("seed = 1\nreplicate = 4\n")
         .unwrap_err()
         .to_string();
     assert!(e.contains("replicate") && e.contains("replicates"), "{e}");
-    let e = PointsetsSpec::from_toml("[projections]\ndim = 4\n", Path::new("x.toml"))
+    let e = parse_spec("[projections]\ndim = 4\n")
         .unwrap_err()
         .to_string();
     assert!(e.contains("dim"), "{e}");
-    let e = PointsetsSpec::from_toml(
-        "samplers = [{ sampler = \"sobol\", scramble = \"owen\" }]\n",
-        Path::new("x.toml"),
-    )
-    .unwrap_err()
-    .to_string();
+    let e = parse_spec("samplers = [{ sampler = \"sobol\", scramble = \"owen\" }]\n")
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("scramble"), "{e}");
-    let spec = PointsetsSpec::from_toml("n = 1000\n", Path::new("x.toml")).unwrap();
+    // A count a sampler cannot take is a validation error naming the field, the sampler and why.
+    let spec = parse_spec("n = 1000\n").unwrap();
+    let e = spec.validate().unwrap_err().to_string();
+    assert!(
+        e.contains("`n` = 1000") && e.contains("stratified") && e.contains("square"),
+        "{e}"
+    );
     let e = run(&spec).unwrap_err().to_string();
     assert!(e.contains("1000") && e.contains("square"), "{e}");
+    // Out-of-range values name the field and the limit.
+    let e = parse_spec("replicates = 0\n")
+        .unwrap()
+        .validate()
+        .unwrap_err();
+    assert!(
+        matches!(
+            e,
+            SpecError::Field {
+                field: "replicates",
+                ..
+            }
+        ),
+        "{e}"
+    );
+    assert!(e.to_string().contains("1..=1024"), "{e}");
+    let e = parse_spec("[projections]\nsamplers = [{ sampler = \"hammersley\" }]\n")
+        .unwrap()
+        .validate()
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("projections.samplers") && e.contains("hammersley"),
+        "{e}"
+    );
 }
 
 #[test]

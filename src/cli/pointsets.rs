@@ -7,7 +7,6 @@ use clap::{Args, ValueEnum};
 use mcverify::sampler::points::{self, PointSet, parse_csv};
 use mcverify::sampler::{SamplerKind, parse_strata};
 use mcverify::stats::discrepancy::{Method, discrepancy};
-use mcverify::stats::{projection, spectrum, stratification};
 use mcverify::study::pointsets as study;
 use serde::Serialize;
 use std::io::Write;
@@ -127,14 +126,12 @@ fn read_points(path: &Path) -> anyhow::Result<PointSet> {
     parse_csv(&text).with_context(|| format!("invalid point file {}", path.display()))
 }
 
-/// Most points `discrepancy` and `analyze` take: their discrepancies are O(n^2).
-const MAX_FILE_POINTS: usize = 200_000;
-
 fn check_analyze_size(ps: &PointSet, command: &str) -> anyhow::Result<()> {
-    if ps.n > MAX_FILE_POINTS {
+    if ps.n > study::MAX_ANALYZE_POINTS {
         bail!(
-            "{} points: {command} is O(n^2) in the discrepancies; the limit is {MAX_FILE_POINTS}",
-            ps.n
+            "{} points: {command} is O(n^2) in the discrepancies; the limit is {}",
+            ps.n,
+            study::MAX_ANALYZE_POINTS
         );
     }
     Ok(())
@@ -179,28 +176,10 @@ pub struct AnalyzeArgs {
     k: u32,
 }
 
-/// What `analyze` found.
-#[derive(Serialize)]
-struct Analysis {
-    file: String,
-    n: usize,
-    dims: usize,
-    discrepancy: std::collections::BTreeMap<String, f64>,
-    /// t of the first 2^m points of dims (0, 1) as a (t, m, 2)-net in base 2 (if n >= 2).
-    net_t: Option<(u32, u32)>,
-    latin: Vec<stratification::BoxCheck>,
-    strata: Option<stratification::BoxCheck>,
-    halton_boxes: Option<stratification::BoxCheck>,
-    worst_projection: Option<projection::PairDiscrepancy>,
-    low_frequency_power: Option<f64>,
-    peak_power: Option<(f64, i32, i32)>,
-    radial: Vec<(f64, f64)>,
-}
-
-/// Run `analyze`.
+/// Run `analyze` (the measuring is [`study::analyze`]).
 pub fn analyze(a: &AnalyzeArgs) -> anyhow::Result<Status> {
-    if a.k == 0 || a.k > 256 {
-        bail!("--k {} is out of range 1..=256", a.k);
+    if a.k == 0 || a.k > study::MAX_ANALYZE_K {
+        bail!("--k {} is out of range 1..={}", a.k, study::MAX_ANALYZE_K);
     }
     let ps = read_points(&a.file)?;
     check_analyze_size(&ps, "analyze")?;
@@ -213,81 +192,17 @@ pub fn analyze(a: &AnalyzeArgs) -> anyhow::Result<Status> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("reports/analyze").join(&stem));
-    let disc = Method::ALL
-        .iter()
-        .map(|&m| (m.name().to_string(), discrepancy(&ps, m)))
-        .collect();
-    let m = ps.n.ilog2();
-    let two_d = ps.dims >= 2;
-    let net_t = (two_d && ps.n >= 2).then(|| (stratification::net_t(&ps, 0, 1, m).unwrap_or(m), m));
-    let latin = (0..ps.dims.min(8))
-        .map(|k| stratification::latin(&ps, k))
-        .collect();
-    let side = (ps.n as u64).isqrt();
-    let strata = (two_d && side * side == ps.n as u64)
-        .then(|| stratification::strata(&ps, 0, 1, side, side));
-    let halton_boxes = if two_d {
-        let n = ps.n as u64;
-        let (i, rest) = (n.trailing_zeros(), n >> n.trailing_zeros());
-        let j = (0..40).find(|&j| 3u64.pow(j) == rest);
-        j.filter(|&j| i + j > 0)
-            .map(|j| stratification::halton_boxes(&ps, 0, 1, i, j))
-    } else {
-        None
-    };
-    let worst_projection = if ps.dims >= 3 && ps.dims <= 64 {
-        projection::worst(&projection::pairwise(&ps, Method::Centered))
-    } else {
-        None
-    };
-    let mut analysis = Analysis {
-        file: a.file.display().to_string(),
-        n: ps.n,
-        dims: ps.dims,
-        discrepancy: disc,
-        net_t,
-        latin,
-        strata,
-        halton_boxes,
-        worst_projection,
-        low_frequency_power: None,
-        peak_power: None,
-        radial: Vec::new(),
-    };
-    mcverify::report::ensure_dir(&dir)?;
-    if two_d {
-        let p2 = ps.project2(0, 1);
-        let s = spectrum::periodogram(&p2, a.k);
-        analysis.low_frequency_power =
-            Some(spectrum::low_frequency_mean(&s, 8.0_f64.min(a.k as f64)));
-        analysis.peak_power = Some(spectrum::peak(&s));
-        analysis.radial = spectrum::radial(&s);
-        let pts: Vec<(f64, f64)> = p2.iter().map(|p| (p[0], p[1])).collect();
-        study::scatter_panels(
-            &dir.join("scatter.png"),
-            &[(format!("{stem}: dims 0-1, n={}", ps.n), &pts)],
-            1,
-            560,
-        )?;
-        study::spectrum_image(&dir.join("spectrum.png"), &s, 4)?;
-        let mut lp = mcverify::report::plot::LinePlot::new(
-            format!("{stem}: radial power spectrum"),
-            "|k|",
-            "power",
-        );
-        lp.log_y = true;
-        lp.series.push(mcverify::report::plot::Series {
-            label: stem.clone(),
-            points: analysis.radial.clone(),
-            y_err: None,
-            style: mcverify::report::plot::SeriesStyle::Line,
-        });
-        lp.write_png(&dir.join("radial.png"))?;
-    }
-    mcverify::report::write_json(&dir.join("analysis.json"), &analysis)?;
+    let analysis = study::analyze(&ps, &a.file.display().to_string(), a.k)?;
+    study::write_analysis(&dir, &stem, &analysis)?;
+    print_analysis(&analysis);
+    println!("  wrote {}", dir.display());
+    Ok(Status::Pass)
+}
+
+fn print_analysis(analysis: &study::Analysis) {
     println!(
         "{}: {} points in {} dimensions",
-        analysis.file, ps.n, ps.dims
+        analysis.file, analysis.n, analysis.dims
     );
     for m in Method::ALL {
         println!("  {:<10} {:e}", m.label(), analysis.discrepancy[m.name()]);
@@ -301,14 +216,7 @@ pub fn analyze(a: &AnalyzeArgs) -> anyhow::Result<Status> {
     for c in &analysis.latin {
         println!("  Latin {}: {}", c.check, if c.pass { "yes" } else { "no" });
     }
-    if let Some(c) = &analysis.strata {
-        println!(
-            "  {}: {}",
-            c.check,
-            if c.pass { "one point each" } else { "no" }
-        );
-    }
-    if let Some(c) = &analysis.halton_boxes {
+    for c in analysis.strata.iter().chain(&analysis.halton_boxes) {
         println!(
             "  {}: {}",
             c.check,
@@ -324,8 +232,6 @@ pub fn analyze(a: &AnalyzeArgs) -> anyhow::Result<Status> {
     if let Some(l) = analysis.low_frequency_power {
         println!("  low-frequency power (0<|k|<=8): {l:.3} (1 = independent points)");
     }
-    println!("  wrote {}", dir.display());
-    Ok(Status::Pass)
 }
 
 // `mcverify pointsets`: run the point-set study and write its report.
