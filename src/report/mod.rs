@@ -11,11 +11,8 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 pub mod bench;
-pub mod chi2;
-pub mod chi2_studies;
 pub mod convergence;
 pub mod index;
-pub mod lecture;
 pub mod plot;
 
 /// Errors while writing reports.

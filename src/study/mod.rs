@@ -19,7 +19,6 @@
 //! ```
 
 pub mod bench;
-pub mod catalog;
 pub mod chi2;
 pub mod convergence;
 pub mod lecture;
@@ -29,6 +28,8 @@ pub mod render;
 pub mod experiment;
 pub mod registry;
 
+// The catalog moved under `chi2`; lecture and bench use it at its old path.
+pub use chi2::catalog;
 pub use experiment::{Env, Error, Executed, Kind, Verdict, WriteOptions, execute};
 pub use registry::{Experiment, kind_names};
 

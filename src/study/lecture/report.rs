@@ -1,9 +1,9 @@
 //! The lecture-figures report: `result.json`, scatter panels of the disk and hemisphere warps, the
 //! polar-map histogram beside its Jacobian density on a log colour scale, and `README.md`.
 
-use super::plot::{Canvas, scatter_panels, viridis};
-use super::{Envelope, ReportError, write_json, write_text};
-use crate::study::lecture::{Fraction, LectureResult, Spec};
+use super::{Fraction, LectureResult, Spec};
+use crate::report::plot::{Canvas, scatter_panels, viridis};
+use crate::report::{Envelope, ReportError, write_json, write_text};
 use std::path::Path;
 
 fn frac(f: &Fraction) -> String {

@@ -1,8 +1,8 @@
 //! Files of the chi-square false-alarm and power studies.
 
-use super::plot::{LinePlot, Series, SeriesStyle};
-use super::{Envelope, ReportError, write_json, write_text};
-use crate::study::chi2::{FalseAlarmResult, FalseAlarmSpec, PowerResult, PowerSpec};
+use super::{FalseAlarmResult, FalseAlarmSpec, PowerResult, PowerSpec};
+use crate::report::plot::{LinePlot, Series, SeriesStyle};
+use crate::report::{Envelope, ReportError, write_json, write_text};
 use std::path::Path;
 
 /// Write the false-alarm study: `result.json` and `summary.md`.

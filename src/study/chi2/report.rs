@@ -2,10 +2,10 @@
 //! expected counts, their standardised difference `(O - E) / sqrt(E)` side by side (as Nori's
 //! warptest shows them) and a scatter of the first points; plus `index.html`.
 
-use super::plot::{IndexedCanvas, diverging, viridis};
-use super::{Envelope, ReportError, write_json, write_text};
+use super::{Spec, SuiteResult};
+use crate::report::plot::{IndexedCanvas, diverging, viridis};
+use crate::report::{Envelope, ReportError, write_json, write_text};
 use crate::stats::chi2::Outcome;
-use crate::study::chi2::{Spec, SuiteResult};
 use std::path::Path;
 
 /// Path (relative to the report directory) of case `i`'s plot.
@@ -148,7 +148,7 @@ pub fn write(
     }
     use rayon::prelude::*;
     let plot_dir = dir.join("plots");
-    super::ensure_dir(&plot_dir)?;
+    crate::report::ensure_dir(&plot_dir)?;
     // Plots of an earlier run (other cases, other indices) must not linger next to this one; only
     // stale files are removed, so a repeated run touches nothing it does not rewrite.
     let names: Vec<String> = result
@@ -221,9 +221,9 @@ fn index_html(spec: &Spec, result: &SuiteResult) -> String {
         let o = &c.outcome;
         html.push_str(&format!(
             "<tr><td>{}{}<br><small>{}</small></td><td>{} / {}</td><td>{}</td><td class={}>{}</td><td><img src=\"{}\" loading=lazy></td></tr>\n",
-            super::index::esc(&o.name),
+            crate::report::index::esc(&o.name),
             if c.planted { " <b>(planted)</b>" } else { "" },
-            super::index::esc(&c.defect.clone().unwrap_or_else(|| o.reason.clone())),
+            crate::report::index::esc(&c.defect.clone().unwrap_or_else(|| o.reason.clone())),
             o.statistic.map_or("-".into(), |s| format!("{s:.1}")),
             o.dof.map_or("-".into(), |d| d.to_string()),
             o.p_value.map_or("-".into(), |p| format!("{p:.3e}")),

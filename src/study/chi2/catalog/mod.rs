@@ -1,0 +1,278 @@
+//! The registered chi-square suite: every warp of [`crate::warp`] at two or three parameter
+//! settings, and the planted bugs of [`crate::warp::planted`]. Each case erases its warp behind a
+//! closure that runs the generic test, so the hot loop stays monomorphised per warp.
+//!
+//! This file holds the case type, the planted bugs and the selection (ids, globs); the correct
+//! warps' parameter settings are tables by domain in [`planar`], [`spherical`] and [`line`].
+
+mod line;
+mod planar;
+mod spherical;
+
+use crate::stats::chi2::{Config, IntegralCache, Outcome, test_warp_cached};
+use crate::stats::domain::{DomainError, DomainPoint};
+use crate::warp::{Warp, planted};
+use glam::{DVec2, DVec3};
+
+type RunFn = Box<dyn Fn(&Config, &IntegralCache) -> Result<Outcome, DomainError> + Send + Sync>;
+
+/// One registered test.
+pub struct Case {
+    /// Warp id (the naming rule's id, without parameters), e.g. `uniform_cone`; planted bugs have
+    /// ids starting with `planted_`.
+    pub id: &'static str,
+    /// Name with parameters, e.g. `uniform_cone(cos_max=0.5)`.
+    pub name: String,
+    /// Whether the claimed density is wrong on purpose.
+    pub planted: bool,
+    /// For planted bugs: what is wrong.
+    pub defect: Option<&'static str>,
+    /// Histogram resolution, if not the domain's default.
+    pub resolution: Option<[u32; 2]>,
+    run: RunFn,
+    cache: IntegralCache,
+}
+
+impl Case {
+    /// Run the test with `cfg`. A case with its own resolution (the isotropic lobes, whose power
+    /// depends on it) keeps it; the others take `cfg.resolution` (or their domain's default).
+    pub fn run(&self, cfg: &Config) -> Result<Outcome, DomainError> {
+        let mut c = cfg.clone();
+        if self.resolution.is_some() {
+            c.resolution = self.resolution;
+        }
+        (self.run)(&c, &self.cache)
+    }
+}
+
+fn warp_case<W>(id: &'static str, w: W, resolution: Option<[u32; 2]>) -> Case
+where
+    W: Warp + 'static,
+    W::Point: DomainPoint,
+{
+    let name = w.name();
+    Case {
+        id,
+        name,
+        planted: false,
+        defect: None,
+        resolution,
+        run: Box::new(move |cfg, cache| test_warp_cached(&w, cfg, Some(cache))),
+        cache: IntegralCache::default(),
+    }
+}
+
+fn planted_case<W>(
+    w: W,
+    id: &'static str,
+    defect: &'static str,
+    resolution: Option<[u32; 2]>,
+) -> Case
+where
+    W: Warp + 'static,
+    W::Point: DomainPoint,
+{
+    Case {
+        id,
+        name: id.to_string(),
+        planted: true,
+        defect: Some(defect),
+        resolution,
+        run: Box::new(move |cfg, cache| test_warp_cached(&w, cfg, Some(cache))),
+        cache: IntegralCache::default(),
+    }
+}
+
+/// Builds the planted bugs' cases from their concrete types.
+struct PlantedCases(Vec<Case>);
+
+impl planted::Visitor for PlantedCases {
+    fn line<W: Warp<Point = f64> + 'static>(
+        &mut self,
+        w: W,
+        id: &'static str,
+        defect: &'static str,
+    ) {
+        self.0.push(planted_case(w, id, defect, None));
+    }
+    fn planar<W: Warp<Point = DVec2> + 'static>(
+        &mut self,
+        w: W,
+        id: &'static str,
+        defect: &'static str,
+    ) {
+        self.0.push(planted_case(w, id, defect, None));
+    }
+    fn spherical<W: Warp<Point = DVec3> + 'static>(
+        &mut self,
+        w: W,
+        id: &'static str,
+        defect: &'static str,
+    ) {
+        // The lobe-parameter bugs are tested exactly like their correct twins.
+        let lobe = id.starts_with("planted_ggx") || id.starts_with("planted_vmf");
+        self.0
+            .push(planted_case(w, id, defect, if lobe { LOBE } else { None }));
+    }
+}
+
+/// Resolution for isotropic lobes: their density depends on z alone, so azimuthal cells only add
+/// degrees of freedom (and noise) to the statistic; 4 azimuthal cells still catch azimuthal bugs,
+/// 64 z cells resolve the lobe. Fewer cells give far more power against smooth errors such as a
+/// 1 % error in a roughness (measured: `experiments/chi2-power.toml`).
+pub const LOBE: Option<[u32; 2]> = Some([4, 64]);
+/// Resolution for narrow isotropic lobes (most mass within z > 0.95): finer z cells.
+pub const NARROW_LOBE: Option<[u32; 2]> = Some([4, 512]);
+
+/// A registered warp id and the builder of its cases (one per parameter setting). Cases are built
+/// only when a selection may need them: building the whole registry (63 cases, environment-map
+/// tables, spherical triangles) costs a fair part of a one-warp run.
+type Group = (&'static str, fn() -> Vec<Case>);
+
+/// The correct warps, grouped by id, in suite order: planar, then spherical, then line warps.
+const CORRECT: [&[Group]; 3] = [planar::GROUPS, spherical::GROUPS, line::GROUPS];
+
+/// Every correct warp of the library, at two or three parameter settings each.
+pub fn correct_cases() -> Vec<Case> {
+    correct_where(|_| true)
+}
+
+/// The correct cases whose id satisfies `wanted`, in suite order; the others are not built.
+pub fn correct_where(wanted: impl Fn(&str) -> bool) -> Vec<Case> {
+    CORRECT
+        .iter()
+        .copied()
+        .flatten()
+        .filter(|(id, _)| wanted(id))
+        .flat_map(|(_, build)| build())
+        .collect()
+}
+
+/// The planted bugs.
+pub fn planted_cases() -> Vec<Case> {
+    let mut v = PlantedCases(Vec::new());
+    planted::visit_all(&mut v);
+    v.0
+}
+
+/// The whole suite: correct cases first, then planted bugs.
+pub fn suite() -> Vec<Case> {
+    suite_where(|_| true)
+}
+
+/// The cases of [`suite`] whose id satisfies `wanted`, in suite order. Correct cases of other ids
+/// are not built.
+pub fn suite_where(wanted: impl Fn(&str) -> bool) -> Vec<Case> {
+    let mut v = correct_where(&wanted);
+    v.extend(planted_cases().into_iter().filter(|c| wanted(c.id)));
+    v
+}
+
+/// Whether `pattern` may match some case of id `id` (see [`matches`]): case names are the id or
+/// the id followed by its parameters in parentheses, so a pattern without wildcards can only match
+/// such a name if it starts with the id and a parenthesis.
+pub fn may_match(pattern: &str, id: &str) -> bool {
+    glob(pattern, id)
+        || pattern.contains(['*', '?'])
+        || pattern
+            .strip_prefix(id)
+            .is_some_and(|rest| rest.starts_with('('))
+}
+
+/// Whether `pattern` matches a case: equal to its id or name, or a glob (`*` any run, `?` one
+/// character) over either.
+pub fn matches(pattern: &str, case: &Case) -> bool {
+    glob(pattern, case.id) || glob(pattern, &case.name)
+}
+
+fn glob(pattern: &str, text: &str) -> bool {
+    let (p, t): (Vec<char>, Vec<char>) = (pattern.chars().collect(), text.chars().collect());
+    // Iterative wildcard match with backtracking to the last star.
+    let (mut i, mut j, mut star, mut mark) = (0usize, 0usize, None, 0usize);
+    while j < t.len() {
+        if i < p.len() && (p[i] == '?' || p[i] == t[j]) {
+            i += 1;
+            j += 1;
+        } else if i < p.len() && p[i] == '*' {
+            star = Some(i);
+            mark = j;
+            i += 1;
+        } else if let Some(s) = star {
+            i = s + 1;
+            mark += 1;
+            j = mark;
+        } else {
+            return false;
+        }
+    }
+    while i < p.len() && p[i] == '*' {
+        i += 1;
+    }
+    i == p.len()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn globs() {
+        assert!(glob("cosine_*", "cosine_hemisphere"));
+        assert!(glob("*cone*", "uniform_cone(cos_max=0.5)"));
+        assert!(!glob("cone", "uniform_cone"));
+        assert!(glob("g?x", "ggx"));
+        assert!(glob("*", ""));
+    }
+
+    #[test]
+    fn names_are_unique() {
+        let s = suite();
+        let mut names: Vec<&str> = s.iter().map(|c| c.name.as_str()).collect();
+        names.sort();
+        let n = names.len();
+        names.dedup();
+        assert_eq!(n, names.len(), "duplicate case names");
+        assert!(s.iter().filter(|c| c.planted).count() >= 10);
+    }
+
+    /// Lazy selection relies on names being the id or the id with parameters in parentheses, and
+    /// must pick exactly the cases a filter over the whole suite would.
+    #[test]
+    fn lazy_selection_equals_filtering_the_whole_suite() {
+        let all = suite();
+        for c in &all {
+            assert!(
+                c.name == c.id || c.name.starts_with(&format!("{}(", c.id)),
+                "{} / {}",
+                c.id,
+                c.name
+            );
+        }
+        for p in [
+            "cosine_hemisphere",
+            "uniform_cone(cos_max=0.5)",
+            "ggx*",
+            "*disk*",
+            "g?x",
+            "planted_*",
+            "nothing",
+        ] {
+            let lazy: Vec<String> = suite_where(|id| may_match(p, id))
+                .into_iter()
+                .filter(|c| matches(p, c))
+                .map(|c| c.name)
+                .collect();
+            let eager: Vec<String> = all
+                .iter()
+                .filter(|c| matches(p, c))
+                .map(|c| c.name.clone())
+                .collect();
+            assert_eq!(lazy, eager, "{p}");
+        }
+        // An exact id builds that id's cases only.
+        assert_eq!(
+            suite_where(|id| may_match("cosine_hemisphere", id)).len(),
+            1
+        );
+    }
+}
