@@ -3,10 +3,11 @@
 //! `chi2_false_alarm`) and the power study (planted bugs over a ladder of sample counts,
 //! `chi2_power`).
 //!
-//! Layout: [`spec`] (the specs and their checks), [`catalog`] (the registered cases), [`select`]
-//! (which cases a spec picks), one file per run ([`suite`], [`false_alarm`], [`power`]),
-//! [`measures`] (exact binomial interval, KS distance), and the writers ([`report`] for the
-//! suite, [`report_studies`] for the two studies). This file holds the three [`Kind`]s.
+//! Layout: [`spec`] (the specs and their checks), [`catalog`] (the registered cases),
+//! [`select`](mod@select) (which cases a spec picks), one file per run ([`suite`],
+//! [`false_alarm`], [`power`]), [`measures`] (exact binomial interval, KS distance), and the
+//! writers ([`report`] for the suite, [`report_studies`] for the two studies). This file holds
+//! the three [`Kind`]s.
 
 pub mod catalog;
 pub mod false_alarm;
