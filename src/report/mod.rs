@@ -11,10 +11,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 pub mod bench;
-pub mod chi2;
-pub mod chi2_studies;
 pub mod index;
-pub mod lecture;
 pub mod plot;
 
 /// Errors while writing reports.
