@@ -4,16 +4,18 @@
 //!
 //! Layers, bottom to top (dependencies point down only):
 //! - [`math`], [`rng`], [`support`]: numeric helpers, the one owner of randomness, support geometry;
+//!   [`output`]: atomic file writes, JSON, PNG, plots and HTML pieces (used by render and reports);
 //!   [`placement`]: which CPU a thread of a parallel phase runs on;
 //! - [`warp`], [`sampler`]: pure maps from the unit square and sample generators;
 //! - [`stats`]: chi-square goodness of fit and other statistics; takes closures, not warps;
 //! - [`render`]: a small ray tracer (Mitsuba-XML scenes, AO and direct lighting) driven by any sampler;
 //! - [`study`]: turns an experiment spec into a result struct;
-//! - [`report`]: writes result structs as JSON and plots.
+//! - [`report`]: the report index and each experiment kind's writer.
 #![warn(missing_docs)]
 
 pub mod estimate;
 pub mod math;
+pub mod output;
 pub mod placement;
 pub mod render;
 pub mod report;

@@ -60,7 +60,9 @@ enum Command {
 }
 
 /// Parse the command line, run, and map the outcome to an exit code (errors print and exit 2).
-pub fn main() -> ExitCode {
+/// `on_interrupt` becomes the Ctrl-C (and SIGTERM, SIGHUP) handler; it is `main`'s, since only
+/// `main` exits.
+pub fn main(on_interrupt: fn()) -> ExitCode {
     // The main thread is one of the RAYON_NUM_THREADS workers: the command's serial parts then do
     // not compete for a core with idle workers spinning beside it, and one thread fewer starts.
     // Started before parsing: a new thread starts on its parent's core and can take a millisecond
@@ -69,13 +71,8 @@ pub fn main() -> ExitCode {
         .use_current_thread()
         .build_global();
     let cli = Cli::parse();
-    // Ctrl-C (and SIGTERM, SIGHUP): reports are written atomically, so finished files are whole;
-    // the temporary files of writes in flight are removed before exiting with 130. (Installed after
-    // the pool has started its worker, which then gets the idle core first.)
-    if let Err(e) = ctrlc::set_handler(|| {
-        eprintln!("interrupted: removing temporary files");
-        mcverify::report::remove_temp_files_and_exit(130)
-    }) {
+    // Installed after the pool has started its worker, which then gets the idle core first.
+    if let Err(e) = ctrlc::set_handler(on_interrupt) {
         eprintln!("warning: cannot install the interrupt handler: {e}");
     }
     let result = dispatch(cli.command);

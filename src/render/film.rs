@@ -48,7 +48,7 @@ impl Image {
     }
 
     /// Write as a 32-bit float RGB OpenEXR file, atomically (encoded in memory, then written by
-    /// [`crate::report::write_atomic`]: an interrupted write leaves no partial file).
+    /// [`crate::output::write_atomic`]: an interrupted write leaves no partial file).
     pub fn write_exr(&self, path: &Path) -> Result<(), RenderError> {
         let w = self.width as usize;
         use exr::prelude::*;
@@ -65,7 +65,7 @@ impl Image {
             .to_buffered(&mut bytes)
             .map_err(|e| RenderError::file(path, format!("cannot write EXR: {e}")))?;
         let bytes = bytes.into_inner();
-        crate::report::write_bytes(path, &bytes).map_err(|e| RenderError::file(path, e.to_string()))
+        crate::output::write_bytes(path, &bytes).map_err(|e| RenderError::file(path, e.to_string()))
     }
 
     /// Read the first RGB(A) layer of an OpenEXR file (alpha is dropped).
@@ -113,7 +113,7 @@ impl Image {
 
     /// Write as an 8-bit sRGB PNG.
     pub fn write_png(&self, path: &Path) -> Result<(), RenderError> {
-        crate::report::write_png_rgb(path, self.width, self.height, &self.to_srgb8())
+        crate::output::write_png_rgb(path, self.width, self.height, &self.to_srgb8())
             .map_err(|e| RenderError::file(path, e.to_string()))
     }
 
