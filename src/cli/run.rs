@@ -138,7 +138,6 @@ pub fn report(args: ReportArgs) -> anyhow::Result<Status> {
             kind: exp.kind().to_string(),
             passed: s == Status::Pass,
             summary,
-            seconds,
         });
     }
     let index = args.out.join("index.html");

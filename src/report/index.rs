@@ -5,7 +5,7 @@
 //! The page is built from the files the experiments wrote (their `result.json` and images), so it
 //! never recomputes or restates a number differently from the JSON.
 
-use super::{ReportError, write_text};
+use crate::output::{OutputError, html, write_text};
 use serde_json::Value;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -23,17 +23,10 @@ pub struct Row {
     pub passed: bool,
     /// One-line summary.
     pub summary: String,
-    /// Wall time in seconds.
-    pub seconds: f64,
 }
 
-/// Escape text for HTML.
-pub fn esc(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
-}
+/// Escape text for HTML (kept here for the writers that call it by this path).
+pub use crate::output::html::esc;
 
 fn read_json(path: &Path) -> Option<Value> {
     serde_json::from_str(&std::fs::read_to_string(path).ok()?).ok()
@@ -66,104 +59,11 @@ fn rmse_at(result: &Value, strategy: &str, spp: u64) -> Option<(u64, f64)> {
         .max_by_key(|&(s, _)| s)
 }
 
-/// Escape a line of Markdown text and turn its `code` spans and **bold** runs into HTML.
-fn inline(s: &str) -> String {
-    let mut out = String::new();
-    for (i, part) in esc(s).split('`').enumerate() {
-        if i % 2 == 1 {
-            let _ = write!(out, "<code>{part}</code>");
-        } else {
-            for (j, p) in part.split("**").enumerate() {
-                if j % 2 == 1 {
-                    let _ = write!(out, "<b>{p}</b>");
-                } else {
-                    out.push_str(p);
-                }
-            }
-        }
-    }
-    out
-}
-
-/// A minimal Markdown-to-HTML conversion for the reports' own summaries: headings, pipe tables,
-/// images on their own line, paragraphs, `code` and **bold**.
-pub fn markdown_to_html(md: &str, base: &str) -> String {
-    let mut out = String::new();
-    let mut lines = md.lines().peekable();
-    while let Some(line) = lines.next() {
-        let t = line.trim();
-        if t.is_empty() {
-            continue;
-        }
-        if let Some(h) = t.strip_prefix('#') {
-            let level = 1 + h.chars().take_while(|&c| c == '#').count();
-            let text = h.trim_start_matches('#').trim();
-            // Nested under the page's own h2 per experiment.
-            let l = (level + 2).min(6);
-            let _ = writeln!(out, "<h{l}>{}</h{l}>", inline(text));
-        } else if t.starts_with('|') {
-            out.push_str("<table>\n");
-            let mut rows = vec![t.to_string()];
-            while let Some(n) = lines.peek() {
-                if n.trim().starts_with('|') {
-                    rows.push(n.trim().to_string());
-                    lines.next();
-                } else {
-                    break;
-                }
-            }
-            for (i, r) in rows.iter().enumerate() {
-                let cells: Vec<&str> = r.trim_matches('|').split('|').map(str::trim).collect();
-                if cells
-                    .iter()
-                    .all(|c| !c.is_empty() && c.chars().all(|ch| "-: ".contains(ch)))
-                {
-                    continue; // the header separator
-                }
-                let tag = if i == 0 { "th" } else { "td" };
-                out.push_str("<tr>");
-                for c in cells {
-                    let _ = write!(out, "<{tag}>{}</{tag}>", inline(c));
-                }
-                out.push_str("</tr>\n");
-            }
-            out.push_str("</table>\n");
-        } else if let Some(rest) = t.strip_prefix("![")
-            && let Some((alt, src)) = rest.split_once("](")
-            && let Some(src) = src.strip_suffix(')')
-        {
-            let _ = writeln!(
-                out,
-                "<p><a href=\"{base}/{0}\"><img loading=lazy src=\"{base}/{0}\" alt=\"{1}\"></a></p>",
-                esc(src),
-                esc(alt)
-            );
-        } else {
-            let mut para = t.to_string();
-            while let Some(n) = lines.peek() {
-                let n = n.trim();
-                if n.is_empty() || n.starts_with('|') || n.starts_with('#') || n.starts_with("![") {
-                    break;
-                }
-                para.push(' ');
-                para.push_str(n);
-                lines.next();
-            }
-            let _ = writeln!(out, "<p>{}</p>", inline(&para));
-        }
-    }
-    out
-}
-
+/// Append the figure `img` (relative to `root`) when the experiment that makes it was run.
 fn figure(out: &mut String, root: &Path, img: &str, title: &str, text: &str) {
-    if !root.join(img).exists() {
-        return;
+    if root.join(img).exists() {
+        out.push_str(&html::figure(img, title, text));
     }
-    let _ = writeln!(
-        out,
-        "<figure><a href=\"{img}\"><img loading=lazy src=\"{img}\" alt=\"{t}\"></a><figcaption><b>{t}</b>. {text}</figcaption></figure>",
-        t = esc(title),
-    );
 }
 
 /// The lecture's figures, each beside its number, from whichever reports exist.
@@ -298,135 +198,124 @@ fn images_of(dir: &Path) -> Vec<String> {
     v
 }
 
-/// Write `root/index.html` for the experiments in `rows` (already run into `root/<dir>`).
-pub fn write(root: &Path, scale: &str, rows: &[Row]) -> Result<(), ReportError> {
-    let all_pass = rows.iter().all(|r| r.passed);
-    let mut h = String::from(
-        "<!doctype html>\n<html lang=en><meta charset=utf-8><title>mcverify report</title>\n<style>\
-         body{font-family:sans-serif;margin:2em;max-width:1200px}table{border-collapse:collapse;margin:1em 0}\
-         td,th{border:1px solid #ccc;padding:2px 6px;font-size:90%;text-align:left}\
-         .pass{color:#070}.fail{color:#b00;font-weight:bold}img{max-width:100%;border:1px solid #eee}\
-         figure{margin:1.5em 0}figcaption{max-width:900px}.thumbs img{max-width:380px;margin:4px}</style>\n",
+const STYLE: &str = "body{font-family:sans-serif;margin:2em;max-width:1200px}table{border-collapse:collapse;margin:1em 0}\
+     td,th{border:1px solid #ccc;padding:2px 6px;font-size:90%;text-align:left}\
+     .pass{color:#070}.fail{color:#b00;font-weight:bold}img{max-width:100%;border:1px solid #eee}\
+     figure{margin:1.5em 0}figcaption{max-width:900px}.thumbs img{max-width:380px;margin:4px}";
+
+fn verdict(passed: bool) -> (&'static str, &'static str) {
+    if passed {
+        ("pass", "PASS")
+    } else {
+        ("fail", "FAIL")
+    }
+}
+
+/// The page head, the overall verdict and the table of verdicts. No timings: they differ on every
+/// run, so they stay in each experiment's `run.json` and the committed page changes only when a
+/// result does.
+fn head(scale: &str, rows: &[Row]) -> String {
+    let (class, word) = verdict(rows.iter().all(|r| r.passed));
+    let mut h = format!(
+        "<!doctype html>\n<html lang=en><meta charset=utf-8><title>mcverify report</title>\n<style>{STYLE}</style>\n"
     );
     let _ = writeln!(
         h,
-        "<h1>mcverify report</h1>\n<p>Scale <b>{}</b>, mcverify {}. Overall: <span class={}>{}</span>. Every number below is read from the linked <code>result.json</code> files (spec, seed and version inside; timings and host in each <code>run.json</code>; the benchmark's timings in <code>bench/bench.json</code>).</p>",
-        esc(scale),
+        "<h1>mcverify report</h1>\n<p>Scale <b>{}</b>, mcverify {}. Overall: <span class={class}>{word}</span>. Every number below is read from the linked <code>result.json</code> files (spec, seed and version inside). Timings and host of a run are in the <code>run.json</code> beside each result (written by every run, not kept in version control); the benchmark's timings are in <code>bench/bench.json</code>.</p>",
+        html::esc(scale),
         env!("CARGO_PKG_VERSION"),
-        if all_pass { "pass" } else { "fail" },
-        if all_pass { "PASS" } else { "FAIL" }
     );
-    h.push_str("<h2 id=summary>Verdicts</h2>\n<table><tr><th>experiment</th><th>kind</th><th>verdict</th><th>summary</th><th>time</th></tr>\n");
+    h.push_str("<h2 id=summary>Verdicts</h2>\n<table><tr><th>experiment</th><th>kind</th><th>verdict</th><th>summary</th></tr>\n");
     for r in rows {
+        let (class, word) = verdict(r.passed);
         let _ = writeln!(
             h,
-            "<tr><td><a href=\"#{d}\">{d}</a></td><td>{}</td><td class={}>{}</td><td>{}</td><td>{:.1} s</td></tr>",
-            esc(&r.kind),
-            if r.passed { "pass" } else { "fail" },
-            if r.passed { "PASS" } else { "FAIL" },
-            esc(&r.summary),
-            r.seconds,
-            d = esc(&r.dir),
+            "<tr><td><a href=\"#{d}\">{d}</a></td><td>{}</td><td class={class}>{word}</td><td>{}</td></tr>",
+            html::esc(&r.kind),
+            html::esc(&r.summary),
+            d = html::esc(&r.dir),
         );
     }
     h.push_str("</table>\n");
-    h.push_str(&lecture_section(root));
-    for r in rows {
-        let dir = root.join(&r.dir);
-        let d = esc(&r.dir);
-        // Benchmarks write bench.json (timings are not reproducible), everything else result.json.
-        let json = ["result.json", "bench.json", "run.json"]
-            .into_iter()
-            .filter(|f| dir.join(f).exists())
-            .map(|f| format!("<a href=\"{d}/{f}\">{f}</a>"))
-            .collect::<Vec<_>>()
-            .join(", ");
+    h
+}
+
+/// A render experiment's curves: RMSE at the largest spp and the fitted slope.
+fn render_table(result: &Value) -> String {
+    let Some(curves) = result.pointer("/result/curves").and_then(Value::as_array) else {
+        return String::new();
+    };
+    let mut h = String::from(
+        "<table><tr><th>strategy</th><th>sampler</th><th>RMSE at the largest spp</th><th>fitted slope</th></tr>\n",
+    );
+    for c in curves {
+        let last = c["points"].as_array().and_then(|p| p.last());
         let _ = writeln!(
             h,
-            "<h2 id=\"{d}\">{d}</h2>\n<p>Spec <code>{}</code>; {json}.</p>\n<p>{}</p>",
-            esc(&r.spec),
-            esc(&r.summary)
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{:.3} &plusmn; {:.3}</td></tr>",
+            html::esc(c["strategy"].as_str().unwrap_or("")),
+            html::esc(c["sampler"].as_str().unwrap_or("")),
+            last.map_or("n/a".into(), |p| format!(
+                "{:.4e} at {} spp",
+                p["rmse"].as_f64().unwrap_or(f64::NAN),
+                p["spp"]
+            )),
+            c["slope"].as_f64().unwrap_or(f64::NAN),
+            c["slope_se"].as_f64().unwrap_or(f64::NAN),
         );
-        if dir.join("index.html").exists() {
-            let _ = writeln!(h, "<p><a href=\"{d}/index.html\">Its own page</a>.</p>");
-        }
-        let md = ["README.md", "summary.md"]
-            .iter()
-            .find_map(|m| std::fs::read_to_string(dir.join(m)).ok());
-        let shown: Vec<String> = md
-            .as_deref()
-            .map(|m| {
-                h.push_str(&markdown_to_html(m, &r.dir));
-                m.lines()
-                    .filter_map(|l| l.trim().strip_prefix("!["))
-                    .filter_map(|l| {
-                        l.split_once("](")
-                            .map(|(_, s)| s.trim_end_matches(')').to_string())
-                    })
-                    .collect()
-            })
-            .unwrap_or_default();
-        if r.kind == "render"
-            && let Some(v) = read_json(&dir.join("result.json"))
-            && let Some(curves) = v.pointer("/result/curves").and_then(Value::as_array)
-        {
-            h.push_str("<table><tr><th>strategy</th><th>sampler</th><th>RMSE at the largest spp</th><th>fitted slope</th></tr>\n");
-            for c in curves {
-                let last = c["points"].as_array().and_then(|p| p.last());
-                let _ = writeln!(
-                    h,
-                    "<tr><td>{}</td><td>{}</td><td>{}</td><td>{:.3} &plusmn; {:.3}</td></tr>",
-                    esc(c["strategy"].as_str().unwrap_or("")),
-                    esc(c["sampler"].as_str().unwrap_or("")),
-                    last.map_or("n/a".into(), |p| format!(
-                        "{:.4e} at {} spp",
-                        p["rmse"].as_f64().unwrap_or(f64::NAN),
-                        p["spp"]
-                    )),
-                    c["slope"].as_f64().unwrap_or(f64::NAN),
-                    c["slope_se"].as_f64().unwrap_or(f64::NAN),
-                );
-            }
-            h.push_str("</table>\n");
-        }
-        let rest: Vec<String> = images_of(&dir)
-            .into_iter()
-            .filter(|i| !shown.contains(i))
-            .collect();
-        if !rest.is_empty() {
-            h.push_str("<div class=thumbs>\n");
-            for i in rest {
-                let _ = writeln!(
-                    h,
-                    "<a href=\"{d}/{0}\" title=\"{0}\"><img loading=lazy src=\"{d}/{0}\" alt=\"{0}\"></a>",
-                    esc(&i)
-                );
-            }
-            h.push_str("</div>\n");
-        }
+    }
+    h.push_str("</table>\n");
+    h
+}
+
+/// One experiment's section: its files, its own Markdown summary (with the images it shows), a
+/// render's curve table, then thumbnails of the images the summary does not show.
+fn section(root: &Path, r: &Row) -> String {
+    let dir = root.join(&r.dir);
+    let d = html::esc(&r.dir);
+    // Benchmarks write bench.json (timings are not reproducible), everything else result.json.
+    // Not run.json: it is not kept in version control, so a fresh checkout would lack it.
+    let json = ["result.json", "bench.json"]
+        .into_iter()
+        .filter(|f| dir.join(f).exists())
+        .map(|f| format!("<a href=\"{d}/{f}\">{f}</a>"))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let mut h = format!(
+        "<h2 id=\"{d}\">{d}</h2>\n<p>Spec <code>{}</code>; {json}.</p>\n<p>{}</p>\n",
+        html::esc(&r.spec),
+        html::esc(&r.summary)
+    );
+    if dir.join("index.html").exists() {
+        let _ = writeln!(h, "<p><a href=\"{d}/index.html\">Its own page</a>.</p>");
+    }
+    let md = ["README.md", "summary.md"]
+        .iter()
+        .find_map(|m| std::fs::read_to_string(dir.join(m)).ok())
+        .map(|m| html::markdown_to_html(&m, &r.dir))
+        .unwrap_or_default();
+    h.push_str(&md.html);
+    if r.kind == "render"
+        && let Some(v) = read_json(&dir.join("result.json"))
+    {
+        h.push_str(&render_table(&v));
+    }
+    let rest: Vec<String> = images_of(&dir)
+        .into_iter()
+        .filter(|i| !md.images.contains(i))
+        .map(|i| format!("{}/{i}", r.dir))
+        .collect();
+    h.push_str(&html::thumbnails(&rest));
+    h
+}
+
+/// Write `root/index.html` for the experiments in `rows` (already run into `root/<dir>`).
+pub fn write(root: &Path, scale: &str, rows: &[Row]) -> Result<(), OutputError> {
+    let mut h = head(scale, rows);
+    h.push_str(&lecture_section(root));
+    for r in rows {
+        h.push_str(&section(root, r));
     }
     h.push_str("</html>\n");
     write_text(&root.join("index.html"), &h)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn markdown_tables_headings_and_images() {
-        let h = markdown_to_html(
-            "# T\n\ntext <b>\nmore `x<1` and **y**\n\n| a | b |\n|---|---|\n| 1 | 2 |\n\n![x](p.png)\n",
-            "d",
-        );
-        assert!(h.contains("<h3>T</h3>"), "{h}");
-        assert!(
-            h.contains("<p>text &lt;b&gt; more <code>x&lt;1</code> and <b>y</b></p>"),
-            "{h}"
-        );
-        assert!(h.contains("<tr><th>a</th><th>b</th></tr>"), "{h}");
-        assert!(h.contains("<tr><td>1</td><td>2</td></tr>"), "{h}");
-        assert!(!h.contains("---"), "{h}");
-        assert!(h.contains("src=\"d/p.png\""), "{h}");
-    }
 }
