@@ -56,7 +56,6 @@ pub enum OutputError {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use std::io::Write;
     use std::path::Path;
 
     fn scratch(name: &str) -> PathBuf {
