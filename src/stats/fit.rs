@@ -1,5 +1,6 @@
-//! Convergence fits: the least-squares slope of `log y` against `log x`, with a bootstrap
-//! confidence interval over the replicates that produced each `y`.
+//! Convergence fits: least-squares lines ([`fit_line`], with the slope's standard error), the
+//! slope of `log y` against `log x` ([`fit_power_law`]), and a bootstrap confidence interval over
+//! the replicates that produced each `y`.
 
 use crate::rng;
 use rand::Rng;
@@ -16,18 +17,28 @@ pub struct PowerLaw {
     pub r2: f64,
 }
 
-/// Ordinary least squares of `ln y` on `ln x` over the points with `x, y > 0`; `None` with fewer
-/// than two such points or no spread in x.
-pub fn fit_power_law(points: &[(f64, f64)]) -> Option<PowerLaw> {
-    let pts: Vec<(f64, f64)> = points
-        .iter()
-        .filter(|(x, y)| *x > 0.0 && *y > 0.0 && x.is_finite() && y.is_finite())
-        .map(|(x, y)| (x.ln(), y.ln()))
-        .collect();
+/// A least-squares line `y = intercept + slope x`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct LineFit {
+    /// Slope.
+    pub slope: f64,
+    /// Value at `x = 0`.
+    pub intercept: f64,
+    /// Standard error of the slope from the residuals (NaN with only two points).
+    pub slope_se: f64,
+    /// Coefficient of determination (1 when `y` has no spread).
+    pub r2: f64,
+}
+
+/// Ordinary least squares of `y` on `x`; `None` with fewer than two points or no spread in x.
+/// The one least-squares fit of the crate: log-log slopes of convergence studies, the benchmark
+/// and the render study all come through here.
+pub fn fit_line(pts: &[(f64, f64)]) -> Option<LineFit> {
     let n = pts.len() as f64;
     if pts.len() < 2 {
         return None;
     }
+    // Means first, then centred sums: the order the committed reports were computed in.
     let mx = pts.iter().map(|p| p.0).sum::<f64>() / n;
     let my = pts.iter().map(|p| p.1).sum::<f64>() / n;
     let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
@@ -37,15 +48,41 @@ pub fn fit_power_law(points: &[(f64, f64)]) -> Option<PowerLaw> {
         return None;
     }
     let slope = sxy / sxx;
+    let intercept = my - slope * mx;
+    let rss: f64 = pts
+        .iter()
+        .map(|p| (p.1 - intercept - slope * p.0).powi(2))
+        .sum();
+    let slope_se = if pts.len() > 2 {
+        (rss / (n - 2.0) / sxx).sqrt()
+    } else {
+        f64::NAN
+    };
     let r2 = if syy > 0.0 {
         sxy * sxy / (sxx * syy)
     } else {
         1.0
     };
-    Some(PowerLaw {
+    Some(LineFit {
         slope,
-        intercept: my - slope * mx,
+        intercept,
+        slope_se,
         r2,
+    })
+}
+
+/// Ordinary least squares of `ln y` on `ln x` over the points with `x, y > 0`; `None` with fewer
+/// than two such points or no spread in x.
+pub fn fit_power_law(points: &[(f64, f64)]) -> Option<PowerLaw> {
+    let pts: Vec<(f64, f64)> = points
+        .iter()
+        .filter(|(x, y)| *x > 0.0 && *y > 0.0 && x.is_finite() && y.is_finite())
+        .map(|(x, y)| (x.ln(), y.ln()))
+        .collect();
+    fit_line(&pts).map(|l| PowerLaw {
+        slope: l.slope,
+        intercept: l.intercept,
+        r2: l.r2,
     })
 }
 
@@ -106,6 +143,18 @@ mod tests {
                 && (f.r2 - 1.0).abs() < 1e-12
         );
         assert!(fit_power_law(&pts[..1]).is_none());
+    }
+
+    #[test]
+    fn line_fit_of_an_exact_line_has_zero_slope_error() {
+        let pts: Vec<(f64, f64)> = (0..8)
+            .map(|k| ((1u32 << k) as f64).ln())
+            .map(|x| (x, 0.3 - 0.5 * x))
+            .collect();
+        let l = fit_line(&pts).unwrap();
+        assert!((l.slope + 0.5).abs() < 1e-12 && l.slope_se < 1e-12);
+        assert!(fit_line(&pts[..2]).unwrap().slope_se.is_nan());
+        assert!(fit_line(&[(1.0, 2.0), (1.0, 3.0)]).is_none());
     }
 
     #[test]
