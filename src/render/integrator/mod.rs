@@ -72,6 +72,113 @@ pub enum Integrator {
     },
 }
 
+/// An integrator name as specs and the command line spell it (`ao`, `direct`), parsed once.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
+#[serde(try_from = "String", into = "String")]
+pub enum IntegratorName {
+    /// Ambient occlusion.
+    Ao,
+    /// Direct lighting.
+    Direct,
+}
+
+impl IntegratorName {
+    /// The name as written.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            IntegratorName::Ao => "ao",
+            IntegratorName::Direct => "direct",
+        }
+    }
+}
+
+impl std::str::FromStr for IntegratorName {
+    type Err = String;
+    fn from_str(s: &str) -> Result<IntegratorName, String> {
+        match s {
+            "ao" => Ok(IntegratorName::Ao),
+            "direct" => Ok(IntegratorName::Direct),
+            s => Err(format!("unknown integrator '{s}' (known: ao, direct)")),
+        }
+    }
+}
+
+impl TryFrom<String> for IntegratorName {
+    type Error = String;
+    fn try_from(s: String) -> Result<IntegratorName, String> {
+        s.parse()
+    }
+}
+
+impl From<IntegratorName> for String {
+    fn from(n: IntegratorName) -> String {
+        n.as_str().into()
+    }
+}
+
+/// The strategy spellings and what they mean; `uniform` and `cosine` also name the AO strategies.
+const STRATEGIES: &[(&str, DirectStrategy)] = &[
+    ("uniform", DirectStrategy::Uniform),
+    ("cosine", DirectStrategy::Cosine),
+    ("light", DirectStrategy::Light),
+    ("mis", DirectStrategy::Mis(Heuristic::Power)),
+    ("mis-power", DirectStrategy::Mis(Heuristic::Power)),
+    ("mis_power", DirectStrategy::Mis(Heuristic::Power)),
+    ("mis-balance", DirectStrategy::Mis(Heuristic::Balance)),
+    ("mis_balance", DirectStrategy::Mis(Heuristic::Balance)),
+];
+
+/// A strategy name, parsed once; it keeps its spelling (`mis`, `mis-power`, ...) so that a spec
+/// serialises back as it was written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct StrategyName {
+    spelling: &'static str,
+    strategy: DirectStrategy,
+}
+
+impl StrategyName {
+    /// The name as written.
+    pub fn as_str(&self) -> &'static str {
+        self.spelling
+    }
+}
+
+impl std::str::FromStr for StrategyName {
+    type Err = String;
+    fn from_str(s: &str) -> Result<StrategyName, String> {
+        STRATEGIES
+            .iter()
+            .find(|(n, _)| *n == s)
+            .map(|&(spelling, strategy)| StrategyName { spelling, strategy })
+            .ok_or_else(|| {
+                format!(
+                    "unknown strategy '{s}' (known: ao: uniform, cosine; direct: uniform, cosine, light, mis, mis-power, mis-balance)"
+                )
+            })
+    }
+}
+
+// By hand rather than derived: a derive would make the `&'static str` borrow from the input.
+impl serde::Serialize for StrategyName {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.spelling)
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for StrategyName {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<StrategyName, D::Error> {
+        <String as serde::Deserialize>::deserialize(d)?
+            .parse()
+            .map_err(serde::de::Error::custom)
+    }
+}
+
+impl From<StrategyName> for String {
+    fn from(n: StrategyName) -> String {
+        n.spelling.into()
+    }
+}
+
 impl Integrator {
     /// Parse `integrator` and `strategy` names as the command line and specs spell them:
     /// `ao` with `uniform|cosine` (default cosine); `direct` with `uniform|cosine|light|mis|mis-power|
@@ -81,12 +188,37 @@ impl Integrator {
         strategy: Option<&str>,
         alpha: f64,
     ) -> Result<Integrator, String> {
+        let integrator: IntegratorName = integrator.parse()?;
+        let known = match integrator {
+            IntegratorName::Ao => "uniform, cosine",
+            IntegratorName::Direct => "uniform, cosine, light, mis, mis-power, mis-balance",
+        };
+        let strategy = strategy
+            .map(|s| {
+                s.parse::<StrategyName>().map_err(|_| {
+                    format!(
+                        "unknown {} strategy '{s}' (known: {known})",
+                        integrator.as_str()
+                    )
+                })
+            })
+            .transpose()?;
+        Integrator::new(integrator, strategy, alpha)
+    }
+
+    /// The estimator `integrator` with `strategy` (default: `cosine` for ao, `mis` for direct);
+    /// `Err` for a strategy the integrator does not have or a non-positive ao distance `alpha`.
+    pub fn new(
+        integrator: IntegratorName,
+        strategy: Option<StrategyName>,
+        alpha: f64,
+    ) -> Result<Integrator, String> {
         match integrator {
-            "ao" => {
-                let strategy = match strategy.unwrap_or("cosine") {
-                    "uniform" => AoStrategy::Uniform,
-                    "cosine" => AoStrategy::Cosine,
-                    s => {
+            IntegratorName::Ao => {
+                let strategy = match strategy.map(|s| (s.spelling, s.strategy)) {
+                    None | Some((_, DirectStrategy::Cosine)) => AoStrategy::Cosine,
+                    Some((_, DirectStrategy::Uniform)) => AoStrategy::Uniform,
+                    Some((s, _)) => {
                         return Err(format!(
                             "unknown ao strategy '{s}' (known: uniform, cosine)"
                         ));
@@ -99,22 +231,9 @@ impl Integrator {
                 }
                 Ok(Integrator::Ao { strategy, alpha })
             }
-            "direct" => {
-                let strategy = match strategy.unwrap_or("mis") {
-                    "uniform" => DirectStrategy::Uniform,
-                    "cosine" => DirectStrategy::Cosine,
-                    "light" => DirectStrategy::Light,
-                    "mis" | "mis-power" | "mis_power" => DirectStrategy::Mis(Heuristic::Power),
-                    "mis-balance" | "mis_balance" => DirectStrategy::Mis(Heuristic::Balance),
-                    s => {
-                        return Err(format!(
-                            "unknown direct strategy '{s}' (known: uniform, cosine, light, mis, mis-power, mis-balance)"
-                        ));
-                    }
-                };
-                Ok(Integrator::Direct { strategy })
-            }
-            s => Err(format!("unknown integrator '{s}' (known: ao, direct)")),
+            IntegratorName::Direct => Ok(Integrator::Direct {
+                strategy: strategy.map_or(DirectStrategy::Mis(Heuristic::Power), |s| s.strategy),
+            }),
         }
     }
 
