@@ -1,0 +1,153 @@
+//! The render experiment: how fast each (strategy, sampler) pair converges on a scene.
+//!
+//! For every strategy x sampler, images at `spp = 1, 2, 4, ..., max_spp` are compared with a
+//! high-spp reference: RMSE and relative MSE per spp, a least-squares slope of log RMSE against
+//! log spp (-1/2 for independent sampling, PBRT 4th ed. §2.1.4; steeper for good stratification
+//! where the integrand allows), and an image grid at `grid_spp` like the lecture's "100 samples
+//! per pixel, hemisphere vs light source sampling" (slide 54).
+//!
+//! The reference's own noise: the squared error of an estimate `a` against a noisy reference `b`
+//! has expectation `MSE(a) + Var(b)`. The reference records its per-pixel variance (sample
+//! variance / spp) and [`crate::render::film::error_stats`] subtracts it, so the curves are
+//! unbiased; its spp also defaults to 8x the largest studied spp, so the subtraction is a small
+//! correction (1/8 of the MSE at `max_spp`).
+//!
+//! The reference is cached in the report directory under a hash of everything it depends on (the
+//! parsed scene, estimator, spp, seed, crate version) and reused while that hash is unchanged.
+//!
+//! Random streams: image (strategy s, sampler k, spp n) uses seed `rng::key(seed, "render",
+//! (s, k, n))`; the reference uses `rng::key(seed, "render-reference", 0)`.
+//!
+//! Files: `spec` (the spec and its validation), `run` (the pure run), `reference` (the cache),
+//! `ladder` (one curve), `mitsuba` (the agreement check), `outcome` (the result structs) and
+//! `report` (the writer); the [`Kind`](super::Kind) impl is at the bottom of this file.
+
+mod ladder;
+mod mitsuba;
+mod outcome;
+mod reference;
+pub mod report;
+mod run;
+mod spec;
+
+pub use outcome::{Curve, Images, MitsubaCheck, Outcome, Point};
+pub use run::{RunFacts, run};
+pub use spec::{MAX_LADDER_SPP, MAX_LIST, MitsubaSpec, Spec};
+
+use crate::render::RenderError;
+use std::path::Path;
+
+/// Errors of the render study.
+#[derive(Debug, thiserror::Error)]
+pub enum StudyError {
+    /// A spec field has an invalid value (the message names the field).
+    #[error("render spec: {0}")]
+    Spec(String),
+    /// The scene or an image failed.
+    #[error(transparent)]
+    Render(#[from] RenderError),
+    /// A report could not be written.
+    #[error(transparent)]
+    Report(#[from] crate::report::ReportError),
+}
+
+/// Renderer convergence, RMSE against spp per strategy and sampler (`kind = "render"`).
+pub struct Render;
+
+impl super::Kind for Render {
+    const NAME: &'static str = "render";
+    type Spec = Spec;
+    type Result = Outcome;
+    fn seed(spec: &Spec) -> u64 {
+        spec.seed
+    }
+    fn validate(spec: &Spec) -> Result<(), super::SpecError> {
+        spec.validate().map_err(super::SpecError::Invalid)
+    }
+    fn run(spec: &Spec, env: &mut super::Env) -> Result<Outcome, super::Error> {
+        let (outcome, facts) = run(spec, env.cache_dir).map_err(super::Error::other)?;
+        env.facts.extend(facts.timings);
+        env.facts.insert(
+            "reference_reused".into(),
+            if facts.reference_reused { 1.0 } else { 0.0 },
+        );
+        Ok(outcome)
+    }
+    fn write(
+        dir: &Path,
+        spec: &Spec,
+        r: &Outcome,
+        opts: super::WriteOptions,
+    ) -> Result<(), super::Error> {
+        report::write(dir, spec, r, opts).map_err(super::Error::other)
+    }
+    fn verdict(spec: &Spec, outcome: &Outcome) -> super::Verdict {
+        let curves: Vec<String> = outcome
+            .curves
+            .iter()
+            .filter_map(|c| {
+                let last = c.points.last()?;
+                Some(format!(
+                    "{}/{} RMSE {:.4} @{} slope {:.3}±{:.3}",
+                    c.strategy, c.sampler, last.rmse, last.spp, c.slope, c.slope_se
+                ))
+            })
+            .collect();
+        let mitsuba = outcome.mitsuba.as_ref().map_or(String::new(), |m| {
+            let a = &m.agreement;
+            format!(
+                "; vs Mitsuba 3 ({} {} spp): channel mean diffs {:+.2e} {:+.2e} {:+.2e}, mean z^2 {:.3}, median |z| {:.3}: {}",
+                m.strategy,
+                m.spp,
+                a.mean_rel_diff[0],
+                a.mean_rel_diff[1],
+                a.mean_rel_diff[2],
+                a.z2_mean,
+                a.median_abs_z,
+                if m.passed {
+                    "AGREE".to_string()
+                } else {
+                    format!("DISAGREE: {}", m.failures.join(", "))
+                }
+            )
+        });
+        super::Verdict {
+            passed: outcome.passed(),
+            summary: format!(
+                "render {} ({} reference {} spp): {}{mitsuba}",
+                spec.name,
+                outcome.reference_strategy,
+                outcome.reference_spp,
+                curves.join("; ")
+            ),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn spec_errors_name_the_field() {
+        let base = "kind = \"render\"\nname = \"x\"\nscene = \"s.xml\"\nintegrator = \"direct\"\nstrategies = [\"mis\"]\nseed = 1\n";
+        let spec = |text: &str| match crate::study::parse("x.toml", text) {
+            Ok(e) => e.spec::<Render>().expect("a render spec").validate(),
+            Err(e) => Err(e.to_string()),
+        };
+        assert!(spec(base).is_ok());
+        for (extra, needle) in [
+            ("colour = 1\n", "colour"),
+            ("max_spp = 1000\n", "max_spp"),
+            ("samplers = [\"magic\"]\n", "samplers"),
+        ] {
+            let e = spec(&format!("{base}{extra}")).unwrap_err();
+            assert!(e.contains(needle), "{e}");
+        }
+        assert!(
+            spec(&base.replace("[\"mis\"]", "[\"magic\"]"))
+                .unwrap_err()
+                .contains("strategies")
+        );
+    }
+}
