@@ -124,9 +124,19 @@ pub fn run(a: RenderArgs) -> Result<Status> {
             s.nonfinite_samples
         );
     }
-    let Some(rp) = &a.reference else {
-        return Ok(Status::Pass);
-    };
+    match &a.reference {
+        Some(rp) => compare(&a, rp, &out, spp),
+        None => Ok(Status::Pass),
+    }
+}
+
+/// `--reference`: the agreement of our image `out` (at `spp`) with a converged reference EXR.
+fn compare(
+    a: &RenderArgs,
+    rp: &std::path::Path,
+    out: &integrator::RenderOutput,
+    spp: u32,
+) -> Result<Status> {
     let reference = Image::read_exr(rp)?;
     if (reference.width, reference.height) != (out.image.width, out.image.height) {
         bail!(

@@ -18,6 +18,7 @@
 use super::RenderError;
 use super::bvh::{Accel, Hit, Ray};
 use super::camera::Camera;
+use super::mesh::TriMesh;
 use super::scene::{Bsdf, Geometry, SceneDesc};
 use crate::math::{FRAC_1_PI, Frame, INV_4PI, TAU};
 use crate::warp;
@@ -167,43 +168,8 @@ impl World {
             match &s.geometry {
                 Geometry::Mesh(m) => {
                     dropped += m.dropped_degenerate;
-                    let first = tris.len() as u32;
-                    let mut cdf = Vec::with_capacity(m.triangles.len());
-                    let mut acc = 0.0;
-                    for t in &m.triangles {
-                        let v = t.map(|i| m.positions[i as usize]);
-                        let (e1, e2) = (v[1] - v[0], v[2] - v[0]);
-                        let c = e1.cross(e2);
-                        acc += 0.5 * c.length();
-                        cdf.push(acc);
-                        let normals = if m.normals.is_empty() {
-                            u32::MAX
-                        } else {
-                            tri_normals.push(t.map(|i| m.normals[i as usize]));
-                            tri_normals.len() as u32 - 1
-                        };
-                        tris.push(TriData {
-                            p0: v[0],
-                            e1,
-                            e2,
-                            ng: c.normalize(),
-                            normals,
-                            shape: si as u32,
-                        });
-                    }
-                    if let Some(radiance) = s.emitter {
-                        for c in &mut cdf {
-                            *c /= acc;
-                        }
-                        *cdf.last_mut().expect("validated meshes have triangles") = 1.0;
-                        let ids = (first..tris.len() as u32).collect();
-                        emitters.push(Emitter::Mesh {
-                            radiance,
-                            tris: ids,
-                            cdf,
-                            area: acc,
-                        });
-                    }
+                    let e = push_mesh(m, si as u32, s.emitter, &mut tris, &mut tri_normals);
+                    emitters.extend(e);
                 }
                 Geometry::Sphere { center, radius } => {
                     spheres.push(SphereData {
@@ -593,4 +559,53 @@ impl World {
             0.0
         }
     }
+}
+
+/// Append the triangles of mesh `m` (shape `si`) to `tris`, and their vertex normals to
+/// `tri_normals`; with an `emitter` radiance, the emitter with its area-weighted triangle CDF.
+fn push_mesh(
+    m: &TriMesh,
+    si: u32,
+    emitter: Option<DVec3>,
+    tris: &mut Vec<TriData>,
+    tri_normals: &mut Vec<[DVec3; 3]>,
+) -> Option<Emitter> {
+    let first = tris.len() as u32;
+    let mut cdf = Vec::with_capacity(m.triangles.len());
+    let mut acc = 0.0;
+    for t in &m.triangles {
+        let v = t.map(|i| m.positions[i as usize]);
+        let (e1, e2) = (v[1] - v[0], v[2] - v[0]);
+        let c = e1.cross(e2);
+        acc += 0.5 * c.length();
+        cdf.push(acc);
+        let normals = if m.normals.is_empty() {
+            u32::MAX
+        } else {
+            tri_normals.push(t.map(|i| m.normals[i as usize]));
+            tri_normals.len() as u32 - 1
+        };
+        tris.push(TriData {
+            p0: v[0],
+            e1,
+            e2,
+            ng: c.normalize(),
+            normals,
+            shape: si,
+        });
+    }
+    if let Some(radiance) = emitter {
+        for c in &mut cdf {
+            *c /= acc;
+        }
+        *cdf.last_mut().expect("validated meshes have triangles") = 1.0;
+        let ids = (first..tris.len() as u32).collect();
+        return Some(Emitter::Mesh {
+            radiance,
+            tris: ids,
+            cdf,
+            area: acc,
+        });
+    }
+    None
 }
