@@ -7,11 +7,16 @@
 //!   [`output`]: atomic file writes, JSON, PNG, plots and HTML pieces (used by render and reports);
 //! - [`warp`], [`sampler`]: pure maps from the unit square and sample generators;
 //! - [`stats`]: chi-square goodness of fit and other statistics; takes closures, not warps;
-//! - [`render`]: a small ray tracer (Mitsuba-XML scenes, AO and direct lighting) driven by any sampler;
-//! - [`study`]: turns an experiment spec into a result struct;
-//! - [`report`]: the report index and each experiment kind's writer.
+//! - [`check`]: the adapter from a warp to the chi-square test ([`check::test_warp`]);
+//!   [`estimate`]: integrands with known answers;
+//!   [`render`]: a small ray tracer (Mitsuba-XML scenes, AO and direct lighting) driven by any sampler;
+//! - [`study`]: the experiment kinds: spec -> pure run -> result struct, and each kind's writer;
+//! - [`report`]: the report index.
+//!
+//! `ARCHITECTURE.md` states the rules and `tests/layering.rs` enforces them.
 #![warn(missing_docs)]
 
+pub mod check;
 pub mod estimate;
 pub mod math;
 pub mod output;

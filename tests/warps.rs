@@ -2,11 +2,11 @@
 //! exact normalisation of the claimed densities, and valid outputs.
 
 use glam::{DVec2, DVec3};
+use mcverify::check::warp_domain;
 use mcverify::rng::Counter;
 use mcverify::stats::chi2::default_resolution;
 use mcverify::stats::domain::{DomainPoint, Grid, cell_integrals};
 use mcverify::support::Support;
-use mcverify::warp::check::warp_domain;
 use mcverify::warp::*;
 
 fn uniforms(n: u64, seed: u64) -> impl Iterator<Item = DVec2> {

@@ -138,7 +138,6 @@ pub fn report(args: ReportArgs) -> anyhow::Result<Status> {
                     kind: exp.kind().to_string(),
                     passed: true,
                     summary: "timings of the machine that last ran `mcverify report --bench` (a plain report leaves them alone)".into(),
-                    seconds: 0.0,
                 });
             }
             continue;

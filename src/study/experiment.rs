@@ -3,7 +3,7 @@
 //! shortcuts all go through (run -> write -> `run.json`).
 
 use super::SpecError;
-use crate::report::{self, ReportError};
+use crate::output::{self, OutputError};
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::time::{Instant, SystemTime};
@@ -18,7 +18,7 @@ pub enum Error {
     Spec(#[from] SpecError),
     /// A result could not be written.
     #[error(transparent)]
-    Output(#[from] ReportError),
+    Output(#[from] OutputError),
     /// Anything else a kind reports (a scene that cannot be loaded, a point file that cannot be
     /// read); the message is the kind's own.
     #[error(transparent)]
@@ -121,7 +121,7 @@ pub fn execute<K: Kind>(
 ) -> Result<Executed<K::Result>, Error> {
     K::validate(spec)?;
     // The output directory is checked before the work, not after an hour of it.
-    report::ensure_dir(out)?;
+    output::ensure_dir(out)?;
     let started = SystemTime::now();
     let t0 = Instant::now();
     let mut env = Env {
@@ -132,10 +132,10 @@ pub fn execute<K: Kind>(
     let result = K::run(spec, &mut env)?;
     let t_run = t0.elapsed().as_secs_f64();
     K::write(out, spec, &result, opts)?;
-    let mut info = report::RunInfo::collect(started, t0.elapsed().as_secs_f64());
+    let mut info = output::RunInfo::collect(started, t0.elapsed().as_secs_f64());
     info.timings.insert("run".into(), t_run);
     info.timings.extend(env.facts);
-    report::write_json(&out.join("run.json"), &info)?;
+    output::write_json(&out.join("run.json"), &info)?;
     let verdict = K::verdict(spec, &result);
     Ok(Executed { result, verdict })
 }

@@ -59,12 +59,12 @@ pub fn rank(name: &str) -> Option<usize> {
 /// Parse the fields of a spec (its `kind` and `scale` already taken out) as kind `kind`.
 pub(crate) fn parse(path: &str, kind: &str, table: toml::Table) -> Result<Experiment, SpecError> {
     let entry = entry(kind).ok_or_else(|| SpecError::Parse {
-            path: path.into(),
-            msg: format!(
-                "unknown experiment kind `{kind}` (known: {})",
-                kind_names().join(", ")
-            ),
-        })?;
+        path: path.into(),
+        msg: format!(
+            "unknown experiment kind `{kind}` (known: {})",
+            kind_names().join(", ")
+        ),
+    })?;
     Ok(Experiment((entry.parse)(path, table)?))
 }
 

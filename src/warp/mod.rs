@@ -31,7 +31,7 @@ impl WarpPoint for DVec3 {
 }
 
 /// A warp from [0, 1)^2 with a claimed density. Implement it for your own type to test it with
-/// [`check::test_warp`].
+/// [`crate::check::test_warp`].
 pub trait Warp: Send + Sync {
     /// Output point type.
     type Point: WarpPoint;
@@ -60,7 +60,6 @@ pub trait Warp: Send + Sync {
     }
 }
 
-pub mod check;
 mod disk;
 mod distribution;
 mod light;

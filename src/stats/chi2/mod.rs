@@ -37,9 +37,8 @@ pub use pearson::{chi2_sf, sidak};
 pub use run::{panic_message, run, run_cached};
 pub use source::{Bad, CHUNK, MAP_UNIT, MapSource, Source, StreamSource};
 
-// The README's public path of the warp test (the adapter itself lives beside the warps): the one
-// place the statistics name the warps.
-pub use crate::warp::check::test_warp;
+// The one place the statistics name the adapter above them: the README's public path of the test.
+pub use crate::check::test_warp; // README's public path
 
 use crate::rng;
 use crate::stats::domain::Domain;

@@ -3,8 +3,8 @@
 //! warptest shows them) and a scatter of the first points; plus `index.html`.
 
 use super::{Spec, SuiteResult};
-use crate::report::plot::{IndexedCanvas, diverging, viridis};
-use crate::report::{Envelope, ReportError, write_json, write_text};
+use crate::output::raster::{IndexedCanvas, diverging, viridis};
+use crate::output::{Envelope, OutputError, write_json, write_text};
 use crate::stats::chi2::Outcome;
 use std::path::Path;
 
@@ -139,7 +139,7 @@ pub fn write(
     spec: &Spec,
     result: &SuiteResult,
     plots: bool,
-) -> Result<(), ReportError> {
+) -> Result<(), OutputError> {
     if !plots {
         return write_json(
             &dir.join("result.json"),
@@ -148,7 +148,7 @@ pub fn write(
     }
     use rayon::prelude::*;
     let plot_dir = dir.join("plots");
-    crate::report::ensure_dir(&plot_dir)?;
+    crate::output::ensure_dir(&plot_dir)?;
     // Plots of an earlier run (other cases, other indices) must not linger next to this one; only
     // stale files are removed, so a repeated run touches nothing it does not rewrite.
     let names: Vec<String> = result
@@ -179,7 +179,7 @@ pub fn write(
                     // Nothing to draw this time: an earlier run's plot of this case must go.
                     None => match std::fs::remove_file(dir.join(name)) {
                         Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
-                            Err(ReportError::Io {
+                            Err(OutputError::Io {
                                 path: dir.join(name),
                                 source: e,
                             })
@@ -221,9 +221,9 @@ fn index_html(spec: &Spec, result: &SuiteResult) -> String {
         let o = &c.outcome;
         html.push_str(&format!(
             "<tr><td>{}{}<br><small>{}</small></td><td>{} / {}</td><td>{}</td><td class={}>{}</td><td><img src=\"{}\" loading=lazy></td></tr>\n",
-            crate::report::index::esc(&o.name),
+            crate::output::html::esc(&o.name),
             if c.planted { " <b>(planted)</b>" } else { "" },
-            crate::report::index::esc(&c.defect.clone().unwrap_or_else(|| o.reason.clone())),
+            crate::output::html::esc(&c.defect.clone().unwrap_or_else(|| o.reason.clone())),
             o.statistic.map_or("-".into(), |s| format!("{s:.1}")),
             o.dof.map_or("-".into(), |d| d.to_string()),
             o.p_value.map_or("-".into(), |p| format!("{p:.3e}")),

@@ -1,8 +1,8 @@
 //! Files of the chi-square false-alarm and power studies.
 
 use super::{FalseAlarmResult, FalseAlarmSpec, PowerResult, PowerSpec};
-use crate::report::plot::{LinePlot, Series, SeriesStyle};
-use crate::report::{Envelope, ReportError, write_json, write_text};
+use crate::output::plot::{LinePlot, Series, SeriesStyle};
+use crate::output::{Envelope, OutputError, write_json, write_text};
 use std::path::Path;
 
 /// Write the false-alarm study: `result.json` and `summary.md`.
@@ -10,7 +10,7 @@ pub fn write_false_alarm(
     dir: &Path,
     spec: &FalseAlarmSpec,
     r: &FalseAlarmResult,
-) -> Result<(), ReportError> {
+) -> Result<(), OutputError> {
     write_json(
         &dir.join("result.json"),
         &Envelope::new("chi2_false_alarm", spec.seed, spec, r),
@@ -46,7 +46,7 @@ pub fn write_false_alarm(
 }
 
 /// Write the power study: `result.json`, `summary.md` (the detection table) and `power.png`.
-pub fn write_power(dir: &Path, spec: &PowerSpec, r: &PowerResult) -> Result<(), ReportError> {
+pub fn write_power(dir: &Path, spec: &PowerSpec, r: &PowerResult) -> Result<(), OutputError> {
     write_json(
         &dir.join("result.json"),
         &Envelope::new("chi2_power", spec.seed, spec, r),

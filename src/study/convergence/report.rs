@@ -3,8 +3,8 @@
 //! rates and of variance-reduction factors.
 
 use super::{ConvergenceResult, Spec};
-use crate::report::plot::{LinePlot, Series as PlotSeries, SeriesStyle};
-use crate::report::{Envelope, ReportError, write_json, write_text};
+use crate::output::plot::{LinePlot, Series as PlotSeries, SeriesStyle};
+use crate::output::{Envelope, OutputError, write_json, write_text};
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -34,7 +34,7 @@ pub fn write(
     spec: &Spec,
     r: &ConvergenceResult,
     plots: bool,
-) -> Result<(), ReportError> {
+) -> Result<(), OutputError> {
     write_json(
         &dir.join("result.json"),
         &Envelope::new("convergence", spec.seed, spec, r),

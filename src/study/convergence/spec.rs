@@ -389,6 +389,12 @@ mod tests {
             integrands: Vec::new(),
             ..Spec::gate()
         };
-        assert!(empty.validate().unwrap_err().to_string().contains("integrands"));
+        assert!(
+            empty
+                .validate()
+                .unwrap_err()
+                .to_string()
+                .contains("integrands")
+        );
     }
 }

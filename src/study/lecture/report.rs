@@ -2,8 +2,9 @@
 //! polar-map histogram beside its Jacobian density on a log colour scale, and `README.md`.
 
 use super::{Fraction, LectureResult, Spec};
-use crate::report::plot::{Canvas, scatter_panels, viridis};
-use crate::report::{Envelope, ReportError, write_json, write_text};
+use crate::output::plot::scatter_panels;
+use crate::output::raster::{Canvas, viridis};
+use crate::output::{Envelope, OutputError, write_json, write_text};
 use std::path::Path;
 
 fn frac(f: &Fraction) -> String {
@@ -23,7 +24,7 @@ fn p_value(p: Option<f64>) -> String {
 
 /// Observed density beside the Jacobian density, one log10 colour scale over both (from the
 /// smallest nonzero expected cell value to the largest value of either), with a colour bar.
-fn polar_histogram_image(path: &Path, r: &LectureResult) -> Result<(), ReportError> {
+fn polar_histogram_image(path: &Path, r: &LectureResult) -> Result<(), OutputError> {
     let h = &r.polar_histogram;
     let n = h.res as usize;
     let side = 8 * n as i64;
@@ -71,7 +72,7 @@ fn polar_histogram_image(path: &Path, r: &LectureResult) -> Result<(), ReportErr
 }
 
 /// Write the lecture report into `dir`.
-pub fn write(dir: &Path, spec: &Spec, r: &LectureResult) -> Result<(), ReportError> {
+pub fn write(dir: &Path, spec: &Spec, r: &LectureResult) -> Result<(), OutputError> {
     write_json(
         &dir.join("result.json"),
         &Envelope::new("lecture", spec.seed, spec, r),

@@ -5,8 +5,8 @@
 //! [`analyze`] is pure; [`write_analysis`] writes `analysis.json` and the scatter, spectrum and
 //! radial-spectrum plots.
 
-use crate::report::plot::{LinePlot, Series, SeriesStyle};
-use crate::report::{self, ReportError};
+use crate::output::plot::{LinePlot, Series, SeriesStyle};
+use crate::output::{self, OutputError};
 use crate::sampler::PointSet;
 use crate::stats::discrepancy::{Method, discrepancy};
 use crate::stats::projection::{self, PairDiscrepancy};
@@ -122,8 +122,8 @@ fn boxes_and_spectrum(ps: &PointSet, k: u32, a: &mut Analysis) {
 
 /// Write the plots of a 2D analysis (`scatter.png`, `spectrum.png`, `radial.png`, titled with
 /// `stem`) and `analysis.json` into `dir`.
-pub fn write_analysis(dir: &Path, stem: &str, a: &Analysis) -> Result<(), ReportError> {
-    report::ensure_dir(dir)?;
+pub fn write_analysis(dir: &Path, stem: &str, a: &Analysis) -> Result<(), OutputError> {
+    output::ensure_dir(dir)?;
     if let Some(s) = &a.spectrum {
         super::report::scatter_panels(
             &dir.join("scatter.png"),
@@ -142,5 +142,5 @@ pub fn write_analysis(dir: &Path, stem: &str, a: &Analysis) -> Result<(), Report
         });
         lp.write_png(&dir.join("radial.png"))?;
     }
-    report::write_json(&dir.join("analysis.json"), a)
+    output::write_json(&dir.join("analysis.json"), a)
 }

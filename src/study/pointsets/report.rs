@@ -5,25 +5,26 @@
 use super::result::{PointsetsResult, ProjectionResult};
 use super::spec::PointsetsSpec;
 use super::summary::summary_markdown;
-use crate::report::plot::{Canvas, LinePlot, Series, SeriesStyle, viridis};
-use crate::report::{self, Envelope, ReportError};
+use crate::output::plot::{LinePlot, Series, SeriesStyle};
+use crate::output::raster::{Canvas, viridis};
+use crate::output::{self, Envelope, OutputError};
 use crate::stats::spectrum::Spectrum;
 use std::path::{Path, PathBuf};
 
 /// Titled scatter panels of unit-square points into one PNG (see
-/// [`crate::report::plot::scatter_panels`]).
+/// [`crate::output::plot::scatter_panels`]).
 pub fn scatter_panels(
     path: &Path,
     panels: &[(String, &[(f64, f64)])],
     cols: usize,
     cell: u32,
-) -> Result<(), ReportError> {
-    crate::report::plot::scatter_panels(path, panels, [0.0, 1.0, 0.0, 1.0], cols, cell)
+) -> Result<(), OutputError> {
+    crate::output::plot::scatter_panels(path, panels, [0.0, 1.0, 0.0, 1.0], cols, cell)
 }
 
 /// The periodogram as an image: `log10 P` mapped through viridis over `[-2, 1]` (0.01 to 10 times
 /// the white-noise level), DC at the centre, `k_y` up.
-pub fn spectrum_image(path: &Path, s: &Spectrum, scale: u32) -> Result<(), ReportError> {
+pub fn spectrum_image(path: &Path, s: &Spectrum, scale: u32) -> Result<(), OutputError> {
     let side = s.side();
     let scale = scale.max(1) as usize;
     let mut canvas = Canvas::new((side * scale) as u32, (side * scale) as u32, [0, 0, 0]);
@@ -39,7 +40,7 @@ pub fn spectrum_image(path: &Path, s: &Spectrum, scale: u32) -> Result<(), Repor
 
 /// A d x d heat map of pairwise projection discrepancies (diagonal black), `scale` pixels per cell,
 /// colour = value / max.
-fn projection_image(path: &Path, p: &ProjectionResult, scale: u32) -> Result<(), ReportError> {
+fn projection_image(path: &Path, p: &ProjectionResult, scale: u32) -> Result<(), OutputError> {
     let d = p.dims;
     let max = p.worst.value.max(f64::MIN_POSITIVE);
     let mut grid = vec![f64::NAN; d * d];
@@ -80,13 +81,13 @@ pub fn write_report(
     dir: &Path,
     spec: &PointsetsSpec,
     result: &PointsetsResult,
-) -> Result<Vec<PathBuf>, ReportError> {
-    report::ensure_dir(dir)?;
+) -> Result<Vec<PathBuf>, OutputError> {
+    output::ensure_dir(dir)?;
     let mut files = Files {
         dir,
         list: Vec::new(),
     };
-    report::write_json(
+    output::write_json(
         &files.add("result.json"),
         &Envelope::new("pointsets", spec.seed, spec, result),
     )?;
@@ -94,12 +95,12 @@ pub fn write_report(
     write_convergence(&mut files, spec, result)?;
     write_projections(&mut files, result)?;
     write_lecture(&mut files, result)?;
-    report::write_text(&files.add("README.md"), &summary_markdown(spec, result))?;
+    output::write_text(&files.add("README.md"), &summary_markdown(spec, result))?;
     Ok(files.list)
 }
 
 /// The scatter gallery, each sampler's spectrum image and the radial spectra.
-fn write_spectra(files: &mut Files, result: &PointsetsResult) -> Result<(), ReportError> {
+fn write_spectra(files: &mut Files, result: &PointsetsResult) -> Result<(), OutputError> {
     let panels: Vec<(String, &[(f64, f64)])> = result
         .samplers
         .iter()
@@ -157,7 +158,7 @@ fn write_convergence(
     files: &mut Files,
     spec: &PointsetsSpec,
     result: &PointsetsResult,
-) -> Result<(), ReportError> {
+) -> Result<(), OutputError> {
     let label = spec.convergence.method.label();
     for (file, want_qmc) in [
         ("discrepancy_convergence.png", false),
@@ -199,7 +200,7 @@ fn write_convergence(
 }
 
 /// The pair heat map of each projection sampler and the scatter of every worst pair.
-fn write_projections(files: &mut Files, result: &PointsetsResult) -> Result<(), ReportError> {
+fn write_projections(files: &mut Files, result: &PointsetsResult) -> Result<(), OutputError> {
     for p in &result.projections {
         projection_image(&files.add(&format!("projections_{}.png", p.sampler)), p, 12)?;
     }
@@ -220,7 +221,7 @@ fn write_projections(files: &mut Files, result: &PointsetsResult) -> Result<(), 
 }
 
 /// The lecture's two figures.
-fn write_lecture(files: &mut Files, result: &PointsetsResult) -> Result<(), ReportError> {
+fn write_lecture(files: &mut Files, result: &PointsetsResult) -> Result<(), OutputError> {
     let lec = &result.lecture;
     let p1: Vec<(String, &[(f64, f64)])> = lec
         .rng_vs_halton23

@@ -48,7 +48,7 @@ pub enum StudyError {
     Render(#[from] RenderError),
     /// A report could not be written.
     #[error(transparent)]
-    Report(#[from] crate::report::ReportError),
+    Report(#[from] crate::output::OutputError),
 }
 
 /// Renderer convergence, RMSE against spp per strategy and sampler (`kind = "render"`).

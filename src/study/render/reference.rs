@@ -4,8 +4,8 @@
 //! unchanged and the images have the film's size.
 
 use super::StudyError;
+use crate::output::{self, OutputError};
 use crate::render::film::Image;
-use crate::report::{self, ReportError};
 use crate::rng;
 use std::path::Path;
 
@@ -60,12 +60,12 @@ pub(super) fn cached_or_render(
         });
     }
     let (image, variance) = render();
-    report::ensure_dir(dir)?;
+    output::ensure_dir(dir)?;
     // The hash goes first and comes back last: an interruption between the two images leaves no
     // hash, so a half-replaced pair is never taken for a valid cache.
     match std::fs::remove_file(&hash_file) {
         Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
-            return Err(ReportError::Io {
+            return Err(OutputError::Io {
                 path: hash_file,
                 source: e,
             }
@@ -75,7 +75,7 @@ pub(super) fn cached_or_render(
     }
     image.write_exr(&img_file)?;
     variance.write_exr(&var_file)?;
-    report::write_text(&hash_file, &format!("{hash}\n"))?;
+    output::write_text(&hash_file, &format!("{hash}\n"))?;
     // Re-read so that a fresh run and a cached run use the same (f32) values.
     Ok(Reference {
         image: Image::read_exr(&img_file)?,

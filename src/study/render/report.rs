@@ -3,14 +3,14 @@
 
 use super::outcome::{Curve, Outcome};
 use super::{Spec, StudyError};
+use crate::output::plot::{LinePlot, Series, SeriesStyle};
 use crate::render::film::Image;
-use crate::report::plot::{LinePlot, Series, SeriesStyle};
 use crate::study::WriteOptions;
 use std::path::Path;
 
 /// Write every file of a run into `dir` (plots only when `opts.plots`).
 pub fn write(dir: &Path, spec: &Spec, r: &Outcome, opts: WriteOptions) -> Result<(), StudyError> {
-    crate::report::ensure_dir(dir)?;
+    crate::output::ensure_dir(dir)?;
     for (c, img) in r.curves.iter().zip(&r.images.grid) {
         img.write_png(&dir.join(&c.grid_image))?;
     }
@@ -25,8 +25,8 @@ pub fn write(dir: &Path, spec: &Spec, r: &Outcome, opts: WriteOptions) -> Result
     if opts.plots {
         write_plots(dir, &r.curves, &r.images.scene_name)?;
     }
-    let env = crate::report::Envelope::new("render", spec.seed, spec, r);
-    crate::report::write_json(&dir.join("result.json"), &env)?;
+    let env = crate::output::Envelope::new("render", spec.seed, spec, r);
+    crate::output::write_json(&dir.join("result.json"), &env)?;
     Ok(())
 }
 
@@ -127,10 +127,10 @@ fn write_grid(path: &Path, images: &[(String, &Image)], spp: u32) -> Result<(), 
             }
         }
     }
-    crate::report::plot::ensure_fonts();
+    crate::output::plot::ensure_fonts();
     {
         let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
-        let err = |e: DrawingAreaErrorKind<_>| crate::report::ReportError::Plot {
+        let err = |e: DrawingAreaErrorKind<_>| crate::output::OutputError::Plot {
             path: path.into(),
             msg: e.to_string(),
         };
@@ -144,11 +144,11 @@ fn write_grid(path: &Path, images: &[(String, &Image)], spp: u32) -> Result<(), 
                 .map_err(err)?;
         }
         root.present()
-            .map_err(|e| crate::report::ReportError::Plot {
+            .map_err(|e| crate::output::OutputError::Plot {
                 path: path.into(),
                 msg: e.to_string(),
             })?;
     }
-    crate::report::write_png_rgb(path, w, h, &buf)?;
+    crate::output::write_png_rgb(path, w, h, &buf)?;
     Ok(())
 }

@@ -9,8 +9,8 @@ mod line;
 mod planar;
 mod spherical;
 
+use crate::check::test_warp_cached;
 use crate::stats::chi2::{Config, IntegralCache, Outcome};
-use crate::warp::check::test_warp_cached;
 use crate::stats::domain::{DomainError, DomainPoint};
 use crate::warp::{Warp, planted};
 use glam::{DVec2, DVec3};

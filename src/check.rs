@@ -1,13 +1,13 @@
 //! The adapter from a [`Warp`] to the chi-square test, which takes closures only: the warp's
 //! bounds become the histogram's domain, its map, density, support and inverse the test's inputs.
-//! It sits beside the warps but above the statistics it calls (`stats` knows nothing of warps).
+//! It sits above both the warps and the statistics it calls (`stats` knows nothing of warps).
 
-use super::{Warp, WarpPoint};
 use crate::stats::chi2::{
     Config, IntegralCache, MapSource, Outcome, case_key, default_resolution, panic_message,
     run_cached,
 };
 use crate::stats::domain::{Domain, DomainError, DomainPoint};
+use crate::warp::{Warp, WarpPoint};
 
 /// Histogram domain for a warp: its bounding box in the plane or on the line, the sphere for
 /// directions.
