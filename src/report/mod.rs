@@ -10,7 +10,8 @@ use serde::Serialize;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-pub mod bench;
+/// The benchmark's writer, now beside its study; the old path keeps working.
+pub use crate::study::bench::report as bench;
 pub mod chi2;
 pub mod chi2_studies;
 pub mod convergence;

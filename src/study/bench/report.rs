@@ -3,10 +3,10 @@
 //!
 //! Timings are volatile by nature, so the benchmark writes `bench.json` and never `result.json`.
 
-use super::plot::{Legend, LinePlot, Series, SeriesStyle};
-use super::{ReportError, RunInfo, write_json, write_text};
+use super::{BenchResult, Spec, Timing};
+use crate::report::plot::{Legend, LinePlot, Series, SeriesStyle};
+use crate::report::{ReportError, RunInfo, write_json, write_text};
 use crate::stats::fit::PowerLaw;
-use crate::study::bench::{BenchResult, Spec, Timing};
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -37,7 +37,7 @@ pub const PLOTS: &[&str] = &[
 
 /// Write `bench.json`, the plots and `summary.md` into `dir`.
 pub fn write(dir: &Path, spec: &Spec, r: &BenchResult) -> Result<(), ReportError> {
-    super::ensure_dir(dir)?;
+    crate::report::ensure_dir(dir)?;
     let started =
         std::time::UNIX_EPOCH + std::time::Duration::from_secs_f64(r.started_unix_seconds.max(0.0));
     let file = BenchFile {
