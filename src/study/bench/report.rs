@@ -3,7 +3,10 @@
 //!
 //! Timings are volatile by nature, so the benchmark writes `bench.json` and never `result.json`.
 
-use super::{BenchResult, Spec, Timing};
+use super::{
+    BenchResult, Chi2Scaling, Chi2Warp, RenderRate, RenderScaling, SamplerRate, Spec, StudyTime,
+    Timing,
+};
 use crate::report::plot::{Legend, LinePlot, Series, SeriesStyle};
 use crate::report::{ReportError, RunInfo, write_json, write_text};
 use crate::stats::fit::PowerLaw;
@@ -102,92 +105,107 @@ fn log_log(title: String, x: &str, series: Vec<Series>) -> LinePlot {
 /// The scaling plots present in `r`.
 fn plots(r: &BenchResult) -> Vec<(&'static str, LinePlot)> {
     let mut out = Vec::new();
-    let ms = |t: &Timing| 1e3 * t.best;
     if let Some(s) = &r.chi2_scaling {
-        let res = s.vs_samples.first().map_or(String::new(), |p| {
-            format!(", {} x {} cells", p.resolution[0], p.resolution[1])
-        });
-        let n = |f: fn(&crate::study::bench::Chi2Point) -> &Timing| {
-            s.vs_samples
-                .iter()
-                .map(|p| (p.samples as f64, ms(f(p))))
-                .collect::<Vec<_>>()
-        };
-        let mut series = with_fit("whole test", n(|p| &p.whole_test), &s.whole_test_vs_samples);
-        series.extend(with_fit(
-            "sampling + binning",
-            n(|p| &p.sampling_binning),
-            &s.sampling_binning_vs_samples,
-        ));
-        out.push((
-            PLOTS[0],
-            log_log(
-                format!(
-                    "chi-square time vs N: {}{res}, slope {}",
-                    s.warp,
-                    slope_text(&s.whole_test_vs_samples)
-                ),
-                "samples N",
-                series,
-            ),
-        ));
-        let c = |f: fn(&crate::study::bench::Chi2Point) -> &Timing| {
-            s.vs_cells
-                .iter()
-                .map(|p| (p.cells as f64, ms(f(p))))
-                .collect::<Vec<_>>()
-        };
-        let mut series = with_fit("whole test", c(|p| &p.whole_test), &s.whole_test_vs_cells);
-        series.extend(with_fit(
-            "sampling + binning",
-            c(|p| &p.sampling_binning),
-            &s.sampling_binning_vs_cells,
-        ));
-        let n_cells = s.vs_cells.first().map_or(0, |p| p.samples);
-        out.push((
-            PLOTS[1],
-            log_log(
-                format!(
-                    "chi-square time vs cells: {}, N = {n_cells}, slope {}",
-                    s.warp,
-                    slope_text(&s.whole_test_vs_cells)
-                ),
-                "cells",
-                series,
-            ),
-        ));
+        out.extend(chi2_plots(s));
     }
     if let Some(s) = &r.render_scaling {
-        let t = |f: fn(&crate::study::bench::TrianglePoint) -> &Timing| {
-            s.points
-                .iter()
-                .map(|p| (p.triangles as f64, ms(f(p))))
-                .collect::<Vec<_>>()
-        };
-        let mut series = with_fit("BVH build", t(|p| &p.bvh_build), &s.bvh_build_vs_triangles);
-        series.extend(with_fit(
-            "world build (incl. BVH)",
-            t(|p| &p.world_build),
-            &s.world_build_vs_triangles,
-        ));
-        series.extend(with_fit(
-            &format!("render ({}, {}^2 px, {} spp)", s.integrator, s.res, s.spp),
-            t(|p| &p.render),
-            &s.render_vs_triangles,
-        ));
-        out.push((
-            PLOTS[2],
-            log_log(
-                format!(
-                    "height field: BVH build slope {}, render slope {}",
-                    slope_text(&s.bvh_build_vs_triangles),
-                    slope_text(&s.render_vs_triangles)
-                ),
-                "triangles",
-                series,
-            ),
-        ));
+        out.extend(render_plots(s));
     }
+    out
+}
+
+/// The chi-square plots: time against N and against cells.
+fn chi2_plots(s: &Chi2Scaling) -> Vec<(&'static str, LinePlot)> {
+    let mut out = Vec::new();
+    let ms = |t: &Timing| 1e3 * t.best;
+    let res = s.vs_samples.first().map_or(String::new(), |p| {
+        format!(", {} x {} cells", p.resolution[0], p.resolution[1])
+    });
+    let n = |f: fn(&super::Chi2Point) -> &Timing| {
+        s.vs_samples
+            .iter()
+            .map(|p| (p.samples as f64, ms(f(p))))
+            .collect::<Vec<_>>()
+    };
+    let mut series = with_fit("whole test", n(|p| &p.whole_test), &s.whole_test_vs_samples);
+    series.extend(with_fit(
+        "sampling + binning",
+        n(|p| &p.sampling_binning),
+        &s.sampling_binning_vs_samples,
+    ));
+    out.push((
+        PLOTS[0],
+        log_log(
+            format!(
+                "chi-square time vs N: {}{res}, slope {}",
+                s.warp,
+                slope_text(&s.whole_test_vs_samples)
+            ),
+            "samples N",
+            series,
+        ),
+    ));
+    let c = |f: fn(&super::Chi2Point) -> &Timing| {
+        s.vs_cells
+            .iter()
+            .map(|p| (p.cells as f64, ms(f(p))))
+            .collect::<Vec<_>>()
+    };
+    let mut series = with_fit("whole test", c(|p| &p.whole_test), &s.whole_test_vs_cells);
+    series.extend(with_fit(
+        "sampling + binning",
+        c(|p| &p.sampling_binning),
+        &s.sampling_binning_vs_cells,
+    ));
+    let n_cells = s.vs_cells.first().map_or(0, |p| p.samples);
+    out.push((
+        PLOTS[1],
+        log_log(
+            format!(
+                "chi-square time vs cells: {}, N = {n_cells}, slope {}",
+                s.warp,
+                slope_text(&s.whole_test_vs_cells)
+            ),
+            "cells",
+            series,
+        ),
+    ));
+    out
+}
+
+/// The render plot: BVH build, world build and render time against triangles.
+fn render_plots(s: &RenderScaling) -> Vec<(&'static str, LinePlot)> {
+    let mut out = Vec::new();
+    let ms = |t: &Timing| 1e3 * t.best;
+    let t = |f: fn(&super::TrianglePoint) -> &Timing| {
+        s.points
+            .iter()
+            .map(|p| (p.triangles as f64, ms(f(p))))
+            .collect::<Vec<_>>()
+    };
+    let mut series = with_fit("BVH build", t(|p| &p.bvh_build), &s.bvh_build_vs_triangles);
+    series.extend(with_fit(
+        "world build (incl. BVH)",
+        t(|p| &p.world_build),
+        &s.world_build_vs_triangles,
+    ));
+    series.extend(with_fit(
+        &format!("render ({}, {}^2 px, {} spp)", s.integrator, s.res, s.spp),
+        t(|p| &p.render),
+        &s.render_vs_triangles,
+    ));
+    out.push((
+        PLOTS[2],
+        log_log(
+            format!(
+                "height field: BVH build slope {}, render slope {}",
+                slope_text(&s.bvh_build_vs_triangles),
+                slope_text(&s.render_vs_triangles)
+            ),
+            "triangles",
+            series,
+        ),
+    ));
     out
 }
 
@@ -237,7 +255,7 @@ pub fn summary(f: &BenchFile) -> String {
          of ln(time) on ln(size) over the fastest runs. Measured, never asserted: expect a few per \
          cent of noise, more under other load (see the load average and CPU / wall).\n",
         f.spec.repeats,
-        crate::study::bench::MAX_RUNS,
+        super::MAX_RUNS,
         f.spec.min_seconds
     );
     let _ = writeln!(
@@ -256,173 +274,195 @@ pub fn summary(f: &BenchFile) -> String {
         );
     }
     if let Some(rows) = &r.chi2 {
-        let _ = writeln!(
-            s,
-            "\n## Chi-square throughput per warp\n\nWhole test: fresh cell integrals and every probe \
-             (density, inverse round trip, kept points). Sampling + binning: the same test with its \
-             integrals cached and no probes.\n"
-        );
-        let _ = writeln!(
-            s,
-            "| warp | cells | N | whole test | sampling + binning | M samples/s whole | M samples/s sampling + binning | accepted |\n|---|---:|---:|---:|---:|---:|---:|---|"
-        );
-        for w in rows {
-            let _ = writeln!(
-                s,
-                "| `{}` | {} x {} | {} | {} | {} | {:.1} | {:.1} | {} |",
-                w.name,
-                w.resolution[0],
-                w.resolution[1],
-                w.samples,
-                ms(&w.whole_test),
-                ms(&w.sampling_binning),
-                w.whole_test_samples_per_s / 1e6,
-                w.sampling_binning_samples_per_s / 1e6,
-                if w.accepted {
-                    "yes"
-                } else {
-                    "no (1 % expected)"
-                }
-            );
-        }
+        chi2_section(&mut s, rows);
     }
     if let Some(c) = &r.chi2_scaling {
-        let _ = writeln!(
-            s,
-            "\n## Chi-square scaling: `{}`\n\n![time vs N](chi2_time_vs_samples.png)\n![time vs cells](chi2_time_vs_cells.png)\n",
-            c.warp
-        );
-        let _ = writeln!(
-            s,
-            "| N | cells | whole test | sampling + binning | ns per sample (sampling + binning) |\n|---:|---:|---:|---:|---:|"
-        );
-        for p in c.vs_samples.iter().chain(&c.vs_cells) {
-            let _ = writeln!(
-                s,
-                "| {} | {} ({} x {}) | {} | {} | {:.2} |",
-                p.samples,
-                p.cells,
-                p.resolution[0],
-                p.resolution[1],
-                ms(&p.whole_test),
-                ms(&p.sampling_binning),
-                1e9 * p.sampling_binning.best / p.samples as f64
-            );
-        }
-        let _ = writeln!(s, "\n| fit | slope | R² |\n|---|---:|---:|");
-        fit_row(&mut s, "whole test vs N", &c.whole_test_vs_samples);
-        fit_row(
-            &mut s,
-            "sampling + binning vs N",
-            &c.sampling_binning_vs_samples,
-        );
-        fit_row(&mut s, "whole test vs cells", &c.whole_test_vs_cells);
-        fit_row(
-            &mut s,
-            "sampling + binning vs cells",
-            &c.sampling_binning_vs_cells,
-        );
+        chi2_scaling_section(&mut s, c);
     }
     if let Some(rows) = &r.samplers {
-        let _ = writeln!(
-            s,
-            "\n## Sampler generation rates\n\nStreaming: each task fills a reused chunk buffer and sums it. Into memory: the whole set written to one buffer.\n"
-        );
-        let _ = writeln!(
-            s,
-            "| sampler | dims | values | streaming | values/s | values/s into memory |\n|---|---:|---:|---:|---:|---:|"
-        );
-        for v in rows {
-            let _ = writeln!(
-                s,
-                "| {} | {} | {} | {} | {:.3e} | {} |",
-                v.sampler,
-                v.dims,
-                v.values,
-                ms(&v.streaming),
-                v.values_per_second,
-                v.materialised_values_per_second
-                    .map_or("-".into(), |m| format!("{m:.3e}"))
-            );
-        }
+        samplers_section(&mut s, rows);
     }
     if let Some(rows) = &r.convergence {
-        let _ = writeln!(
-            s,
-            "\n## Convergence studies\n\n| study | replicates | series | records | s (fastest / median) | its checks |\n|---|---:|---:|---:|---:|---|"
-        );
-        for c in rows {
-            let _ = writeln!(
-                s,
-                "| {} | {} | {} | {} | {:.2} / {:.2} | {} |",
-                c.study,
-                c.replicates,
-                c.series,
-                c.records,
-                c.time.best,
-                c.time.median,
-                match c.failures.as_slice() {
-                    [] => "pass".to_string(),
-                    [one] => format!("failed: {one}"),
-                    [first, rest @ ..] =>
-                        format!("failed: {first}; and {} more (bench.json)", rest.len()),
-                }
-            );
-        }
+        convergence_section(&mut s, rows);
     }
     if let Some(rows) = &r.render {
-        let _ = writeln!(
-            s,
-            "\n## Render throughput\n\n| scene | integrator | film | spp | s | M camera samples/s | M rays/s | M camera samples per CPU s |\n|---|---|---|---:|---:|---:|---:|---:|"
-        );
-        for l in rows {
-            let _ = writeln!(
-                s,
-                "| `{}` | {} | {} x {} | {} | {:.3} / {:.3} | {:.2} | {:.2} | {} |",
-                l.scene,
-                l.integrator,
-                l.width,
-                l.height,
-                l.spp,
-                l.time.best,
-                l.time.median,
-                l.camera_samples_per_s / 1e6,
-                l.rays_per_s / 1e6,
-                l.camera_samples_per_cpu_s
-                    .map_or("-".into(), |c| format!("{:.2}", c / 1e6))
-            );
-        }
+        render_section(&mut s, rows);
     }
     if let Some(t) = &r.render_scaling {
-        let _ = writeln!(
-            s,
-            "\n## Render scaling: procedural height field\n\n{} at {} x {} pixels, {} spp, on a height field tessellated \
-             ever finer (the same surface; only the triangle count changes).\n\n![time vs triangles](render_time_vs_triangles.png)\n",
-            t.integrator, t.res, t.res, t.spp
-        );
-        let _ = writeln!(
-            s,
-            "| triangles | world build | BVH build | render | M rays/s |\n|---:|---:|---:|---:|---:|"
-        );
-        for p in &t.points {
-            let _ = writeln!(
-                s,
-                "| {} | {} | {} | {} | {:.2} |",
-                p.triangles,
-                ms(&p.world_build),
-                ms(&p.bvh_build),
-                ms(&p.render),
-                p.rays_per_s / 1e6
-            );
-        }
-        let _ = writeln!(s, "\n| fit | slope | R² |\n|---|---:|---:|");
-        fit_row(&mut s, "BVH build vs triangles", &t.bvh_build_vs_triangles);
-        fit_row(
-            &mut s,
-            "world build vs triangles",
-            &t.world_build_vs_triangles,
-        );
-        fit_row(&mut s, "render vs triangles", &t.render_vs_triangles);
+        render_scaling_section(&mut s, t);
     }
     s
+}
+
+/// The per-warp chi-square throughput table.
+fn chi2_section(s: &mut String, rows: &[Chi2Warp]) {
+    let _ = writeln!(
+        s,
+        "\n## Chi-square throughput per warp\n\nWhole test: fresh cell integrals and every probe \
+         (density, inverse round trip, kept points). Sampling + binning: the same test with its \
+         integrals cached and no probes.\n"
+    );
+    let _ = writeln!(
+        s,
+        "| warp | cells | N | whole test | sampling + binning | M samples/s whole | M samples/s sampling + binning | accepted |\n|---|---:|---:|---:|---:|---:|---:|---|"
+    );
+    for w in rows {
+        let _ = writeln!(
+            s,
+            "| `{}` | {} x {} | {} | {} | {} | {:.1} | {:.1} | {} |",
+            w.name,
+            w.resolution[0],
+            w.resolution[1],
+            w.samples,
+            ms(&w.whole_test),
+            ms(&w.sampling_binning),
+            w.whole_test_samples_per_s / 1e6,
+            w.sampling_binning_samples_per_s / 1e6,
+            if w.accepted {
+                "yes"
+            } else {
+                "no (1 % expected)"
+            }
+        );
+    }
+}
+
+/// The chi-square scaling tables and fits.
+fn chi2_scaling_section(s: &mut String, c: &Chi2Scaling) {
+    let _ = writeln!(
+        s,
+        "\n## Chi-square scaling: `{}`\n\n![time vs N](chi2_time_vs_samples.png)\n![time vs cells](chi2_time_vs_cells.png)\n",
+        c.warp
+    );
+    let _ = writeln!(
+        s,
+        "| N | cells | whole test | sampling + binning | ns per sample (sampling + binning) |\n|---:|---:|---:|---:|---:|"
+    );
+    for p in c.vs_samples.iter().chain(&c.vs_cells) {
+        let _ = writeln!(
+            s,
+            "| {} | {} ({} x {}) | {} | {} | {:.2} |",
+            p.samples,
+            p.cells,
+            p.resolution[0],
+            p.resolution[1],
+            ms(&p.whole_test),
+            ms(&p.sampling_binning),
+            1e9 * p.sampling_binning.best / p.samples as f64
+        );
+    }
+    let _ = writeln!(s, "\n| fit | slope | R² |\n|---|---:|---:|");
+    fit_row(s, "whole test vs N", &c.whole_test_vs_samples);
+    fit_row(s, "sampling + binning vs N", &c.sampling_binning_vs_samples);
+    fit_row(s, "whole test vs cells", &c.whole_test_vs_cells);
+    fit_row(
+        s,
+        "sampling + binning vs cells",
+        &c.sampling_binning_vs_cells,
+    );
+}
+
+/// The sampler generation rates table.
+fn samplers_section(s: &mut String, rows: &[SamplerRate]) {
+    let _ = writeln!(
+        s,
+        "\n## Sampler generation rates\n\nStreaming: each task fills a reused chunk buffer and sums it. Into memory: the whole set written to one buffer.\n"
+    );
+    let _ = writeln!(
+        s,
+        "| sampler | dims | values | streaming | values/s | values/s into memory |\n|---|---:|---:|---:|---:|---:|"
+    );
+    for v in rows {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {:.3e} | {} |",
+            v.sampler,
+            v.dims,
+            v.values,
+            ms(&v.streaming),
+            v.values_per_second,
+            v.materialised_values_per_second
+                .map_or("-".into(), |m| format!("{m:.3e}"))
+        );
+    }
+}
+
+/// The convergence study times table.
+fn convergence_section(s: &mut String, rows: &[StudyTime]) {
+    let _ = writeln!(
+        s,
+        "\n## Convergence studies\n\n| study | replicates | series | records | s (fastest / median) | its checks |\n|---|---:|---:|---:|---:|---|"
+    );
+    for c in rows {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {:.2} / {:.2} | {} |",
+            c.study,
+            c.replicates,
+            c.series,
+            c.records,
+            c.time.best,
+            c.time.median,
+            match c.failures.as_slice() {
+                [] => "pass".to_string(),
+                [one] => format!("failed: {one}"),
+                [first, rest @ ..] =>
+                    format!("failed: {first}; and {} more (bench.json)", rest.len()),
+            }
+        );
+    }
+}
+
+/// The render throughput table.
+fn render_section(s: &mut String, rows: &[RenderRate]) {
+    let _ = writeln!(
+        s,
+        "\n## Render throughput\n\n| scene | integrator | film | spp | s | M camera samples/s | M rays/s | M camera samples per CPU s |\n|---|---|---|---:|---:|---:|---:|---:|"
+    );
+    for l in rows {
+        let _ = writeln!(
+            s,
+            "| `{}` | {} | {} x {} | {} | {:.3} / {:.3} | {:.2} | {:.2} | {} |",
+            l.scene,
+            l.integrator,
+            l.width,
+            l.height,
+            l.spp,
+            l.time.best,
+            l.time.median,
+            l.camera_samples_per_s / 1e6,
+            l.rays_per_s / 1e6,
+            l.camera_samples_per_cpu_s
+                .map_or("-".into(), |c| format!("{:.2}", c / 1e6))
+        );
+    }
+}
+
+/// The render scaling table and fits.
+fn render_scaling_section(s: &mut String, t: &RenderScaling) {
+    let _ = writeln!(
+        s,
+        "\n## Render scaling: procedural height field\n\n{} at {} x {} pixels, {} spp, on a height field tessellated \
+         ever finer (the same surface; only the triangle count changes).\n\n![time vs triangles](render_time_vs_triangles.png)\n",
+        t.integrator, t.res, t.res, t.spp
+    );
+    let _ = writeln!(
+        s,
+        "| triangles | world build | BVH build | render | M rays/s |\n|---:|---:|---:|---:|---:|"
+    );
+    for p in &t.points {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {:.2} |",
+            p.triangles,
+            ms(&p.world_build),
+            ms(&p.bvh_build),
+            ms(&p.render),
+            p.rays_per_s / 1e6
+        );
+    }
+    let _ = writeln!(s, "\n| fit | slope | R² |\n|---|---:|---:|");
+    fit_row(s, "BVH build vs triangles", &t.bvh_build_vs_triangles);
+    fit_row(s, "world build vs triangles", &t.world_build_vs_triangles);
+    fit_row(s, "render vs triangles", &t.render_vs_triangles);
 }
