@@ -25,7 +25,7 @@ pub struct Args {
     #[arg(long)]
     no_planted: bool,
     /// Output directory for result.json, run.json and plots.
-    #[arg(long, default_value = "reports/chi2")]
+    #[arg(long, default_value = "target/mcverify/chi2")]
     out: PathBuf,
     /// Skip the plots.
     #[arg(long)]

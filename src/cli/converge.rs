@@ -40,9 +40,9 @@ pub fn main(args: Args) -> anyhow::Result<Status> {
     };
     let out = args.out.unwrap_or_else(|| {
         PathBuf::from(if args.gate {
-            "reports/convergence-gate"
+            "target/mcverify/convergence-gate"
         } else {
-            "reports/convergence"
+            "target/mcverify/convergence"
         })
     });
     let opts = WriteOptions {

@@ -1,4 +1,4 @@
-//! `points`, `discrepancy`, `analyze`, `pointsets` and `bench points`: sample sequences and point-set
+//! `points`, `discrepancy`, `analyze` and `pointsets`: sample sequences and point-set
 //! analysis from the command line.
 
 use super::Status;
@@ -83,7 +83,7 @@ struct PointsJson<'a> {
 
 fn write_out(out: Option<&Path>, text: &str) -> anyhow::Result<()> {
     match out {
-        Some(p) => Ok(mcverify::report::write_text(p, text)?),
+        Some(p) => Ok(mcverify::output::write_text(p, text)?),
         None => {
             let mut so = std::io::stdout().lock();
             // A closed pipe (`| head`) is not an error worth a message.
@@ -99,7 +99,7 @@ pub fn points(a: &PointsArgs) -> anyhow::Result<Status> {
     let ps = points::points(&kind, a.n, a.dims, a.seed, a.replicate)?;
     match a.format {
         Format::Csv => match a.out.as_deref() {
-            Some(p) => mcverify::report::write_atomic(p, |w| ps.write_csv(w))?,
+            Some(p) => mcverify::output::write_atomic(p, |w| ps.write_csv(w))?,
             None => {
                 // A closed pipe (`| head`) ends the output quietly.
                 let _ = ps.write_csv(std::io::BufWriter::new(std::io::stdout().lock()));
@@ -191,7 +191,7 @@ pub fn analyze(a: &AnalyzeArgs) -> anyhow::Result<Status> {
     let dir = a
         .out
         .clone()
-        .unwrap_or_else(|| PathBuf::from("reports/analyze").join(&stem));
+        .unwrap_or_else(|| PathBuf::from("target/mcverify/analyze").join(&stem));
     let analysis = study::analyze(&ps, &a.file.display().to_string(), a.k)?;
     study::write_analysis(&dir, &stem, &analysis)?;
     print_analysis(&analysis);
@@ -241,7 +241,7 @@ pub struct PointsetsArgs {
     #[arg(default_value = "experiments/pointsets.toml")]
     spec: PathBuf,
     /// Output directory.
-    #[arg(long, default_value = "reports/pointsets")]
+    #[arg(long, default_value = "target/mcverify/pointsets")]
     out: PathBuf,
 }
 
@@ -269,148 +269,4 @@ pub fn pointsets(a: &PointsetsArgs) -> anyhow::Result<Status> {
     } else {
         Status::GateFailed
     })
-}
-
-// Options of `bench points`.
-#[derive(Args, Debug)]
-pub struct BenchPointsArgs {
-    /// Values generated per measurement (points = values / dims).
-    #[arg(long, default_value_t = 1 << 25)]
-    values: u64,
-    /// Dimensions of the generated sets (comma-separated).
-    #[arg(long, default_value = "2,16")]
-    dims: String,
-    /// Repetitions per measurement (the best is reported).
-    #[arg(long, default_value_t = 5)]
-    repeats: u32,
-    /// Exit 1 if a target is missed (>= 1e8 values/s for independent, halton-permute, sobol-owen
-    /// in 2D; L2-star of 4096 2D points < 50 ms).
-    #[arg(long)]
-    check: bool,
-    /// Also write the figures as JSON.
-    #[arg(long)]
-    json: Option<PathBuf>,
-}
-
-#[derive(Serialize)]
-struct BenchReport {
-    threads: usize,
-    generation: Vec<mcverify::study::bench::SamplerRate>,
-    discrepancy: Vec<mcverify::study::bench::DiscrepancyTime>,
-}
-
-/// Run `bench points` (the measuring is [`mcverify::study::bench::sampler_rates`]).
-pub fn bench_points(b: &BenchPointsArgs) -> anyhow::Result<Status> {
-    use mcverify::study::bench;
-    if b.values == 0 || b.values > points::MAX_VALUES {
-        bail!(
-            "--values {}: out of range 1..={} (the materialised set must fit in memory)",
-            b.values,
-            points::MAX_VALUES
-        );
-    }
-    let dims: Vec<u64> = b
-        .dims
-        .split(',')
-        .map(|t| {
-            t.trim()
-                .parse::<u64>()
-                .with_context(|| format!("--dims: '{t}' is not a number"))
-        })
-        .collect::<anyhow::Result<_>>()?;
-    if dims.contains(&0) {
-        bail!("--dims: dimensions must be positive");
-    }
-    println!(
-        "point generation, {} rayon threads, best of {}:",
-        rayon::current_num_threads(),
-        b.repeats
-    );
-    println!(
-        "{:<18} {:>5} {:>12} {:>10} {:>14} {:>14}",
-        "sampler", "dims", "values", "ms", "values/s", "into memory"
-    );
-    let rows = bench::sampler_rates(
-        b.values,
-        &dims,
-        bench::Repeat::times(b.repeats),
-        true,
-        &mut |row| {
-            println!(
-                "{:<18} {:>5} {:>12} {:>10.2} {:>14.3e} {:>14.3e}",
-                row.sampler,
-                row.dims,
-                row.values,
-                row.streaming.best * 1e3,
-                row.values_per_second,
-                row.materialised_values_per_second.unwrap_or(f64::NAN)
-            );
-        },
-    )?;
-    println!("\ndiscrepancy, 2D, O(n^2 d) (best of {}):", b.repeats);
-    let drows =
-        bench::discrepancy_times(&[(1024, 2), (4096, 2), (16384, 2), (4096, 8)], b.repeats)?;
-    for r in &drows {
-        let label = Method::parse(&r.method).map_or(r.method.clone(), |m| m.label().to_string());
-        println!(
-            "{:>7} points {:>2}D {:<10} {:>9.2} ms",
-            r.n,
-            r.dims,
-            label,
-            r.time.best * 1e3
-        );
-    }
-    if let Some(r) = drows
-        .iter()
-        .find(|r| r.n == 16384 && r.dims == 2 && r.method == "l2-star")
-    {
-        // O(n^2 d): time scales as n^2 from the largest measurement.
-        let at = |secs: f64| (secs / r.time.best).sqrt() * r.n as f64;
-        println!(
-            "L2-star is O(n^2 d) (n(n-1)/2 pair terms): 4x per doubling of n; 2D takes 1 s at n ~ {:.0} and 60 s at n ~ {:.0} on these threads",
-            at(1.0),
-            at(60.0)
-        );
-    }
-    let mut failed = Vec::new();
-    for id in ["independent", "halton-permute", "sobol-owen"] {
-        if let Some(r) = rows.iter().find(|r| r.sampler == id && r.dims == 2)
-            && r.values_per_second < 1e8
-        {
-            failed.push(format!("{id}: {:.3e} values/s < 1e8", r.values_per_second));
-        }
-    }
-    if let Some(r) = drows
-        .iter()
-        .find(|r| r.n == 4096 && r.dims == 2 && r.method == "l2-star")
-        && r.time.best >= 0.05
-    {
-        failed.push(format!(
-            "L2-star 4096x2: {:.1} ms >= 50 ms",
-            r.time.best * 1e3
-        ));
-    }
-    if let Some(p) = &b.json {
-        let rep = BenchReport {
-            threads: rayon::current_num_threads(),
-            generation: rows,
-            discrepancy: drows,
-        };
-        mcverify::report::write_json(p, &rep)?;
-    }
-    if failed.is_empty() {
-        println!(
-            "\ntargets met (>= 1e8 values/s for independent, halton-permute, sobol-owen in 2D; L2-star 4096x2 < 50 ms)"
-        );
-        Ok(Status::Pass)
-    } else {
-        for f in &failed {
-            println!("MISSED {f}");
-        }
-        Ok(if b.check {
-            Status::GateFailed
-        } else {
-            Status::Pass
-        })
-    }
 }
