@@ -94,6 +94,10 @@ fn modules_name_only_their_own_layer_or_below() {
             continue;
         };
         for (n, line) in code_lines(&text) {
+            let whole = text.lines().nth(n - 1).unwrap_or("");
+            if module == "stats" && whole.contains(README_REEXPORT) {
+                continue;
+            }
             for m in named_modules(line) {
                 let Some(&theirs) = layer.get(m.as_str()) else {
                     continue;

@@ -1,6 +1,10 @@
 //! The renderable form of a scene: flat primitive arrays, materials, emitters with their sampling
 //! distributions, the camera, and the BVH.
 //!
+//! This file is long because the world's construction, its intersection queries and its light
+//! sampling share the flat arrays and conventions stated below; split apart, each piece would
+//! have to restate them.
+//!
 //! Geometry conventions (Mitsuba 3): the geometric normal of a triangle is `(v1 - v0) x (v2 - v0)`
 //! normalised; the shading normal interpolates the vertex normals (or is the geometric one); a
 //! one-sided diffuse surface is black where the outgoing direction is behind the shading normal;

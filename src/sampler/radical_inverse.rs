@@ -1,5 +1,8 @@
 //! Radical inverses in prime bases, plain and randomised (digit permutations, Owen scrambling).
 //!
+//! This file is long because its unit tests (about 150 lines, against the definitions and
+//! exact digit boxes) sit beside the code they check; the code itself is under 500 lines.
+//!
 //! The radical inverse of `i = sum_j d_j b^j` in base `b` is `Phi_b(i) = sum_j d_j b^(-j-1)`: the
 //! digits mirrored about the radix point (PBRT 4th ed. §8.6.1). Dimension `k` of the Halton sequence
 //! uses the `k`-th prime (§8.6.2).
