@@ -316,7 +316,7 @@ fn spec_errors_name_the_field() {
     let spec = parse_spec("n = 1000\n").unwrap();
     let e = spec.validate().unwrap_err().to_string();
     assert!(
-        e.contains("`n` = 1000") && e.contains("stratified") && e.contains("square"),
+        e.contains("`n` = 1000") && e.contains("sampler") && e.contains("square"),
         "{e}"
     );
     let e = run(&spec).unwrap_err().to_string();

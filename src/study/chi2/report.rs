@@ -220,7 +220,7 @@ fn index_html(spec: &Spec, result: &SuiteResult) -> String {
     for (i, c) in result.cases.iter().enumerate() {
         let o = &c.outcome;
         html.push_str(&format!(
-            "<tr><td>{}{}<br><small>{}</small></td><td>{} / {}</td><td>{}</td><td class={}>{}</td><td><img src=\"{}\" loading=lazy></td></tr>\n",
+            "<tr><td>{}{}<br><small>{}</small></td><td>{} / {}</td><td>{}</td><td class={}>{}</td><td>{}</td></tr>\n",
             crate::output::html::esc(&o.name),
             if c.planted { " <b>(planted)</b>" } else { "" },
             crate::output::html::esc(&c.defect.clone().unwrap_or_else(|| o.reason.clone())),
@@ -229,7 +229,13 @@ fn index_html(spec: &Spec, result: &SuiteResult) -> String {
             o.p_value.map_or("-".into(), |p| format!("{p:.3e}")),
             if c.pass { "pass" } else { "fail" },
             if c.pass { if o.accepted { "accepted" } else { "rejected" } } else { "FAIL" },
-            plot_name(i, &c.id)
+            // A case rejected before binning (a NaN, a negative density) has no histogram and so
+            // no plot: the cell says so instead of pointing at a missing file.
+            if o.histogram.is_some() {
+                format!("<img src=\"{}\" loading=lazy>", plot_name(i, &c.id))
+            } else {
+                "no histogram (rejected before binning)".to_string()
+            }
         ));
     }
     html.push_str("</table>\n");
