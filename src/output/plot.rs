@@ -3,6 +3,7 @@
 //! font). Axis-free rasters (heat maps, colour maps) are in [`super::raster`].
 
 use super::{OutputError, write_png_rgb, write_text};
+use plotters::coord::ranged1d::ValueFormatter;
 use plotters::prelude::*;
 use std::path::Path;
 use std::sync::Once;
@@ -91,6 +92,20 @@ pub const PALETTE: [RGBColor; 10] = [
     RGBColor(100, 100, 100),
 ];
 
+/// A drawing-area error as the plain message callers wrap in [`OutputError::Plot`].
+fn area_err<E: std::error::Error + Send + Sync>(e: DrawingAreaErrorKind<E>) -> String {
+    e.to_string()
+}
+
+/// A series' colour: guides (theory slopes) are grey so that they never share a sampler's colour.
+fn series_color(i: usize, s: &Series) -> RGBColor {
+    if s.style == SeriesStyle::Guide {
+        RGBColor(110, 110, 110)
+    } else {
+        PALETTE[i % PALETTE.len()]
+    }
+}
+
 fn tick_label(v: f64) -> String {
     if v == 0.0 {
         return "0".into();
@@ -176,8 +191,7 @@ impl LinePlot {
         &self,
         root: DrawingArea<DB, plotters::coord::Shift>,
     ) -> Result<(), String> {
-        let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
-        root.fill(&WHITE).map_err(e)?;
+        root.fill(&WHITE).map_err(area_err)?;
         let ((x0, x1), (y0, y1)) = self.ranges();
         let mut builder = ChartBuilder::on(&root);
         builder
@@ -185,138 +199,168 @@ impl LinePlot {
             .margin(12)
             .x_label_area_size(44)
             .y_label_area_size(72);
-        macro_rules! body {
-            ($chart:expr) => {{
-                let mut chart = $chart;
-                chart
-                    .configure_mesh()
-                    .x_desc(&self.x_label)
-                    .y_desc(&self.y_label)
-                    .x_label_formatter(&|v| tick_label(*v))
-                    .y_label_formatter(&|v| tick_label(*v))
-                    .label_style(("sans-serif", 14))
-                    .draw()
-                    .map_err(e)?;
-                for (i, s) in self.series.iter().enumerate() {
-                    // Guides (theory slopes) are grey so that they never share a sampler's colour.
-                    let color = if s.style == SeriesStyle::Guide {
-                        RGBColor(110, 110, 110)
-                    } else {
-                        PALETTE[i % PALETTE.len()]
-                    };
-                    let pts: Vec<(f64, f64)> = s
-                        .points
-                        .iter()
-                        .copied()
-                        .filter(|&(x, y)| {
-                            x.is_finite()
-                                && y.is_finite()
-                                && (!self.log_x || x > 0.0)
-                                && (!self.log_y || y > 0.0)
-                        })
-                        .collect();
-                    let legend_color = color;
-                    match s.style {
-                        SeriesStyle::Line => {
-                            chart
-                                .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
-                                .map_err(e)?
-                                .label(&s.label)
-                                .legend(move |(x, y)| {
-                                    PathElement::new(
-                                        vec![(x, y), (x + 20, y)],
-                                        legend_color.stroke_width(2),
-                                    )
-                                });
-                            chart
-                                .draw_series(pts.iter().map(|&p| Circle::new(p, 3, color.filled())))
-                                .map_err(e)?;
-                        }
-                        SeriesStyle::Guide => {
-                            chart
-                                .draw_series(DashedLineSeries::new(
-                                    pts.clone(),
-                                    6,
-                                    4,
-                                    color.stroke_width(1),
-                                ))
-                                .map_err(e)?
-                                .label(&s.label)
-                                .legend(move |(x, y)| {
-                                    PathElement::new(
-                                        vec![(x, y), (x + 20, y)],
-                                        legend_color.stroke_width(1),
-                                    )
-                                });
-                        }
-                        SeriesStyle::Points => {
-                            chart
-                                .draw_series(pts.iter().map(|&p| Circle::new(p, 3, color.filled())))
-                                .map_err(e)?
-                                .label(&s.label)
-                                .legend(move |(x, y)| {
-                                    Circle::new((x + 10, y), 3, legend_color.filled())
-                                });
-                        }
-                    }
-                    if let Some(errs) = &s.y_err {
-                        let bars: Vec<_> = s
-                            .points
-                            .iter()
-                            .zip(errs)
-                            .filter(|((x, y), err)| {
-                                x.is_finite()
-                                    && y.is_finite()
-                                    && err.is_finite()
-                                    && (!self.log_y || *y - **err > 0.0)
-                            })
-                            .map(|(&(x, y), &err)| {
-                                ErrorBar::new_vertical(
-                                    x,
-                                    y - err,
-                                    y,
-                                    y + err,
-                                    color.stroke_width(1),
-                                    6,
-                                )
-                            })
-                            .collect();
-                        chart.draw_series(bars).map_err(e)?;
-                    }
-                }
-                chart
-                    .configure_series_labels()
-                    .position(match self.legend {
-                        Legend::UpperRight => SeriesLabelPosition::UpperRight,
-                        Legend::UpperLeft => SeriesLabelPosition::UpperLeft,
-                        Legend::LowerRight => SeriesLabelPosition::LowerRight,
-                    })
-                    .background_style(WHITE.mix(0.85))
-                    .border_style(BLACK)
-                    .label_font(("sans-serif", 13))
-                    .draw()
-                    .map_err(e)?;
-            }};
-        }
+        // The four axis combinations differ only in coordinate type, so one generic body serves all.
         match (self.log_x, self.log_y) {
-            (true, true) => body!(
+            (true, true) => self.draw_chart(
                 builder
                     .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
-                    .map_err(e)?
-            ),
-            (true, false) => body!(
+                    .map_err(area_err)?,
+            )?,
+            (true, false) => self.draw_chart(
                 builder
                     .build_cartesian_2d((x0..x1).log_scale(), y0..y1)
-                    .map_err(e)?
-            ),
-            (false, true) => body!(
+                    .map_err(area_err)?,
+            )?,
+            (false, true) => self.draw_chart(
                 builder
                     .build_cartesian_2d(x0..x1, (y0..y1).log_scale())
-                    .map_err(e)?
-            ),
-            (false, false) => body!(builder.build_cartesian_2d(x0..x1, y0..y1).map_err(e)?),
+                    .map_err(area_err)?,
+            )?,
+            (false, false) => self.draw_chart(
+                builder
+                    .build_cartesian_2d(x0..x1, y0..y1)
+                    .map_err(area_err)?,
+            )?,
         }
         root.present().map_err(|e| e.to_string())
+    }
+
+    /// Mesh, every series (marks, then error bars) and the legend, on a built chart.
+    fn draw_chart<'a, DB, X, Y>(
+        &self,
+        mut chart: ChartContext<'a, DB, Cartesian2d<X, Y>>,
+    ) -> Result<(), String>
+    where
+        DB: DrawingBackend + 'a,
+        X: Ranged<ValueType = f64> + ValueFormatter<f64>,
+        Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
+    {
+        chart
+            .configure_mesh()
+            .x_desc(&self.x_label)
+            .y_desc(&self.y_label)
+            .x_label_formatter(&|v| tick_label(*v))
+            .y_label_formatter(&|v| tick_label(*v))
+            .label_style(("sans-serif", 14))
+            .draw()
+            .map_err(area_err)?;
+        for (i, s) in self.series.iter().enumerate() {
+            let color = series_color(i, s);
+            self.draw_marks(&mut chart, s, color)?;
+            if let Some(errs) = &s.y_err {
+                self.draw_error_bars(&mut chart, s, errs, color)?;
+            }
+        }
+        chart
+            .configure_series_labels()
+            .position(match self.legend {
+                Legend::UpperRight => SeriesLabelPosition::UpperRight,
+                Legend::UpperLeft => SeriesLabelPosition::UpperLeft,
+                Legend::LowerRight => SeriesLabelPosition::LowerRight,
+            })
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 13))
+            .draw()
+            .map_err(area_err)
+    }
+
+    /// The points of `s` that the axes can show (finite, and positive on a log axis).
+    fn visible_points(&self, s: &Series) -> Vec<(f64, f64)> {
+        s.points
+            .iter()
+            .copied()
+            .filter(|&(x, y)| {
+                x.is_finite()
+                    && y.is_finite()
+                    && (!self.log_x || x > 0.0)
+                    && (!self.log_y || y > 0.0)
+            })
+            .collect()
+    }
+
+    /// One series' line and/or markers in its style, with its legend entry.
+    fn draw_marks<'a, DB, X, Y>(
+        &self,
+        chart: &mut ChartContext<'a, DB, Cartesian2d<X, Y>>,
+        s: &Series,
+        color: RGBColor,
+    ) -> Result<(), String>
+    where
+        DB: DrawingBackend + 'a,
+        X: Ranged<ValueType = f64>,
+        Y: Ranged<ValueType = f64>,
+    {
+        let pts = self.visible_points(s);
+        let legend_color = color;
+        match s.style {
+            SeriesStyle::Line => {
+                chart
+                    .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
+                    .map_err(area_err)?
+                    .label(&s.label)
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], legend_color.stroke_width(2))
+                    });
+                chart
+                    .draw_series(pts.iter().map(|&p| Circle::new(p, 3, color.filled())))
+                    .map_err(area_err)?;
+            }
+            SeriesStyle::Guide => {
+                chart
+                    .draw_series(DashedLineSeries::new(
+                        pts.clone(),
+                        6,
+                        4,
+                        color.stroke_width(1),
+                    ))
+                    .map_err(area_err)?
+                    .label(&s.label)
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], legend_color.stroke_width(1))
+                    });
+            }
+            SeriesStyle::Points => {
+                chart
+                    .draw_series(pts.iter().map(|&p| Circle::new(p, 3, color.filled())))
+                    .map_err(area_err)?
+                    .label(&s.label)
+                    .legend(move |(x, y)| Circle::new((x + 10, y), 3, legend_color.filled()));
+            }
+        }
+        Ok(())
+    }
+
+    /// Vertical error bars of one series (finite ones; on a log axis only those whose bottom is
+    /// positive).
+    fn draw_error_bars<'a, DB, X, Y>(
+        &self,
+        chart: &mut ChartContext<'a, DB, Cartesian2d<X, Y>>,
+        s: &Series,
+        errs: &[f64],
+        color: RGBColor,
+    ) -> Result<(), String>
+    where
+        DB: DrawingBackend + 'a,
+        X: Ranged<ValueType = f64>,
+        Y: Ranged<ValueType = f64>,
+    {
+        let bars: Vec<_> = s
+            .points
+            .iter()
+            .zip(errs)
+            .filter(|((x, y), err)| {
+                x.is_finite()
+                    && y.is_finite()
+                    && err.is_finite()
+                    && (!self.log_y || *y - **err > 0.0)
+            })
+            .map(|(&(x, y), &err)| {
+                ErrorBar::new_vertical(x, y - err, y, y + err, color.stroke_width(1), 6)
+            })
+            .collect();
+        chart.draw_series(bars).map_err(area_err)?;
+        Ok(())
     }
 
     /// Draw to a PNG file.
