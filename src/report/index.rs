@@ -72,117 +72,134 @@ fn lecture_section(root: &Path) -> String {
         "<h2 id=lecture-figures>The lecture's figures, from live runs</h2>\n<p>Each picture of <i>Monte Carlo Integration II</i>, made by this code, with the number that explains it.</p>\n",
     );
     if let Some(l) = read_json(&root.join("lecture/result.json")) {
-        let inner = |i: usize| num(&l, &format!("/result/disks/{i}/inner_fraction/measured"));
-        figure(
-            &mut s,
-            root,
-            "lecture/disk_warps.png",
-            "Naive polar vs sqrt polar vs concentric disk samples",
-            &format!(
-                "Fraction of samples inside r &lt; 1/2 (a quarter of the area): naive polar {}, sqrt polar {}, concentric {}. The naive map clumps at the centre.",
-                f4(inner(0)),
-                f4(inner(1)),
-                f4(inner(2))
-            ),
-        );
-        figure(
-            &mut s,
-            root,
-            "lecture/polar_histogram.png",
-            "Histogram of polar-transformed samples against the PDF through the Jacobian (log colour)",
-            &format!(
-                "{} naive polar samples (left) against 1/(2&pi;r) from |J| = 2&pi;r (right). Chi-square p-value against the Jacobian density {}; against the uniform claim 1/&pi; {}.",
-                num(&l, "/result/polar_histogram/samples").unwrap_or(0.0),
-                e3(num(&l, "/result/polar_histogram/p_value_jacobian")),
-                e3(num(&l, "/result/polar_histogram/p_value_uniform_claim"))
-            ),
-        );
-        let _ = writeln!(
-            s,
-            "<p><b>Rejection sampling from the square.</b> Acceptance rate {} (99 % interval [{}, {}]) against &pi;/4 = 0.7854; {} uniforms per sample against 8/&pi; = 2.5465.</p>",
-            f4(num(&l, "/result/rejection/acceptance/measured")),
-            f4(num(&l, "/result/rejection/acceptance/interval_99/0")),
-            f4(num(&l, "/result/rejection/acceptance/interval_99/1")),
-            f4(num(&l, "/result/rejection/uniforms_per_sample")),
-        );
-        figure(
-            &mut s,
-            root,
-            "lecture/hemisphere_warps.png",
-            "Uniform vs cosine-weighted hemisphere samples (seen from above)",
-            &format!(
-                "Mean cos &theta;: uniform {} (theory 1/2), cosine-weighted {} (theory 2/3).",
-                f4(num(&l, "/result/hemispheres/0/mean_cos/0")),
-                f4(num(&l, "/result/hemispheres/1/mean_cos/0"))
-            ),
-        );
+        warp_figures(&mut s, root, &l);
     }
     if let Some(r) = read_json(&root.join("render-ao-detail/result.json")) {
-        let (c, u) = (
-            rmse_at(&r, "ao-cosine", 128),
-            rmse_at(&r, "ao-uniform", 128),
-        );
-        let text = match (c, u) {
-            (Some((spp, c)), Some((_, u))) => format!(
-                "RMSE at {spp} spp: cosine-weighted {c:.4}, uniform {u:.4}: importance sampling the cosine cuts the variance {:.2}x.",
-                (u / c).powi(2)
-            ),
-            _ => String::new(),
-        };
-        figure(
-            &mut s,
-            root,
-            "render-ao-detail/grid.png",
-            "Ambient occlusion, cosine-weighted vs uniform directions (100 spp)",
-            &text,
-        );
+        ao_figure(&mut s, root, &r);
     }
     if let Some(r) = read_json(&root.join("render-small-light/result.json")) {
-        let (l, u) = (
-            rmse_at(&r, "direct-light", 128),
-            rmse_at(&r, "direct-uniform", 128),
-        );
-        let text = match (l, u) {
-            (Some((spp, l)), Some((_, u))) => format!(
-                "RMSE at {spp} spp: light-source sampling {l:.4}, uniform hemisphere {u:.4} ({:.0}x the variance).",
-                (u / l).powi(2)
-            ),
-            _ => String::new(),
-        };
-        figure(
-            &mut s,
-            root,
-            "render-small-light/grid.png",
-            "100 samples per pixel: hemisphere vs light-source sampling",
-            &text,
-        );
+        small_light_figure(&mut s, root, &r);
     }
     if let Some(p) = read_json(&root.join("pointsets/result.json")) {
-        figure(
-            &mut s,
-            root,
-            "pointsets/lecture_rng_vs_halton23.png",
-            "Default RNG vs Halton(2, 3)",
-            &format!(
-                "Centered L2 discrepancy (squared): independent {}, Halton(2, 3) {}.",
-                e3(num(&p, "/result/lecture/rng_vs_halton23/0/cd")),
-                e3(num(&p, "/result/lecture/rng_vs_halton23/1/cd"))
-            ),
-        );
-        figure(
-            &mut s,
-            root,
-            "pointsets/lecture_halton_29_31.png",
-            "Halton(29, 31): plain vs scrambled",
-            &format!(
-                "Centered L2 discrepancy of the 2D projection: plain {}, permuted {}: the plain pair's correlation artefact is {:.1}x the permuted one.",
-                e3(num(&p, "/result/lecture/halton_high_pair/0/cd")),
-                e3(num(&p, "/result/lecture/halton_high_pair/2/cd")),
-                num(&p, "/result/lecture/artefact_ratio").unwrap_or(f64::NAN)
-            ),
-        );
+        pointset_figures(&mut s, root, &p);
     }
     s
+}
+
+/// The `lecture` experiment's part: disk and polar warps, rejection, hemisphere warps.
+fn warp_figures(s: &mut String, root: &Path, l: &Value) {
+    let inner = |i: usize| num(l, &format!("/result/disks/{i}/inner_fraction/measured"));
+    figure(
+        s,
+        root,
+        "lecture/disk_warps.png",
+        "Naive polar vs sqrt polar vs concentric disk samples",
+        &format!(
+            "Fraction of samples inside r &lt; 1/2 (a quarter of the area): naive polar {}, sqrt polar {}, concentric {}. The naive map clumps at the centre.",
+            f4(inner(0)),
+            f4(inner(1)),
+            f4(inner(2))
+        ),
+    );
+    figure(
+        s,
+        root,
+        "lecture/polar_histogram.png",
+        "Histogram of polar-transformed samples against the PDF through the Jacobian (log colour)",
+        &format!(
+            "{} naive polar samples (left) against 1/(2&pi;r) from |J| = 2&pi;r (right). Chi-square p-value against the Jacobian density {}; against the uniform claim 1/&pi; {}.",
+            num(l, "/result/polar_histogram/samples").unwrap_or(0.0),
+            e3(num(l, "/result/polar_histogram/p_value_jacobian")),
+            e3(num(l, "/result/polar_histogram/p_value_uniform_claim"))
+        ),
+    );
+    let _ = writeln!(
+        s,
+        "<p><b>Rejection sampling from the square.</b> Acceptance rate {} (99 % interval [{}, {}]) against &pi;/4 = 0.7854; {} uniforms per sample against 8/&pi; = 2.5465.</p>",
+        f4(num(l, "/result/rejection/acceptance/measured")),
+        f4(num(l, "/result/rejection/acceptance/interval_99/0")),
+        f4(num(l, "/result/rejection/acceptance/interval_99/1")),
+        f4(num(l, "/result/rejection/uniforms_per_sample")),
+    );
+    figure(
+        s,
+        root,
+        "lecture/hemisphere_warps.png",
+        "Uniform vs cosine-weighted hemisphere samples (seen from above)",
+        &format!(
+            "Mean cos &theta;: uniform {} (theory 1/2), cosine-weighted {} (theory 2/3).",
+            f4(num(l, "/result/hemispheres/0/mean_cos/0")),
+            f4(num(l, "/result/hemispheres/1/mean_cos/0"))
+        ),
+    );
+}
+
+/// The ambient-occlusion grid with its cosine-vs-uniform variance ratio.
+fn ao_figure(s: &mut String, root: &Path, r: &Value) {
+    let (c, u) = (rmse_at(r, "ao-cosine", 128), rmse_at(r, "ao-uniform", 128));
+    let text = match (c, u) {
+        (Some((spp, c)), Some((_, u))) => format!(
+            "RMSE at {spp} spp: cosine-weighted {c:.4}, uniform {u:.4}: importance sampling the cosine cuts the variance {:.2}x.",
+            (u / c).powi(2)
+        ),
+        _ => String::new(),
+    };
+    figure(
+        s,
+        root,
+        "render-ao-detail/grid.png",
+        "Ambient occlusion, cosine-weighted vs uniform directions (100 spp)",
+        &text,
+    );
+}
+
+/// The small-light grid with its light-vs-hemisphere variance ratio.
+fn small_light_figure(s: &mut String, root: &Path, r: &Value) {
+    let (l, u) = (
+        rmse_at(r, "direct-light", 128),
+        rmse_at(r, "direct-uniform", 128),
+    );
+    let text = match (l, u) {
+        (Some((spp, l)), Some((_, u))) => format!(
+            "RMSE at {spp} spp: light-source sampling {l:.4}, uniform hemisphere {u:.4} ({:.0}x the variance).",
+            (u / l).powi(2)
+        ),
+        _ => String::new(),
+    };
+    figure(
+        s,
+        root,
+        "render-small-light/grid.png",
+        "100 samples per pixel: hemisphere vs light-source sampling",
+        &text,
+    );
+}
+
+/// The two point-set pictures with their discrepancies.
+fn pointset_figures(s: &mut String, root: &Path, p: &Value) {
+    figure(
+        s,
+        root,
+        "pointsets/lecture_rng_vs_halton23.png",
+        "Default RNG vs Halton(2, 3)",
+        &format!(
+            "Centered L2 discrepancy (squared): independent {}, Halton(2, 3) {}.",
+            e3(num(p, "/result/lecture/rng_vs_halton23/0/cd")),
+            e3(num(p, "/result/lecture/rng_vs_halton23/1/cd"))
+        ),
+    );
+    figure(
+        s,
+        root,
+        "pointsets/lecture_halton_29_31.png",
+        "Halton(29, 31): plain vs scrambled",
+        &format!(
+            "Centered L2 discrepancy of the 2D projection: plain {}, permuted {}: the plain pair's correlation artefact is {:.1}x the permuted one.",
+            e3(num(p, "/result/lecture/halton_high_pair/0/cd")),
+            e3(num(p, "/result/lecture/halton_high_pair/2/cd")),
+            num(p, "/result/lecture/artefact_ratio").unwrap_or(f64::NAN)
+        ),
+    );
 }
 
 fn images_of(dir: &Path) -> Vec<String> {
