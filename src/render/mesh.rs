@@ -326,7 +326,19 @@ enum PlyBody<'a> {
     },
 }
 
-impl PlyBody<'_> {
+impl<'a> PlyBody<'a> {
+    /// A reader over the body bytes (which must be text when the format is ASCII).
+    fn new(bytes: &'a [u8], binary: bool) -> Result<Self, String> {
+        if binary {
+            Ok(PlyBody::Binary { bytes, pos: 0 })
+        } else {
+            let text = std::str::from_utf8(bytes).map_err(|_| "ASCII body is not text")?;
+            Ok(PlyBody::Ascii {
+                tokens: text.split_ascii_whitespace(),
+            })
+        }
+    }
+
     fn value(&mut self, t: PlyType) -> Result<f64, String> {
         match self {
             PlyBody::Ascii { tokens } => {
@@ -356,6 +368,23 @@ pub fn load_ply(path: &Path) -> Result<TriMesh, String> {
 
 /// Parse PLY bytes (see [`load_ply`]).
 pub fn parse_ply(data: &[u8]) -> Result<TriMesh, String> {
+    let (header, body_start) = split_header(data)?;
+    let (binary, elements) = parse_header(header)?;
+    let mut body = PlyBody::new(&data[body_start..], binary)?;
+    let mut m = TriMesh::default();
+    for el in &elements {
+        read_element(el, &mut body, &mut m)?;
+    }
+    if let PlyBody::Ascii { mut tokens } = body
+        && let Some(extra) = tokens.next()
+    {
+        return Err(format!("trailing data after the last element ('{extra}')"));
+    }
+    Ok(m)
+}
+
+/// The header text (before `end_header`) and the offset where the body starts.
+fn split_header(data: &[u8]) -> Result<(&str, usize), String> {
     const END: &[u8] = b"end_header";
     let end = data
         .windows(END.len())
@@ -370,6 +399,11 @@ pub fn parse_ply(data: &[u8]) -> Result<TriMesh, String> {
         body_start += 1;
     }
     let header = std::str::from_utf8(&data[..end]).map_err(|_| "header is not text")?;
+    Ok((header, body_start))
+}
+
+/// Whether the body is binary, and the declared elements in order.
+fn parse_header(header: &str) -> Result<(bool, Vec<PlyElement>), String> {
     let mut lines = header.lines().enumerate();
     match lines.next() {
         Some((_, l)) if l.trim() == "ply" => {}
@@ -378,146 +412,161 @@ pub fn parse_ply(data: &[u8]) -> Result<TriMesh, String> {
     let mut binary = None;
     let mut elements: Vec<PlyElement> = Vec::new();
     for (i, line) in lines {
-        let ln = i + 1;
-        let w: Vec<&str> = line.split_whitespace().collect();
-        match w.as_slice() {
-            [] => {}
-            ["comment", ..] | ["obj_info", ..] => {}
-            ["format", f, _v] => {
-                binary = Some(match *f {
-                    "ascii" => false,
-                    "binary_little_endian" => true,
-                    other => {
-                        return Err(format!(
-                            "header line {ln}: format '{other}' is not supported (ascii and binary_little_endian are)"
-                        ));
-                    }
-                })
-            }
-            ["element", name, count] => {
-                let count = count
-                    .parse()
-                    .map_err(|_| format!("header line {ln}: bad element count '{count}'"))?;
-                elements.push(PlyElement {
-                    name: name.to_string(),
-                    count,
-                    props: vec![],
-                })
-            }
-            ["property", "list", ct, it, name] => {
-                let (ct, it) = match (PlyType::parse(ct), PlyType::parse(it)) {
-                    (Some(a), Some(b)) => (a, b),
-                    _ => return Err(format!("header line {ln}: unknown property type")),
-                };
-                elements
-                    .last_mut()
-                    .ok_or(format!("header line {ln}: property before any element"))?
-                    .props
-                    .push(PlyProp::List(name.to_string(), ct, it));
-            }
-            ["property", t, name] => {
-                let t = PlyType::parse(t)
-                    .ok_or(format!("header line {ln}: unknown property type '{t}'"))?;
-                elements
-                    .last_mut()
-                    .ok_or(format!("header line {ln}: property before any element"))?
-                    .props
-                    .push(PlyProp::Scalar(name.to_string(), t));
-            }
-            _ => return Err(format!("header line {ln}: cannot parse '{line}'")),
-        }
+        header_line(i + 1, line, &mut binary, &mut elements)?;
     }
     let binary = binary.ok_or("header has no format line")?;
-    let text;
-    let mut body = if binary {
-        PlyBody::Binary {
-            bytes: &data[body_start..],
-            pos: 0,
+    Ok((binary, elements))
+}
+
+/// One header line (`ln` counts from 1): a format, an element or a property; comments are skipped.
+fn header_line(
+    ln: usize,
+    line: &str,
+    binary: &mut Option<bool>,
+    elements: &mut Vec<PlyElement>,
+) -> Result<(), String> {
+    let w: Vec<&str> = line.split_whitespace().collect();
+    match w.as_slice() {
+        [] => {}
+        ["comment", ..] | ["obj_info", ..] => {}
+        ["format", f, _v] => {
+            *binary = Some(match *f {
+                "ascii" => false,
+                "binary_little_endian" => true,
+                other => {
+                    return Err(format!(
+                        "header line {ln}: format '{other}' is not supported (ascii and binary_little_endian are)"
+                    ));
+                }
+            })
         }
-    } else {
-        text = std::str::from_utf8(&data[body_start..]).map_err(|_| "ASCII body is not text")?;
-        PlyBody::Ascii {
-            tokens: text.split_ascii_whitespace(),
+        ["element", name, count] => {
+            let count = count
+                .parse()
+                .map_err(|_| format!("header line {ln}: bad element count '{count}'"))?;
+            elements.push(PlyElement {
+                name: name.to_string(),
+                count,
+                props: vec![],
+            })
         }
+        ["property", "list", ct, it, name] => {
+            let (ct, it) = match (PlyType::parse(ct), PlyType::parse(it)) {
+                (Some(a), Some(b)) => (a, b),
+                _ => return Err(format!("header line {ln}: unknown property type")),
+            };
+            elements
+                .last_mut()
+                .ok_or(format!("header line {ln}: property before any element"))?
+                .props
+                .push(PlyProp::List(name.to_string(), ct, it));
+        }
+        ["property", t, name] => {
+            let t = PlyType::parse(t)
+                .ok_or(format!("header line {ln}: unknown property type '{t}'"))?;
+            elements
+                .last_mut()
+                .ok_or(format!("header line {ln}: property before any element"))?
+                .props
+                .push(PlyProp::Scalar(name.to_string(), t));
+        }
+        _ => return Err(format!("header line {ln}: cannot parse '{line}'")),
+    }
+    Ok(())
+}
+
+/// Read every item of one element: vertices and fan-triangulated faces go into `m`, anything else
+/// is read and dropped.
+fn read_element(el: &PlyElement, body: &mut PlyBody<'_>, m: &mut TriMesh) -> Result<(), String> {
+    let find = |n: &str| {
+        el.props
+            .iter()
+            .position(|p| matches!(p, PlyProp::Scalar(s, _) if s == n))
     };
-    let mut m = TriMesh::default();
+    let is_vertex = el.name == "vertex";
+    let is_face = el.name == "face";
+    let (xi, yi, zi) = (find("x"), find("y"), find("z"));
+    let (nxi, nyi, nzi) = (find("nx"), find("ny"), find("nz"));
     let mut has_normals = false;
-    for el in &elements {
-        let find = |n: &str| {
-            el.props
-                .iter()
-                .position(|p| matches!(p, PlyProp::Scalar(s, _) if s == n))
-        };
-        let is_vertex = el.name == "vertex";
-        let is_face = el.name == "face";
-        let (xi, yi, zi) = (find("x"), find("y"), find("z"));
-        let (nxi, nyi, nzi) = (find("nx"), find("ny"), find("nz"));
+    if is_vertex {
+        if xi.is_none() || yi.is_none() || zi.is_none() {
+            return Err("element vertex lacks x, y or z".into());
+        }
+        has_normals = nxi.is_some() && nyi.is_some() && nzi.is_some();
+    }
+    let list_idx = el.props.iter().position(
+        |p| matches!(p, PlyProp::List(s, ..) if s == "vertex_indices" || s == "vertex_index"),
+    );
+    if is_face && list_idx.is_none() {
+        return Err("element face lacks a vertex_indices list".into());
+    }
+    let mut vals = vec![0.0f64; el.props.len()];
+    let mut poly: Vec<u32> = Vec::with_capacity(8);
+    for item in 0..el.count {
+        for (k, p) in el.props.iter().enumerate() {
+            match p {
+                PlyProp::Scalar(_, t) => {
+                    vals[k] = body
+                        .value(*t)
+                        .map_err(|e| format!("{} {item}: {e}", el.name))?
+                }
+                PlyProp::List(_, ct, it) => {
+                    read_list(body, el, item, *ct, *it, &mut poly)?;
+                    if is_face && Some(k) == list_idx {
+                        push_fan(m, item, &poly)?;
+                    }
+                }
+            }
+        }
         if is_vertex {
-            if xi.is_none() || yi.is_none() || zi.is_none() {
-                return Err("element vertex lacks x, y or z".into());
-            }
-            has_normals = nxi.is_some() && nyi.is_some() && nzi.is_some();
-        }
-        let list_idx = el.props.iter().position(
-            |p| matches!(p, PlyProp::List(s, ..) if s == "vertex_indices" || s == "vertex_index"),
-        );
-        if is_face && list_idx.is_none() {
-            return Err("element face lacks a vertex_indices list".into());
-        }
-        let mut vals = vec![0.0f64; el.props.len()];
-        let mut poly: Vec<u32> = Vec::with_capacity(8);
-        for item in 0..el.count {
-            for (k, p) in el.props.iter().enumerate() {
-                match p {
-                    PlyProp::Scalar(_, t) => {
-                        vals[k] = body
-                            .value(*t)
-                            .map_err(|e| format!("{} {item}: {e}", el.name))?
-                    }
-                    PlyProp::List(_, ct, it) => {
-                        let n = body
-                            .value(*ct)
-                            .map_err(|e| format!("{} {item}: {e}", el.name))?;
-                        if !(0.0..=1e6).contains(&n) {
-                            return Err(format!("{} {item}: bad list length {n}", el.name));
-                        }
-                        poly.clear();
-                        for _ in 0..n as usize {
-                            let v = body
-                                .value(*it)
-                                .map_err(|e| format!("{} {item}: {e}", el.name))?;
-                            if v < 0.0 || v.fract() != 0.0 {
-                                return Err(format!("{} {item}: bad vertex index {v}", el.name));
-                            }
-                            poly.push(v as u32);
-                        }
-                        if is_face && Some(k) == list_idx {
-                            if poly.len() < 3 {
-                                return Err(format!("face {item} has {} vertices", poly.len()));
-                            }
-                            for j in 1..poly.len() - 1 {
-                                m.triangles.push([poly[0], poly[j], poly[j + 1]]);
-                            }
-                        }
-                    }
-                }
-            }
-            if is_vertex {
-                let g = |i: Option<usize>| vals[i.expect("checked")];
-                m.positions.push(DVec3::new(g(xi), g(yi), g(zi)));
-                if has_normals {
-                    m.normals
-                        .push(DVec3::new(g(nxi), g(nyi), g(nzi)).normalize_or_zero());
-                }
+            let g = |i: Option<usize>| vals[i.expect("checked")];
+            m.positions.push(DVec3::new(g(xi), g(yi), g(zi)));
+            if has_normals {
+                m.normals
+                    .push(DVec3::new(g(nxi), g(nyi), g(nzi)).normalize_or_zero());
             }
         }
     }
-    if let PlyBody::Ascii { mut tokens } = body
-        && let Some(extra) = tokens.next()
-    {
-        return Err(format!("trailing data after the last element ('{extra}')"));
+    Ok(())
+}
+
+/// Read one list property of item `item` of `el` into `poly` (as vertex indices).
+fn read_list(
+    body: &mut PlyBody<'_>,
+    el: &PlyElement,
+    item: usize,
+    ct: PlyType,
+    it: PlyType,
+    poly: &mut Vec<u32>,
+) -> Result<(), String> {
+    let n = body
+        .value(ct)
+        .map_err(|e| format!("{} {item}: {e}", el.name))?;
+    if !(0.0..=1e6).contains(&n) {
+        return Err(format!("{} {item}: bad list length {n}", el.name));
     }
-    Ok(m)
+    poly.clear();
+    for _ in 0..n as usize {
+        let v = body
+            .value(it)
+            .map_err(|e| format!("{} {item}: {e}", el.name))?;
+        if v < 0.0 || v.fract() != 0.0 {
+            return Err(format!("{} {item}: bad vertex index {v}", el.name));
+        }
+        poly.push(v as u32);
+    }
+    Ok(())
+}
+
+/// Append face `item` (the polygon `poly`) to `m` as a triangle fan around its first vertex.
+fn push_fan(m: &mut TriMesh, item: usize, poly: &[u32]) -> Result<(), String> {
+    if poly.len() < 3 {
+        return Err(format!("face {item} has {} vertices", poly.len()));
+    }
+    for j in 1..poly.len() - 1 {
+        m.triangles.push([poly[0], poly[j], poly[j + 1]]);
+    }
+    Ok(())
 }
 
 #[cfg(test)]
