@@ -454,63 +454,12 @@ impl World {
                 tris,
                 cdf,
                 area,
-            } => {
-                let i = cdf.partition_point(|&c| c <= u_rem).min(cdf.len() - 1);
-                let t = &self.tris[tris[i] as usize];
-                let b = warp::square_to_uniform_triangle(u);
-                let y = t.p0 + t.e1 * b.y + t.e2 * b.z;
-                let d = y - x;
-                let r2 = d.length_squared();
-                let r = r2.sqrt();
-                let wi = d / r;
-                let cos_y = t.ng.dot(wi).abs();
-                let ns = self.shading_normal(t, b.y, b.z);
-                if !(cos_y > 0.0 && r > 0.0) || ns.dot(wi) >= 0.0 {
-                    return None;
-                }
-                Some(LightSample {
-                    wi,
-                    y,
-                    infinite: false,
-                    radiance: *radiance,
-                    pdf: sel * r2 / (area * cos_y),
-                })
-            }
+            } => self.sample_mesh_light(x, u_rem, u, sel, *radiance, tris, cdf, *area),
             Emitter::Sphere {
                 radiance,
                 center,
                 radius,
-            } => {
-                let dc = *center - x;
-                let d2 = dc.length_squared();
-                let r2 = radius * radius;
-                if d2 <= r2 {
-                    // Inside: every point of the sphere shows its back side, which does not emit.
-                    return None;
-                }
-                let sin2 = r2 / d2;
-                let one_minus_cos = sin2 / (1.0 + (1.0 - sin2).sqrt());
-                let cos_max = 1.0 - one_minus_cos;
-                let dist = d2.sqrt();
-                let frame = Frame::from_z(dc / dist);
-                let wi = frame
-                    .to_world(warp::square_to_uniform_cone(u, cos_max))
-                    .normalize();
-                let mut t =
-                    super::bvh::intersect_sphere(*center, *radius, x, wi, 0.0, f64::INFINITY);
-                if !t.is_finite() {
-                    // Grazing round-off at the cone's rim: use the tangent point.
-                    t = dc.dot(wi);
-                }
-                let y = x + wi * t;
-                Some(LightSample {
-                    wi,
-                    y,
-                    infinite: false,
-                    radiance: *radiance,
-                    pdf: sel / (TAU * one_minus_cos),
-                })
-            }
+            } => Self::sample_sphere_light(x, u, sel, *radiance, *center, *radius),
             Emitter::Constant { radiance } => {
                 let wi = warp::square_to_uniform_sphere(u);
                 Some(LightSample {
@@ -522,6 +471,84 @@ impl World {
                 })
             }
         }
+    }
+
+    /// [`World::sample_light`] on a mesh emitter chosen with probability `sel`: `u_rem` picks the
+    /// triangle by area, `u` the point on it.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)] // the emitter's fields, unpacked by the caller's match
+    fn sample_mesh_light(
+        &self,
+        x: DVec3,
+        u_rem: f64,
+        u: DVec2,
+        sel: f64,
+        radiance: DVec3,
+        tris: &[u32],
+        cdf: &[f64],
+        area: f64,
+    ) -> Option<LightSample> {
+        let i = cdf.partition_point(|&c| c <= u_rem).min(cdf.len() - 1);
+        let t = &self.tris[tris[i] as usize];
+        let b = warp::square_to_uniform_triangle(u);
+        let y = t.p0 + t.e1 * b.y + t.e2 * b.z;
+        let d = y - x;
+        let r2 = d.length_squared();
+        let r = r2.sqrt();
+        let wi = d / r;
+        let cos_y = t.ng.dot(wi).abs();
+        let ns = self.shading_normal(t, b.y, b.z);
+        if !(cos_y > 0.0 && r > 0.0) || ns.dot(wi) >= 0.0 {
+            return None;
+        }
+        Some(LightSample {
+            wi,
+            y,
+            infinite: false,
+            radiance,
+            pdf: sel * r2 / (area * cos_y),
+        })
+    }
+
+    /// [`World::sample_light`] on a sphere emitter chosen with probability `sel`: uniform in the
+    /// cone it subtends from `x`.
+    #[inline(always)]
+    fn sample_sphere_light(
+        x: DVec3,
+        u: DVec2,
+        sel: f64,
+        radiance: DVec3,
+        center: DVec3,
+        radius: f64,
+    ) -> Option<LightSample> {
+        let dc = center - x;
+        let d2 = dc.length_squared();
+        let r2 = radius * radius;
+        if d2 <= r2 {
+            // Inside: every point of the sphere shows its back side, which does not emit.
+            return None;
+        }
+        let sin2 = r2 / d2;
+        let one_minus_cos = sin2 / (1.0 + (1.0 - sin2).sqrt());
+        let cos_max = 1.0 - one_minus_cos;
+        let dist = d2.sqrt();
+        let frame = Frame::from_z(dc / dist);
+        let wi = frame
+            .to_world(warp::square_to_uniform_cone(u, cos_max))
+            .normalize();
+        let mut t = super::bvh::intersect_sphere(center, radius, x, wi, 0.0, f64::INFINITY);
+        if !t.is_finite() {
+            // Grazing round-off at the cone's rim: use the tangent point.
+            t = dc.dot(wi);
+        }
+        let y = x + wi * t;
+        Some(LightSample {
+            wi,
+            y,
+            infinite: false,
+            radiance,
+            pdf: sel / (TAU * one_minus_cos),
+        })
     }
 
     /// Solid-angle density with which [`World::sample_light`] from `x` produces direction `wi`
