@@ -216,6 +216,13 @@ fn disk_in_rect(
             return 0.0;
         }
     }
+    let angles = polar_cuts(c, r2, a, b, corners);
+    polar_integral(f, c, radius, a, b, tol, &angles)
+}
+
+/// The sorted, distinct angles about `c` where the radial limits of disk(c, sqrt(r2)) ∩ [a, b]
+/// change form: the axes, the corners, and the circle's crossings of the edges.
+fn polar_cuts(c: DVec2, r2: f64, a: DVec2, b: DVec2, corners: [DVec2; 4]) -> Vec<f64> {
     let mut angles = vec![
         -std::f64::consts::PI,
         -std::f64::consts::FRAC_PI_2,
@@ -255,6 +262,20 @@ fn disk_in_rect(
     }
     angles.sort_by(f64::total_cmp);
     angles.dedup();
+    angles
+}
+
+/// Sum of the polar integrals over the sectors between consecutive `angles` (those the region
+/// reaches), each in (angle, normalised radius) coordinates.
+fn polar_integral(
+    f: &mut impl FnMut(DVec2) -> f64,
+    c: DVec2,
+    radius: f64,
+    a: DVec2,
+    b: DVec2,
+    tol: Tolerance,
+    angles: &[f64],
+) -> f64 {
     let limits = |phi: f64| {
         let (s, co) = sin_cos(phi);
         let (t0, t1) = ray_box(c, DVec2::new(co, s), a, b);
