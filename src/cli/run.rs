@@ -111,6 +111,24 @@ fn report_specs(dir: &Path, scale: study::Scale) -> anyhow::Result<Vec<(PathBuf,
     Ok(specs)
 }
 
+/// The index's row of one experiment written into `out` under the report root `root`.
+fn index_row(
+    root: &Path,
+    out: &Path,
+    spec: &Path,
+    exp: &Experiment,
+    passed: bool,
+    summary: String,
+) -> report::index::Row {
+    report::index::Row {
+        dir: out.strip_prefix(root).unwrap_or(out).display().to_string(),
+        spec: spec.display().to_string(),
+        kind: exp.kind().to_string(),
+        passed,
+        summary,
+    }
+}
+
 /// `mcverify report`.
 pub fn report(args: ReportArgs) -> anyhow::Result<Status> {
     let specs = report_specs(&args.experiments, args.scale)?;
@@ -128,17 +146,8 @@ pub fn report(args: ReportArgs) -> anyhow::Result<Status> {
                 path.display()
             );
             if out.is_dir() {
-                rows.push(report::index::Row {
-                    dir: out
-                        .strip_prefix(&args.out)
-                        .unwrap_or(&out)
-                        .display()
-                        .to_string(),
-                    spec: path.display().to_string(),
-                    kind: exp.kind().to_string(),
-                    passed: true,
-                    summary: "timings of the machine that last ran `mcverify report --bench` (a plain report leaves them alone)".into(),
-                });
+                let summary = "timings of the machine that last ran `mcverify report --bench` (a plain report leaves them alone)";
+                rows.push(index_row(&args.out, &out, path, exp, true, summary.into()));
             }
             continue;
         }
@@ -156,17 +165,14 @@ pub fn report(args: ReportArgs) -> anyhow::Result<Status> {
         if s == Status::GateFailed {
             status = Status::GateFailed;
         }
-        rows.push(report::index::Row {
-            dir: out
-                .strip_prefix(&args.out)
-                .unwrap_or(&out)
-                .display()
-                .to_string(),
-            spec: path.display().to_string(),
-            kind: exp.kind().to_string(),
-            passed: s == Status::Pass,
+        rows.push(index_row(
+            &args.out,
+            &out,
+            path,
+            exp,
+            s == Status::Pass,
             summary,
-        });
+        ));
     }
     let index = args.out.join("index.html");
     report::index::write(&args.out, args.scale.name(), &rows)?;
