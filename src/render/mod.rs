@@ -20,6 +20,7 @@ pub mod camera;
 pub mod film;
 pub mod integrator;
 pub mod mesh;
+pub mod ply;
 pub mod samplers;
 pub mod scene;
 pub mod transform;
