@@ -1,43 +1,9 @@
 //! The spherical warps of the catalog (sphere and hemisphere maps, cone, lobes, lights), in suite
 //! order, with the geometry their parameter settings use.
 
-use super::{Case, Group, LOBE, NARROW_LOBE, warp_case};
-use crate::stats::chi2::{self, IntegralCache, MapSource, case_key};
-use crate::stats::domain::Domain;
-use crate::support::Support;
+use super::{Group, LOBE, NARROW_LOBE, warp_case};
 use crate::warp;
 use glam::DVec3;
-
-/// A specialised fast path for the cosine hemisphere (the benchmark case): the same test as
-/// [`warp_case`], with the warp called directly rather than through the trait object closure.
-fn cosine_case() -> Case {
-    let name = "cosine_hemisphere".to_string();
-    let run_name = name.clone();
-    Case {
-        id: "cosine_hemisphere",
-        name,
-        planted: false,
-        defect: None,
-        resolution: None,
-        run: Box::new(move |cfg, cache| {
-            let src = MapSource::new(
-                case_key(cfg.seed, &run_name),
-                warp::square_to_cosine_hemisphere,
-            );
-            chi2::run_cached(
-                &run_name,
-                Domain::Sphere,
-                &Support::hemisphere(),
-                &src,
-                warp::square_to_cosine_hemisphere_pdf,
-                Some(|w: DVec3| Some(warp::cosine_hemisphere_to_square(w))),
-                cfg,
-                Some(cache),
-            )
-        }),
-        cache: IntegralCache::default(),
-    }
-}
 
 fn near_light() -> warp::TriangleLight {
     warp::TriangleLight::new(
@@ -87,7 +53,10 @@ pub(super) const GROUPS: &[Group] = &[
             None,
         )]
     }),
-    ("cosine_hemisphere", || vec![cosine_case()]),
+    // Through the same generic path as every warp (and as a user's warp): the benchmark times it.
+    ("cosine_hemisphere", || {
+        vec![warp_case("cosine_hemisphere", warp::CosineHemisphere, None)]
+    }),
     ("cosine_hemisphere_inversion", || {
         vec![warp_case(
             "cosine_hemisphere_inversion",
