@@ -23,9 +23,6 @@ impl Kind for QuarterDisk {
     const NAME: &'static str = "quarter_disk";
     type Spec = Spec;
     type Result = Estimate;
-    fn seed(_: &Spec) -> u64 {
-        0
-    }
     fn validate(spec: &Spec) -> Result<(), SpecError> {
         if spec.side == 0 || spec.side > 4096 {
             return Err(SpecError::field("side", spec.side, "in 1..=4096"));

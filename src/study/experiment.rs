@@ -84,8 +84,6 @@ pub trait Kind: 'static {
         + 'static;
     /// The result struct (the deterministic part of `result.json`).
     type Result: serde::Serialize;
-    /// The master seed of a spec (recorded in `result.json`).
-    fn seed(spec: &Self::Spec) -> u64;
     /// Check what the spec's types cannot: ranges and the limits that keep a run from
     /// allocating without bound; the message names the field and the limit.
     fn validate(spec: &Self::Spec) -> Result<(), SpecError>;

@@ -112,9 +112,6 @@ impl Kind for Bench {
     const VOLATILE: bool = true;
     type Spec = Box<Spec>;
     type Result = BenchResult;
-    fn seed(_: &Box<Spec>) -> u64 {
-        0
-    }
     fn validate(spec: &Box<Spec>) -> Result<(), SpecError> {
         spec.validate()
     }

@@ -39,9 +39,6 @@ impl Kind for Chi2 {
     const NAME: &'static str = "chi2";
     type Spec = Spec;
     type Result = SuiteResult;
-    fn seed(spec: &Spec) -> u64 {
-        spec.seed
-    }
     fn validate(spec: &Spec) -> Result<(), SpecError> {
         spec.validate()
     }
@@ -72,9 +69,6 @@ impl Kind for Chi2FalseAlarm {
     const NAME: &'static str = "chi2_false_alarm";
     type Spec = FalseAlarmSpec;
     type Result = FalseAlarmResult;
-    fn seed(spec: &FalseAlarmSpec) -> u64 {
-        spec.seed
-    }
     fn validate(spec: &FalseAlarmSpec) -> Result<(), SpecError> {
         spec.validate()
     }
@@ -117,9 +111,6 @@ impl Kind for Chi2Power {
     const NAME: &'static str = "chi2_power";
     type Spec = PowerSpec;
     type Result = PowerResult;
-    fn seed(spec: &PowerSpec) -> u64 {
-        spec.seed
-    }
     fn validate(spec: &PowerSpec) -> Result<(), SpecError> {
         spec.validate()
     }

@@ -85,9 +85,6 @@ impl super::Kind for Convergence {
     const NAME: &'static str = "convergence";
     type Spec = Spec;
     type Result = ConvergenceResult;
-    fn seed(spec: &Spec) -> u64 {
-        spec.seed
-    }
     fn validate(spec: &Spec) -> Result<(), SpecError> {
         spec.validate()
     }

@@ -46,9 +46,6 @@ impl Kind for Lecture {
     const NAME: &'static str = "lecture";
     type Spec = Spec;
     type Result = LectureResult;
-    fn seed(spec: &Spec) -> u64 {
-        spec.seed
-    }
     fn validate(spec: &Spec) -> Result<(), SpecError> {
         spec.validate()
     }

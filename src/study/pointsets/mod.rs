@@ -60,9 +60,6 @@ impl Kind for Pointsets {
     const NAME: &'static str = "pointsets";
     type Spec = Box<PointsetsSpec>;
     type Result = PointsetsResult;
-    fn seed(spec: &Box<PointsetsSpec>) -> u64 {
-        spec.seed
-    }
     fn validate(spec: &Box<PointsetsSpec>) -> Result<(), SpecError> {
         spec.validate()
     }

@@ -58,9 +58,6 @@ impl super::Kind for Render {
     const NAME: &'static str = "render";
     type Spec = Spec;
     type Result = Outcome;
-    fn seed(spec: &Spec) -> u64 {
-        spec.seed
-    }
     fn validate(spec: &Spec) -> Result<(), super::SpecError> {
         spec.validate().map_err(super::SpecError::Invalid)
     }
