@@ -35,10 +35,11 @@ pub fn histogram<P: DomainPoint, S: Source<P>>(
 ) -> (Vec<u64>, Bad<P>) {
     use std::sync::{Mutex, PoisonError, TryLockError};
     let cells = grid.cells();
-    let units = samples.div_ceil(S::UNIT);
+    let unit = src.unit().max(1);
+    let units = samples.div_ceil(unit);
     // Counts are u32 within a pass (half the cache footprint of u64, which the scatter feels); a
     // pass covers fewer than 2^32 samples, so no cell can overflow, and passes add up in u64.
-    let units_per_pass = u32::MAX as u64 / S::UNIT;
+    let units_per_pass = (u32::MAX as u64 / unit).max(1);
     // One accumulator per thread of the current pool, allocated by the thread that first uses it.
     let accs: Vec<Mutex<(Vec<u32>, Bad<P>)>> = (0..rayon::current_num_threads())
         .map(|_| Mutex::new((Vec::new(), None)))
@@ -61,7 +62,7 @@ pub fn histogram<P: DomainPoint, S: Source<P>>(
             .with_max_len(1)
             .for_each(|u| {
                 let u = u as u64;
-                let n = (samples - u * S::UNIT).min(S::UNIT) as usize;
+                let n = (samples - u * unit).min(unit) as usize;
                 let slot = rayon::current_thread_index().unwrap_or(0) % accs.len();
                 match accs[slot].try_lock() {
                     Ok(mut acc) => add_unit(&mut acc, u, n),

@@ -14,12 +14,12 @@ pub struct IntegralCache {
 type CacheEntry = (String, Domain, [u32; 2], Integrals);
 
 /// Shared cell integrals, or the density's fault.
-pub(super) type Integrals = std::sync::Arc<Result<CellIntegrals, DensityFault>>;
+pub type Integrals = std::sync::Arc<Result<CellIntegrals, DensityFault>>;
 
 impl IntegralCache {
     /// Keyed by the test's name (which names the density and its parameters), domain and
     /// resolution.
-    pub(super) fn get_or_compute(
+    pub fn get_or_compute(
         &self,
         name: &str,
         grid: &Grid,

@@ -72,6 +72,7 @@ where
     } else {
         0
     };
+    let inverse_tolerance = cfg.effective_inverse_tolerance();
     let probe = |i: usize, p: P| {
         let mut c = Checks::default();
         // A sample the histogram rejects (not finite, outside the domain) ends the test with
@@ -91,7 +92,7 @@ where
         {
             let err = round_trip_error::<P>(u, back);
             c.max_inverse_error = Some(err);
-            if err > cfg.inverse_tolerance {
+            if err > inverse_tolerance {
                 c.bad_inverse = Some((i, err, u, back));
             }
         }

@@ -1,6 +1,6 @@
 //! The settings of one chi-square test, their limits, and the default resolution per domain.
 
-use crate::stats::domain::{Domain, DomainError};
+use crate::stats::domain::{Domain, DomainError, UNIT_TOLERANCE};
 use serde::Serialize;
 
 /// Settings of one test.
@@ -26,6 +26,53 @@ pub struct Config {
     pub integral_tolerance: f64,
     /// How many of the first points to keep for scatter plots.
     pub keep_points: usize,
+    /// Floating-point precision of the code under test; it sets floors under the tolerances
+    /// (see [`Precision`]). Not serialised when it is the default, `f64`.
+    #[serde(skip_serializing_if = "Precision::is_f64")]
+    pub precision: Precision,
+}
+
+/// The floating-point precision the code under test computes in. Correct code rounds, and a test
+/// must not reject it for rounding alone: each tolerance the test applies is the larger of the
+/// configured one and this precision's floor.
+///
+/// Floors for `f32` (machine epsilon 2^-23 = 1.2e-7): a normalised f32 direction's `|len^2 - 1|`
+/// is a few ulps, so 1e-5 leaves a margin of ~50; an inverse round trip loses up to ~sqrt(eps) =
+/// 3.5e-4 near a pole, where maps take square roots of `1 - z` (d sqrt(x) = dx / (2 sqrt(x))), so
+/// 1e-3; a density summed over the cells in f32 arithmetic errs by ~1e-6, so 1e-5. `f64` adds no
+/// floor (its roundings are far below the defaults).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Precision {
+    /// Double precision (the default): the configured tolerances apply as they are.
+    #[default]
+    F64,
+    /// Single precision (Mitsuba's vectorised variants, pbrt-v4's `Float`).
+    F32,
+}
+
+impl Precision {
+    /// Whether this is the default `f64` (for serde's `skip_serializing_if`).
+    pub fn is_f64(&self) -> bool {
+        *self == Precision::F64
+    }
+
+    /// Parse `"f64"` or `"f32"`.
+    pub fn parse(s: &str) -> Option<Precision> {
+        match s {
+            "f64" => Some(Precision::F64),
+            "f32" => Some(Precision::F32),
+            _ => None,
+        }
+    }
+
+    /// Floors under (unit length, inverse, integral) tolerances.
+    fn floors(self) -> (f64, f64, f64) {
+        match self {
+            Precision::F64 => (0.0, 0.0, 0.0),
+            Precision::F32 => (1e-5, 1e-3, 1e-5),
+        }
+    }
 }
 
 impl Default for Config {
@@ -41,6 +88,7 @@ impl Default for Config {
             inverse_tolerance: 1e-6,
             integral_tolerance: 1e-3,
             keep_points: 2000,
+            precision: Precision::F64,
         }
     }
 }
@@ -61,6 +109,21 @@ pub const MAX_SAMPLES: u64 = 1 << 40;
 pub const MAX_CHECKS: u64 = 1 << 24;
 
 impl Config {
+    /// Largest allowed `|len^2 - 1|` of a direction: [`UNIT_TOLERANCE`] or the precision's floor.
+    pub fn unit_tolerance(&self) -> f64 {
+        UNIT_TOLERANCE.max(self.precision.floors().0)
+    }
+
+    /// Largest allowed inverse round-trip error: `inverse_tolerance` or the precision's floor.
+    pub fn effective_inverse_tolerance(&self) -> f64 {
+        self.inverse_tolerance.max(self.precision.floors().1)
+    }
+
+    /// Largest allowed `|integral - 1|`: `integral_tolerance` or the precision's floor.
+    pub fn effective_integral_tolerance(&self) -> f64 {
+        self.integral_tolerance.max(self.precision.floors().2)
+    }
+
     /// Check the settings before anything is allocated: `samples` at most 2^40; `pdf_checks`,
     /// `inverse_checks` and `keep_points` at most 2^24; `alpha` in [0, 1]; `min_expected` and the
     /// tolerances not NaN or negative. (The resolution is checked with the domain.)

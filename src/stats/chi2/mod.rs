@@ -16,11 +16,13 @@
 //!    correct sampler is rejected with probability alpha: the test's false-alarm rate.
 //!
 //! Files, one job each: [`config`] (settings and limits), [`source`] (where samples come from),
+//! [`batch`] (sources whose code works on batches: other languages' callbacks),
 //! `binning` (the observed counts), `checks` (the first samples' density and inverse), `cache`
 //! (cell integrals shared across seeds), `pearson` (pooling, statistic, tail probabilities),
 //! `run` (the test's steps in order) and `reasons` (the outcome's words). The statistics take
 //! closures only; testing a warp is the job of the adapter `warp::check`.
 
+pub mod batch;
 mod binning;
 mod cache;
 mod checks;
@@ -30,11 +32,12 @@ mod reasons;
 mod run;
 pub mod source;
 
+pub use batch::{Abort, BatchMapSource, BatchResult, BatchStreamSource, abort};
 pub use binning::histogram;
-pub use cache::IntegralCache;
-pub use config::{Config, MAX_CHECKS, MAX_SAMPLES, default_resolution};
+pub use cache::{IntegralCache, Integrals};
+pub use config::{Config, MAX_CHECKS, MAX_SAMPLES, Precision, default_resolution};
 pub use pearson::{chi2_sf, sidak};
-pub use run::{panic_message, run, run_cached};
+pub use run::{guarded, panic_message, run, run_cached, test_grid};
 pub use source::{Bad, CHUNK, MAP_UNIT, MapSource, Source, StreamSource};
 
 // The one place the statistics name the adapter above them: the README's public path of the test.

@@ -2,6 +2,7 @@
 //! integrals and the first samples' checks side by side), then judge its findings in order; the
 //! outcome's reason is the first failed check (see [`super::reasons`]).
 
+use super::batch::Abort;
 use super::binning::histogram;
 use super::cache::{IntegralCache, Integrals};
 use super::checks::{Checks, check_first};
@@ -48,7 +49,8 @@ pub fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
 ///
 /// A panic in the code under test (the source, `pdf` or `inverse`, on any thread of the
 /// parallel passes) is caught: the outcome is rejected, its reason "the warp panicked: " and the
-/// panic's message. (The panic hook still prints the panic as usual, on standard error.)
+/// panic's message. (The panic hook still prints the panic as usual, on standard error.) A
+/// callback that fails ends the test through [`super::batch::abort`]: its reason is the callback's.
 #[allow(clippy::too_many_arguments)]
 pub fn run_cached<P, S, D, I>(
     name: &str,
@@ -67,18 +69,40 @@ where
     I: Fn(P) -> Option<DVec2> + Sync,
 {
     cfg.validate()?;
+    let grid = test_grid(domain, cfg)?;
+    guarded(name, &grid, cfg, || {
+        run_checked(name, grid.clone(), support, src, pdf, inverse, cfg, cache)
+    })
+}
+
+/// The grid a test of `cfg` on `domain` bins into (its resolution, or the domain's default, and
+/// the precision's unit-length tolerance).
+pub fn test_grid(domain: Domain, cfg: &Config) -> Result<Grid, DomainError> {
     let res = cfg
         .resolution
         .unwrap_or_else(|| default_resolution(&domain));
-    let grid = Grid::new(domain, res)?;
-    // Rayon re-raises a panic of any worker on this thread once the parallel pass has finished.
-    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        run_checked(name, grid, support, src, pdf, inverse, cfg, cache)
-    }))
-    .unwrap_or_else(|payload| {
+    Ok(Grid::new(domain, res)?.with_unit_tolerance(cfg.unit_tolerance()))
+}
+
+/// Run `body` (a test on `grid`) so that a panic of the code under test, or an [`Abort`], on any
+/// thread, becomes a rejected outcome: rayon re-raises a worker's panic on this thread once its
+/// parallel pass has finished.
+pub fn guarded(
+    name: &str,
+    grid: &Grid,
+    cfg: &Config,
+    body: impl FnOnce() -> Result<Outcome, DomainError>,
+) -> Result<Outcome, DomainError> {
+    let res = [grid.nx, grid.ny];
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(body)).unwrap_or_else(|payload| {
+        if let Some(Abort(why)) = payload.downcast_ref::<Abort>() {
+            let mut out = Outcome::blank(name.to_string(), grid.domain, res, cfg);
+            out.reason = why.clone();
+            return Ok(out);
+        }
         Ok(Outcome::panicked(
             name.to_string(),
-            domain,
+            grid.domain,
             res,
             cfg,
             &panic_message(payload.as_ref()),
@@ -219,7 +243,7 @@ fn expected_counts(
 ) -> (Vec<f64>, u64) {
     let total: f64 = values.iter().sum();
     out.pdf_integral = Some(total);
-    if (total - 1.0).abs() > cfg.integral_tolerance {
+    if (total - 1.0).abs() > cfg.effective_integral_tolerance() {
         fail.note(format!(
             "the pdf integrates to {total:.6} over the domain, not 1"
         ));

@@ -18,8 +18,9 @@ const BATCH: usize = 256;
 /// Where samples come from: either a deterministic map of uniform points, or a sampler that
 /// consumes a stream (rejection sampling).
 pub trait Source<P: DomainPoint>: Sync {
-    /// Samples per work unit: unit `k` holds samples `k * UNIT ..`.
-    const UNIT: u64;
+    /// Samples per work unit: unit `k` holds samples `k * unit() ..`. For a map the histogram
+    /// does not depend on it (sample `i` is a function of `i` alone); a stream consumer's does.
+    fn unit(&self) -> u64;
     /// Draw the `n` samples of unit `unit` and add them to `hist` (cells of `grid`); return the
     /// unit's first invalid sample.
     fn fill(&self, unit: u64, n: usize, grid: &Grid, hist: &mut [u32]) -> Bad<P>;
@@ -31,7 +32,7 @@ pub trait Source<P: DomainPoint>: Sync {
 
 /// Count one sample whose fast bin is `b` (exact path when `b` is [`SLOW`]).
 #[inline(always)]
-fn count<P: DomainPoint>(
+pub(super) fn count<P: DomainPoint>(
     b: u32,
     index: u64,
     p: impl FnOnce() -> P,
@@ -84,7 +85,9 @@ impl<F> MapSource<F> {
 }
 
 impl<P: DomainPoint, F: Fn(DVec2) -> P + Sync> Source<P> for MapSource<F> {
-    const UNIT: u64 = MAP_UNIT;
+    fn unit(&self) -> u64 {
+        MAP_UNIT
+    }
 
     /// Sampling and fast binning are fused in one branch-free loop (the point never leaves
     /// registers, so the loop vectorises); the rare samples the fast path cannot place are redrawn
@@ -139,7 +142,9 @@ impl<F> StreamSource<F> {
 }
 
 impl<P: DomainPoint, F: Fn(&mut Pcg64Mcg) -> P + Sync> Source<P> for StreamSource<F> {
-    const UNIT: u64 = CHUNK;
+    fn unit(&self) -> u64 {
+        CHUNK
+    }
 
     fn fill(&self, chunk: u64, n: usize, grid: &Grid, hist: &mut [u32]) -> Bad<P> {
         let mut rng = rng::stream_from_key(rng::derive(self.key, chunk));

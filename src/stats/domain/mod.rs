@@ -111,6 +111,8 @@ pub struct Grid {
     /// Half-width (in units of one phi cell) of the band around phi-cell edges inside which the fast
     /// atan2 cannot be trusted to pick the cell.
     phi_eps: f64,
+    /// Largest `|len^2 - 1|` of a direction that still counts as on the sphere.
+    unit_tol: f64,
 }
 
 /// Why a sample could not be binned.
@@ -160,7 +162,15 @@ impl Grid {
             inv_d,
             last,
             phi_eps,
+            unit_tol: UNIT_TOLERANCE,
         })
+    }
+
+    /// The same grid with another unit-length tolerance for directions (`|len^2 - 1| <= tol`), e.g.
+    /// for code computing in single precision.
+    pub fn with_unit_tolerance(mut self, tol: f64) -> Grid {
+        self.unit_tol = tol;
+        self
     }
 
     /// Number of cells.
@@ -279,7 +289,8 @@ impl DomainPoint for DVec2 {
     }
 }
 
-/// Directions farther than this from unit length are rejected as outside the sphere.
+/// Directions farther than this from unit length (`|len^2 - 1|`) are rejected as outside the sphere,
+/// unless the grid was given another tolerance ([`Grid::with_unit_tolerance`]).
 pub const UNIT_TOLERANCE: f64 = 1e-6;
 
 impl DomainPoint for DVec3 {
@@ -287,7 +298,7 @@ impl DomainPoint for DVec3 {
     #[inline(always)]
     fn bin_fast(self, grid: &Grid) -> u32 {
         let len2 = self.length_squared();
-        let unit = (len2 - 1.0).abs() <= UNIT_TOLERANCE;
+        let unit = (len2 - 1.0).abs() <= grid.unit_tol;
         // The azimuth's cell in single precision (see `Grid::new` for the error budget).
         let phi = atan2_approx_f32(self.y as f32, self.x as f32);
         let phi = if phi < 0.0 {
@@ -315,7 +326,7 @@ impl DomainPoint for DVec3 {
         if !self.is_finite() {
             return Err(Invalid::NonFinite);
         }
-        if (self.length_squared() - 1.0).abs() > UNIT_TOLERANCE {
+        if (self.length_squared() - 1.0).abs() > grid.unit_tol {
             return Err(Invalid::NotUnit(self.length()));
         }
         let c = self.to_param();

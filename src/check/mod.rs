@@ -1,6 +1,9 @@
 //! The adapter from a [`Warp`] to the chi-square test, which takes closures only: the warp's
 //! bounds become the histogram's domain, its map, density, support and inverse the test's inputs.
 //! It sits above both the warps and the statistics it calls (`stats` knows nothing of warps).
+//! [`foreign`] is the same adapter for code that works on batches of rows (Python, C, C++).
+
+pub mod foreign;
 
 use crate::stats::chi2::{
     Config, IntegralCache, MapSource, Outcome, case_key, default_resolution, panic_message,
