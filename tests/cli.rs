@@ -128,12 +128,14 @@ fn json_interface_carries_the_promised_fields() {
 
 #[test]
 fn a_planted_bug_accepted_fails_the_gate_with_exit_1() {
-    // At 2000 samples the 1 % GGX roughness error is invisible: the gate must say so.
+    // At 2000 samples the density's NaN at the disk's centre is never drawn (nor is it a
+    // quadrature node): the bug goes unseen, and the gate must say so. (The 1 % GGX roughness
+    // error this test used is now caught at any N by the pointwise Jacobian check.)
     let out = tmp("gate");
     let o = mcverify(&[
         "chi2",
         "--warp",
-        "planted_ggx_alpha_1pct",
+        "planted_disk_nan_at_center",
         "--samples",
         "2000",
         "--no-plots",

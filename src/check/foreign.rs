@@ -265,13 +265,15 @@ fn prefetch_first<P: Row, S: Source<P>>(
     pdf_memo: &Memo<f64>,
     inv_memo: &Memo<DVec2>,
 ) {
-    let n_first = cfg.pdf_checks.max(cfg.inverse_checks).min(cfg.samples);
+    // The density at the first samples serves both their positivity and the Jacobian checks.
+    let n_pdf = cfg.pdf_checks.max(cfg.jacobian_checks);
+    let n_first = n_pdf.max(cfg.inverse_checks).min(cfg.samples);
     if n_first == 0 {
         return;
     }
     let first: Vec<P> = src.first(n_first);
     let ok = |p: &&P| !(p.bin_fast(grid) == SLOW && p.bin_exact(grid).is_err());
-    let n_pdf = (cfg.pdf_checks as usize).min(first.len());
+    let n_pdf = (n_pdf as usize).min(first.len());
     let pts: Vec<P> = first[..n_pdf].iter().filter(ok).copied().collect();
     pdf_memo.insert_all(&pts, eval_rows(w.pdf, &pts, w.batch, 1));
     if let Some(inv) = w.inverse

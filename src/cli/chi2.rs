@@ -1,6 +1,7 @@
 //! `mcverify chi2`: the chi-square gate over the registered warps and planted bugs.
 
 use super::Status;
+use mcverify::stats::chi2::Precision;
 use mcverify::study::chi2::{Chi2, Spec, SuiteResult};
 use mcverify::study::{Executed, WriteOptions, execute};
 use std::io::Write as _;
@@ -21,6 +22,9 @@ pub struct Args {
     /// Family-wise false-alarm rate (Sidak-corrected per test).
     #[arg(long, default_value_t = 0.01)]
     alpha: f64,
+    /// Precision of the code under test (`f64` or `f32`): floors under the tolerances.
+    #[arg(long, default_value = "f64", value_parser = parse_precision)]
+    precision: Precision,
     /// Leave out the planted bugs.
     #[arg(long)]
     no_planted: bool,
@@ -33,6 +37,10 @@ pub struct Args {
     /// Print the run as JSON on stdout instead of a table.
     #[arg(long)]
     json: bool,
+}
+
+fn parse_precision(s: &str) -> Result<Precision, String> {
+    Precision::parse(s).ok_or_else(|| format!("precision = {s:?} must be \"f64\" or \"f32\""))
 }
 
 fn fmt_opt(v: Option<f64>, prec: usize) -> String {
@@ -109,6 +117,7 @@ pub fn main(args: Args) -> anyhow::Result<Status> {
         },
         planted: !args.no_planted,
         resolution: None,
+        precision: args.precision,
     };
     let opts = WriteOptions {
         plots: !args.no_plots,

@@ -57,8 +57,29 @@ impl<F> BatchMapSource<F> {
         let u: Vec<DVec2> = (0..n as u64)
             .map(|i| self.inputs.input(first + i))
             .collect();
+        self.eval(&u)
+    }
+
+    /// The map at `u`, in batches of at most `batch` inputs.
+    fn eval<P>(&self, u: &[DVec2]) -> Vec<P>
+    where
+        F: Fn(&[DVec2], &mut Vec<P>) -> BatchResult,
+    {
+        let mut all = Vec::with_capacity(u.len());
+        for u in u.chunks(self.batch as usize) {
+            all.extend(self.call(u));
+        }
+        all
+    }
+
+    /// One call of the map on `u`.
+    fn call<P>(&self, u: &[DVec2]) -> Vec<P>
+    where
+        F: Fn(&[DVec2], &mut Vec<P>) -> BatchResult,
+    {
+        let n = u.len();
         let mut out = Vec::with_capacity(n);
-        if let Err(why) = (self.map)(&u, &mut out) {
+        if let Err(why) = (self.map)(u, &mut out) {
             abort(why);
         }
         if out.len() != n {
@@ -105,6 +126,10 @@ impl<P: DomainPoint, F: Fn(&[DVec2], &mut Vec<P>) -> BatchResult + Sync> Source<
 
     fn input_of(&self, i: u64) -> Option<DVec2> {
         Some(self.inputs.input(i))
+    }
+
+    fn map_at(&self, u: &[DVec2]) -> Option<Vec<P>> {
+        Some(self.eval(u))
     }
 }
 

@@ -63,6 +63,7 @@ where
     let n_first = cfg
         .pdf_checks
         .max(cfg.inverse_checks)
+        .max(cfg.jacobian_checks)
         .max(cfg.keep_points as u64)
         .min(cfg.samples);
     let first = src.first(n_first);

@@ -20,6 +20,9 @@ pub struct Config {
     pub pdf_checks: u64,
     /// How many of the first samples have their inverse round trip checked.
     pub inverse_checks: u64,
+    /// How many of the first samples of a map with an inverse have `pdf |det DT| = 1` checked
+    /// (the pointwise Jacobian check).
+    pub jacobian_checks: u64,
     /// Largest allowed `|u - inverse(sample(u))|` (max norm).
     pub inverse_tolerance: f64,
     /// Largest allowed `|integral of pdf - 1|`.
@@ -85,6 +88,7 @@ impl Default for Config {
             min_expected: 5.0,
             pdf_checks: 4096,
             inverse_checks: 4096,
+            jacobian_checks: 2048,
             inverse_tolerance: 1e-6,
             integral_tolerance: 1e-3,
             keep_points: 2000,
@@ -105,7 +109,7 @@ pub fn default_resolution(domain: &Domain) -> [u32; 2] {
 /// Most samples of one test (2^40).
 pub const MAX_SAMPLES: u64 = 1 << 40;
 /// Most samples whose density, inverse or position are checked or kept (`pdf_checks`,
-/// `inverse_checks`, `keep_points`): 2^24, as they are held in memory.
+/// `inverse_checks`, `jacobian_checks`, `keep_points`): 2^24, as they are held in memory.
 pub const MAX_CHECKS: u64 = 1 << 24;
 
 impl Config {
@@ -125,7 +129,7 @@ impl Config {
     }
 
     /// Check the settings before anything is allocated: `samples` at most 2^40; `pdf_checks`,
-    /// `inverse_checks` and `keep_points` at most 2^24; `alpha` in [0, 1]; `min_expected` and the
+    /// `inverse_checks`, `jacobian_checks` and `keep_points` at most 2^24; `alpha` in [0, 1]; `min_expected` and the
     /// tolerances not NaN or negative. (The resolution is checked with the domain.)
     pub fn validate(&self) -> Result<(), DomainError> {
         let bad = |msg: String| Err(DomainError::Config(msg));
@@ -138,6 +142,7 @@ impl Config {
         for (field, v) in [
             ("pdf_checks", self.pdf_checks),
             ("inverse_checks", self.inverse_checks),
+            ("jacobian_checks", self.jacobian_checks),
             ("keep_points", self.keep_points as u64),
         ] {
             if v > MAX_CHECKS {

@@ -4,7 +4,8 @@
 //! 1. draw N samples in fixed chunks of 2^16, each chunk from its own keyed stream, and count them
 //!    in the cells of a [`Grid`] (integer counts, so the histogram is the same for any thread count);
 //! 2. fail at once, with the reason, if a sample is NaN/infinite or leaves the domain, if the claimed
-//!    density is NaN, negative or zero at a sampled point, or if an inverse misses its round trip;
+//!    density is NaN, negative or zero at a sampled point, if an inverse misses its round trip, or
+//!    if a map with an inverse breaks `pdf(T(u)) |det DT(u)| = 1` (the `jacobian` check);
 //! 3. expected count per cell = N x the integral of the density over the cell
 //!    ([`super::domain::cell_integrals`], exact at support boundaries); fail if the density returns
 //!    NaN/negative values, integrates to something other than 1, or if samples land in cells where it
@@ -27,6 +28,7 @@ mod binning;
 mod cache;
 mod checks;
 pub mod config;
+mod jacobian;
 mod pearson;
 mod reasons;
 mod run;
@@ -92,6 +94,10 @@ pub struct Outcome {
     pub cells_pooled: u32,
     /// Largest inverse round-trip error seen, if the warp has an inverse.
     pub max_inverse_error: Option<f64>,
+    /// Largest `|pdf(T(u)) |det DT(u)| - 1|` of the pointwise Jacobian check, if the warp is a
+    /// map with an inverse (see `jacobian`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_jacobian_error: Option<f64>,
     /// Cells whose expected count's cubature hit its depth limit before its tolerance (0 when the
     /// support is described completely; otherwise those cells may be slightly off).
     pub unconverged_cells: u32,
@@ -121,6 +127,7 @@ impl Outcome {
             cells_used: 0,
             cells_pooled: 0,
             max_inverse_error: None,
+            max_jacobian_error: None,
             unconverged_cells: 0,
             histogram: None,
             points: Vec::new(),

@@ -4,6 +4,7 @@
 use super::Outcome;
 use super::checks::Checks;
 use super::config::Config;
+use super::jacobian::JacobianFinding;
 use crate::stats::domain::{DensityFault, DomainPoint, Invalid};
 
 /// The first failed check's message; later failures are not reported.
@@ -65,6 +66,23 @@ pub(super) fn note_checks<P: DomainPoint>(checks: &Checks, first: &[P], fail: &m
             "the inverse misses its round trip by {err:.3e} at sample {i}: u = {}, inverse(sample(u)) = {}",
             fmt_point(u),
             fmt_point(back)
+        ));
+    }
+}
+
+/// Note a failed pointwise Jacobian check: where, and what `pdf |det DT|` was instead of 1.
+pub(super) fn note_jacobian<P: DomainPoint>(
+    found: &JacobianFinding,
+    first: &[P],
+    fail: &mut Reason,
+) {
+    if let Some(f) = found.fault {
+        fail.note(format!(
+            "pdf(T(u)) |det DT(u)| = {:.6} at sample {} (u = {}, T(u) = {}), not 1: the pdf is not the density of the map there",
+            f.value,
+            f.index,
+            fmt_point(f.u),
+            fmt_point(first[f.index])
         ));
     }
 }

@@ -7,6 +7,7 @@ use super::binning::histogram;
 use super::cache::{IntegralCache, Integrals};
 use super::checks::{Checks, check_first};
 use super::config::{Config, default_resolution};
+use super::jacobian::{JacobianFinding, check_jacobian};
 use super::pearson::{chi2_sf, pearson};
 use super::reasons::{self, Reason};
 use super::source::{Bad, Source};
@@ -117,6 +118,7 @@ struct Phase<P> {
     integrals: Result<Integrals, DomainError>,
     first: Vec<P>,
     checks: Checks,
+    jacobian: JacobianFinding,
     points: Vec<DVec2>,
 }
 
@@ -146,6 +148,7 @@ where
         integrals,
         first,
         checks,
+        jacobian,
         points,
     } = parallel_phase(
         name,
@@ -166,6 +169,8 @@ where
     reasons::note_checks(&checks, &first, &mut fail);
     if inverse.is_some() {
         out.max_inverse_error = checks.max_inverse_error;
+        out.max_jacobian_error = jacobian.max_error;
+        reasons::note_jacobian(&jacobian, &first, &mut fail);
     }
     drop(first);
 
@@ -209,7 +214,7 @@ where
     I: Fn(P) -> Option<DVec2> + Sync,
 {
     let compute = || cell_integrals(grid, support, |c| pdf(P::from_param(c)));
-    let ((observed, bad), (integrals, (first, checks, points))) = rayon::join(
+    let ((observed, bad), (integrals, (first, checks, jacobian, points))) = rayon::join(
         || histogram(src, grid, cfg.samples),
         || {
             rayon::join(
@@ -217,7 +222,15 @@ where
                     Some(c) => c.get_or_compute(name, grid, compute),
                     None => compute().map(std::sync::Arc::new),
                 },
-                || check_first(src, grid, pdf, inverse, cfg),
+                || {
+                    let (first, checks, points) = check_first(src, grid, pdf, inverse, cfg);
+                    // Only a map with an inverse is known to be one-to-one.
+                    let jacobian = match inverse {
+                        Some(_) => check_jacobian(src, grid, &first, pdf, cfg),
+                        None => JacobianFinding::default(),
+                    };
+                    (first, checks, jacobian, points)
+                },
             )
         },
     );
@@ -227,6 +240,7 @@ where
         integrals,
         first,
         checks,
+        jacobian,
         points,
     }
 }

@@ -28,6 +28,11 @@ pub trait Source<P: DomainPoint>: Sync {
     fn first(&self, n: u64) -> Vec<P>;
     /// The uniform input of sample `i`, for maps (`None` for samplers consuming a stream).
     fn input_of(&self, i: u64) -> Option<DVec2>;
+    /// The map at arbitrary uniform inputs, for maps (`None` for samplers consuming a stream): the
+    /// Jacobian check differentiates the map with it.
+    fn map_at(&self, _u: &[DVec2]) -> Option<Vec<P>> {
+        None
+    }
 }
 
 /// Count one sample whose fast bin is `b` (exact path when `b` is [`SLOW`]).
@@ -125,6 +130,10 @@ impl<P: DomainPoint, F: Fn(DVec2) -> P + Sync> Source<P> for MapSource<F> {
 
     fn input_of(&self, i: u64) -> Option<DVec2> {
         Some(self.input(i))
+    }
+
+    fn map_at(&self, u: &[DVec2]) -> Option<Vec<P>> {
+        Some(u.iter().map(|&u| (self.map)(u)).collect())
     }
 }
 

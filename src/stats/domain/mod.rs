@@ -236,6 +236,9 @@ pub trait DomainPoint: Copy + Default + Send + Sync + std::fmt::Debug + 'static 
     fn to_param(self) -> DVec2;
     /// The point at parameter coordinates `c`.
     fn from_param(c: DVec2) -> Self;
+    /// The point in 3D space (the line's `x` and the plane's `(x, y)` padded with zeros), where
+    /// the output measure's area element of a map is `|dT/du1 x dT/du2|` (line: `|dT/du1|`).
+    fn embed(self) -> DVec3;
 }
 
 impl DomainPoint for f64 {
@@ -262,6 +265,9 @@ impl DomainPoint for f64 {
     fn from_param(c: DVec2) -> f64 {
         c.x
     }
+    fn embed(self) -> DVec3 {
+        DVec3::new(self, 0.0, 0.0)
+    }
 }
 
 impl DomainPoint for DVec2 {
@@ -286,6 +292,9 @@ impl DomainPoint for DVec2 {
     }
     fn from_param(c: DVec2) -> DVec2 {
         c
+    }
+    fn embed(self) -> DVec3 {
+        self.extend(0.0)
     }
 }
 
@@ -342,6 +351,9 @@ impl DomainPoint for DVec3 {
         let r = (1.0 - c.y * c.y).max(0.0).sqrt();
         let (s, co) = sin_cos(c.x);
         DVec3::new(r * co, r * s, c.y)
+    }
+    fn embed(self) -> DVec3 {
+        self
     }
 }
 

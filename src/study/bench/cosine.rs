@@ -59,6 +59,7 @@ fn user_spec(samples: u64, seed: u64) -> chi2::Spec {
         warps: vec![CASE.into()],
         planted: false,
         resolution: None,
+        precision: Default::default(),
     }
 }
 

@@ -88,6 +88,9 @@ fn power_point(spec: &PowerSpec, case: &Case, n: u64) -> Result<PowerPoint, Case
                 seed: spec.seed.wrapping_add(s),
                 alpha: spec.alpha,
                 keep_points: 0,
+                // The power of the statistic itself: the pointwise Jacobian check, which finds
+                // the lobe bugs at any N, would make every curve a step at the smallest N.
+                jacobian_checks: 0,
                 ..Config::default()
             };
             let o = case.run(&cfg).map_err(|e| CaseError::new(case, e))?;

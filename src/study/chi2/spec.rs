@@ -1,5 +1,6 @@
 //! The specs of the three chi-square kinds (gate suite, false alarm, power) and their checks.
 
+use crate::stats::chi2::Precision;
 use crate::study::SpecError;
 use serde::{Deserialize, Serialize};
 
@@ -38,6 +39,10 @@ pub struct Spec {
     /// Histogram resolution for cases without their own (the isotropic lobes keep theirs).
     #[serde(default)]
     pub resolution: Option<[u32; 2]>,
+    /// Precision of the code under test, `"f64"` (default) or `"f32"`: sets floors under the
+    /// tolerances ([`Precision`]); written to the result only when not the default.
+    #[serde(default, skip_serializing_if = "Precision::is_f64")]
+    pub precision: Precision,
 }
 
 impl Default for Spec {
@@ -49,6 +54,7 @@ impl Default for Spec {
             warps: all(),
             planted: true,
             resolution: None,
+            precision: Precision::F64,
         }
     }
 }

@@ -53,6 +53,7 @@ pub fn run(spec: &Spec) -> Result<SuiteResult, SpecError> {
         seed: spec.seed,
         resolution: spec.resolution,
         alpha: alpha_per_test,
+        precision: spec.precision,
         ..Config::default()
     };
     let results: Vec<Result<CaseResult, SpecError>> = cases
