@@ -407,6 +407,38 @@ mod tests {
         assert_eq!(test_foreign(&w, &cfg, None).unwrap().reason, "boom in pdf");
     }
 
+    /// A density computed in f32 (values noisy at ~1e-7 relative) is integrated at the f32
+    /// precision's cubature tolerance, so its cells converge instead of refining to the depth
+    /// limit, and the correct f32 code is accepted.
+    #[test]
+    fn an_f32_density_is_accepted() {
+        let pdf_f32 = |p: &[f64], out: &mut [f64]| -> BatchResult {
+            for (p, o) in p.chunks(3).zip(out.iter_mut()) {
+                let z = p[2] as f32;
+                *o = if z >= 0.0 {
+                    (z * std::f32::consts::FRAC_1_PI) as f64
+                } else {
+                    0.0
+                };
+            }
+            Ok(())
+        };
+        let w = ForeignWarp {
+            pdf: &pdf_f32,
+            ..cosine(1 << 16)
+        };
+        let cfg = Config {
+            samples: 100_000,
+            precision: crate::stats::chi2::Precision::F32,
+            ..Config::default()
+        };
+        let t = std::time::Instant::now();
+        let out = test_foreign(&w, &cfg, None).unwrap();
+        assert!(out.accepted, "{}", out.reason);
+        assert_eq!(out.unconverged_cells, 0);
+        assert!(t.elapsed().as_secs() < 60, "took {:?}", t.elapsed());
+    }
+
     /// A stream sampler's chunks read the stream the Rust stream source reads.
     #[test]
     fn a_stream_sampler_is_tested_too() {

@@ -39,7 +39,10 @@ pub struct Config {
 /// Floors for `f32` (machine epsilon 2^-23 = 1.2e-7): a normalised f32 direction's `|len^2 - 1|`
 /// is a few ulps, so 1e-5 leaves a margin of ~50; an inverse round trip loses up to ~sqrt(eps) =
 /// 3.5e-4 near a pole, where maps take square roots of `1 - z` (d sqrt(x) = dx / (2 sqrt(x))), so
-/// 1e-3; a density summed over the cells in f32 arithmetic errs by ~1e-6, so 1e-5. `f64` adds no
+/// 1e-3; a density summed over the cells in f32 arithmetic errs by ~1e-6, so 1e-5. The cell
+/// integrals' cubature (relative tolerance 1e-10) gets the floor 1e-5 too: an f32 density's values
+/// are noisy at ~1e-7 relative, which no cubature can integrate to 1e-10, and an expected count
+/// off by 1e-5 relative is far inside its Poisson noise for any N up to the limit. `f64` adds no
 /// floor (its roundings are far below the defaults).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -71,6 +74,14 @@ impl Precision {
         match self {
             Precision::F64 => (0.0, 0.0, 0.0),
             Precision::F32 => (1e-5, 1e-3, 1e-5),
+        }
+    }
+
+    /// Floor under the cell integrals' relative cubature tolerance (see the type's docs).
+    fn cubature_floor(self) -> f64 {
+        match self {
+            Precision::F64 => 0.0,
+            Precision::F32 => 1e-5,
         }
     }
 }
@@ -122,6 +133,14 @@ impl Config {
     /// Largest allowed `|integral - 1|`: `integral_tolerance` or the precision's floor.
     pub fn effective_integral_tolerance(&self) -> f64 {
         self.integral_tolerance.max(self.precision.floors().2)
+    }
+
+    /// Relative tolerance of the cell integrals' cubature: the default (1e-10) or the precision's
+    /// floor.
+    pub fn cubature_tolerance(&self) -> f64 {
+        crate::stats::quadrature::Tolerance::default()
+            .rel
+            .max(self.precision.cubature_floor())
     }
 
     /// Check the settings before anything is allocated: `samples` at most 2^40; `pdf_checks`,

@@ -76,12 +76,14 @@ where
 }
 
 /// The grid a test of `cfg` on `domain` bins into (its resolution, or the domain's default, and
-/// the precision's unit-length tolerance).
+/// the precision's unit-length and cubature tolerances).
 pub fn test_grid(domain: Domain, cfg: &Config) -> Result<Grid, DomainError> {
     let res = cfg
         .resolution
         .unwrap_or_else(|| default_resolution(&domain));
-    Ok(Grid::new(domain, res)?.with_unit_tolerance(cfg.unit_tolerance()))
+    Ok(Grid::new(domain, res)?
+        .with_unit_tolerance(cfg.unit_tolerance())
+        .with_cubature_tolerance(cfg.cubature_tolerance()))
 }
 
 /// Run `body` (a test on `grid`) so that a panic of the code under test, or an [`Abort`], on any

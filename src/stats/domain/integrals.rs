@@ -53,7 +53,10 @@ where
             domain: domain.name(),
         });
     }
-    let tol = Tolerance::default();
+    let tol = Tolerance {
+        rel: grid.cubature_tolerance(),
+        ..Tolerance::default()
+    };
     // One row per work item: rows differ widely in cost (those outside the support are free).
     let rows: Vec<(Vec<f64>, Option<DensityFault>, u32)> = (0..grid.ny as usize)
         .into_par_iter()

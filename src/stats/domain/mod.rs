@@ -22,6 +22,7 @@ mod sphere;
 pub use integrals::{CellIntegrals, DensityFault, cell_integrals};
 
 use crate::math::{TAU, atan2_approx_f32, sin_cos};
+use crate::stats::quadrature::Tolerance;
 use crate::support::PointKind;
 use glam::{DVec2, DVec3};
 
@@ -113,6 +114,8 @@ pub struct Grid {
     phi_eps: f64,
     /// Largest `|len^2 - 1|` of a direction that still counts as on the sphere.
     unit_tol: f64,
+    /// Relative tolerance of the cell integrals' adaptive cubature.
+    cubature_rel: f64,
 }
 
 /// Why a sample could not be binned.
@@ -163,6 +166,7 @@ impl Grid {
             last,
             phi_eps,
             unit_tol: UNIT_TOLERANCE,
+            cubature_rel: Tolerance::default().rel,
         })
     }
 
@@ -171,6 +175,19 @@ impl Grid {
     pub fn with_unit_tolerance(mut self, tol: f64) -> Grid {
         self.unit_tol = tol;
         self
+    }
+
+    /// The same grid with another relative tolerance for the cell integrals' cubature, e.g. for a
+    /// density computed in single precision, whose values are noisy at ~1e-7 relative: a
+    /// cubature asked for 1e-10 would refine every cell to its depth limit chasing that noise.
+    pub fn with_cubature_tolerance(mut self, rel: f64) -> Grid {
+        self.cubature_rel = rel;
+        self
+    }
+
+    /// Relative tolerance of the cell integrals' cubature.
+    pub fn cubature_tolerance(&self) -> f64 {
+        self.cubature_rel
     }
 
     /// Number of cells.
