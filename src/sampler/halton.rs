@@ -337,3 +337,87 @@ mod tests {
         }
     }
 }
+
+/// Pinned values: a hash of the bit patterns of a few thousand Owen-scrambled (and other) Halton
+/// values, computed from the implementation as of the commit that added this test, so that a
+/// faster implementation can be proved to give bit-identical points.
+#[cfg(test)]
+mod pinned {
+    use super::*;
+    use crate::rng::mix64;
+    use crate::sampler::radical_inverse::{base, owen_numerator};
+
+    fn fold(h: u64, v: u64) -> u64 {
+        mix64(h ^ v).wrapping_add(0x9E37_79B9_7F4A_7C15)
+    }
+
+    /// Fill and next_1d values over seeds, pixels, dimension counts and start indices up to 2^32 - 1.
+    fn sampler_hash(randomize: HaltonRandomize) -> u64 {
+        let mut h = 0u64;
+        for seed in [0u64, 1, 0xdead_beef] {
+            let mut s = Halton::new(64, randomize, seed).unwrap();
+            for pixel in [UVec2::ZERO, UVec2::new(3, 7)] {
+                for dims in [1u32, 2, 3, 16, 41] {
+                    for first in [0u32, 5, 1000, 123_456, (1 << 31) + 7, u32::MAX - 9] {
+                        let count = 10usize;
+                        let mut out = vec![0.0; count * dims as usize];
+                        s.fill(pixel, first, dims, &mut out);
+                        for v in &out {
+                            h = fold(h, v.to_bits());
+                        }
+                    }
+                }
+                for index in [0u32, 77, 99_999, u32::MAX] {
+                    s.start(pixel, index);
+                    for _ in 0..1030 {
+                        h = fold(h, s.next_1d().to_bits());
+                    }
+                }
+            }
+        }
+        h
+    }
+
+    #[test]
+    fn owen_halton_values_are_pinned() {
+        assert_eq!(
+            sampler_hash(HaltonRandomize::Owen),
+            14_964_177_500_077_757_880
+        );
+    }
+
+    #[test]
+    fn other_halton_values_are_pinned() {
+        let got: Vec<u64> = [
+            HaltonRandomize::None,
+            HaltonRandomize::Offset,
+            HaltonRandomize::Permute,
+        ]
+        .into_iter()
+        .map(sampler_hash)
+        .collect();
+        assert_eq!(
+            got,
+            [
+                2_858_054_715_688_942_516,
+                9_278_635_198_644_191_495,
+                7_079_946_644_942_322_474
+            ]
+        );
+    }
+
+    #[test]
+    fn owen_numerators_are_pinned() {
+        let mut h = 0u64;
+        let mut x = 42u64;
+        for dim in (0..PRIME_COUNT).step_by(7) {
+            let b = base(dim);
+            for _ in 0..8 {
+                x = mix64(x.wrapping_add(1));
+                let i = b.reduce(x >> (x % 40));
+                h = fold(h, owen_numerator(b, i, mix64(x ^ 5)));
+            }
+        }
+        assert_eq!(h, 11_242_833_925_298_428_900);
+    }
+}
