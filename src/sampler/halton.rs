@@ -1,6 +1,7 @@
 //! The Halton sequence with four randomisations.
 
 use super::hash::{self, pixel_id};
+use super::owen_halton::OwenBatch;
 use super::radical_inverse::{
     Base, DigitPermutations, PRIME_COUNT, bases, owen_numerator, radical_inverse_numerator, to_unit,
 };
@@ -86,6 +87,9 @@ pub struct Halton {
     /// Digit permutations per dimension, valid when the stamp equals `generation`.
     perms: Vec<(u64, DigitPermutations)>,
     generation: u64,
+    /// Owen scrambling's batch buffers and numerator scratch (reused: no allocation once warm).
+    owen: OwenBatch,
+    owen_numerators: Vec<u64>,
 }
 
 impl Halton {
@@ -108,6 +112,8 @@ impl Halton {
             offset: 0,
             perms: Vec::new(),
             generation: 0,
+            owen: OwenBatch::default(),
+            owen_numerators: Vec::new(),
         };
         h.set_pixel(UVec2::ZERO);
         Ok(h)
@@ -257,6 +263,43 @@ impl Halton {
     }
 }
 
+impl Halton {
+    /// Fill for `Owen`: dimension by dimension, base 2 per index (its hash is cheap), other bases
+    /// by [`OwenBatch`] (consecutive indices in lockstep with a shared top of the scrambling
+    /// tree), bit-identical to [`owen_numerator`]. Indices wrap at 2^32 as in `start`.
+    fn fill_owen(&mut self, first: u32, d: usize, own: usize, out: &mut [f64]) {
+        let count = out.len() / d;
+        let before_wrap = count.min((u32::MAX - first) as usize + 1);
+        let mut nums = std::mem::take(&mut self.owen_numerators);
+        nums.clear();
+        nums.resize(count, 0);
+        for (k, base) in bases()[..own].iter().enumerate() {
+            let key = derive(self.pixel_key, k as u64);
+            if base.b == 2 {
+                for (p, n) in nums.iter_mut().enumerate() {
+                    *n = owen_numerator(base, first.wrapping_add(p as u32) as u64, key);
+                }
+            } else {
+                let (head, tail) = nums.split_at_mut(before_wrap);
+                self.owen.numerators(base, key, first as u64, head);
+                self.owen.numerators(base, key, 0, tail);
+            }
+            for (point, &n) in out.chunks_exact_mut(d).zip(&nums) {
+                point[k] = to_unit(n, base);
+            }
+        }
+        if own < d {
+            for (p, point) in out.chunks_exact_mut(d).enumerate() {
+                let index = first.wrapping_add(p as u32) as u64;
+                for (k, x) in point.iter_mut().enumerate().skip(own) {
+                    *x = hash::unit(derive(self.pixel_key, k as u64), index);
+                }
+            }
+        }
+        self.owen_numerators = nums;
+    }
+}
+
 impl Sampler for Halton {
     fn name(&self) -> String {
         format!("halton-{}", self.randomize.name())
@@ -293,16 +336,7 @@ impl Sampler for Halton {
             }
         }
         if self.randomize == HaltonRandomize::Owen {
-            for (p, point) in out.chunks_exact_mut(d).enumerate() {
-                let index = first.wrapping_add(p as u32);
-                for (k, (x, base)) in point.iter_mut().zip(&bases[..own]).enumerate() {
-                    let key = derive(self.pixel_key, k as u64);
-                    *x = to_unit(owen_numerator(base, base.reduce(index as u64), key), base);
-                }
-                for (k, x) in point.iter_mut().enumerate().skip(own) {
-                    *x = hash::unit(derive(self.pixel_key, k as u64), index as u64);
-                }
-            }
+            self.fill_owen(first, d, own, out);
         } else {
             self.fill_incremental(first, d, own, out);
         }

@@ -25,6 +25,7 @@ mod independent;
 mod kind;
 mod lhs;
 mod naive;
+mod owen_halton;
 pub mod points;
 pub mod radical_inverse;
 mod sobol;

@@ -473,20 +473,17 @@ pub fn owen_numerator(base: &Base, i: u64, key: u64) -> u64 {
         let low = super::hash::bits(key ^ 0x6f77_656e, i) >> (64 - low_bits);
         return (top << low_bits) | low;
     }
-    let mut i = i;
     // Node hash of the root; each child is mix64(node + (d + 1) * gamma): two mixes per digit.
-    let mut node = mix64(key ^ 0x4f77_656e_4861_6c74);
+    // The digit permutation goes through `NodePerm` (a table lookup for b <= 7, the same values).
+    let perm = super::owen_halton::NodePerm::new(base.b);
+    let mut node = mix64(key ^ super::owen_halton::ROOT);
+    let mut i = i;
     let mut acc = 0u64;
-    for &w in &base.weight {
+    for _ in 0..base.digits {
         let (q, d) = base.div_b.div_rem(i);
-        let perm = super::hash::permute_words(
-            d as u32,
-            base.b,
-            node,
-            mix64(node ^ crate::rng::GOLDEN_GAMMA),
-        );
-        acc += perm as u64 * w;
-        node = mix64(node.wrapping_add((d + 1).wrapping_mul(crate::rng::GOLDEN_GAMMA)));
+        // Horner: after all n_b digits, acc = sum_j sigma_j b^(n_b - 1 - j).
+        acc = acc * base.b as u64 + perm.apply(d, node);
+        node = super::owen_halton::child(node, d);
         i = q;
     }
     acc

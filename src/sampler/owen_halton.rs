@@ -1,0 +1,394 @@
+//! Fast Owen-scrambled radical inverses in prime bases `b >= 3`: the digit permutation by table
+//! lookup, and batched generation of consecutive indices (several indices in lockstep, a shared
+//! table of the top of the scrambling tree). Values are bit-identical to
+//! [`super::radical_inverse::owen_numerator`]'s definition (tested exhaustively for the tables and
+//! against the per-index definition for batches).
+//!
+//! **The scramble being computed** (see `owen_numerator`): the root node hash is
+//! `h_0 = mix64(key ^ C)`; digit `d_j` of the index (least significant first) is replaced by
+//! `sigma_j = permute_words(d_j, b, h_j, mix64(h_j ^ gamma))`, and `h_(j+1) = mix64(h_j + (d_j + 1)
+//! gamma)`. The numerator is `N = sum_j sigma_j b^(n_b - 1 - j)`, accumulated here by Horner's rule
+//! `N <- N b + sigma_j` over `j = 0..n_b` (exact in `u64`, the same integer).
+//!
+//! **Why a table is exact.** `permute_words` works on `w`-bit integers (`2^(w-1) < b <= 2^w`): it
+//! xors key words masked to `w` bits, multiplies modulo `2^w` (whose low `w` bits depend only on
+//! the low `w` bits of the factors), shifts masked values right and adds modulo `2^w`. So its result
+//! depends only on the low `w` bits of each of its four 32-bit key words: `4w` bits. For `b <= 7`
+//! (`w <= 3`) all `2^(4w) <= 4096` keys are tabulated (filled by calling `permute_words` itself),
+//! which also removes the data-dependent cycle-walking branch; for `4 <= w <= 6` (`b <= 61`) each of
+//! the three rounds (which depends on two key words and `x`: `3w` bits) and the closing step are
+//! tabulated instead, and the cycle walk repeats the four lookups. Wider bases call
+//! `permute_words`.
+//!
+//! **Why batching is exact and faster.** The node at depth `K` depends only on `i mod b^K`, so in
+//! a run of consecutive indices the nodes and partial numerators of the first `K` digits repeat
+//! every `b^K` indices; they are computed once per batch into a table (`b^K <= 4096`, and only when
+//! the batch holds at least `2 b^K` indices). The remaining digits come from an odometer (no
+//! divisions), and [`LANES`] indices are advanced in lockstep so that their independent hash chains
+//! overlap in the pipeline instead of waiting on each other's multiply latency.
+
+use super::hash::permute_words;
+use super::radical_inverse::Base;
+use crate::rng::{GOLDEN_GAMMA, mix64};
+use std::sync::OnceLock;
+
+/// Indices advanced in lockstep.
+pub const LANES: usize = 4;
+
+/// Most digits any base `b >= 3` keeps (base 3: 30).
+const MAX_DIGITS: usize = 32;
+
+/// Largest shared tree-top table, in entries.
+const MAX_TABLE: u64 = 4096;
+
+/// Root-hash constant of the scramble (the `C` of the module docs).
+pub const ROOT: u64 = 0x4f77_656e_4861_6c74;
+
+/// The digit permutation `permute_words(d, b, a, mix64(a ^ gamma))` of one tree node `a`.
+#[derive(Clone, Copy, Debug)]
+pub struct NodePerm {
+    b: u32,
+    w: u32,
+    mask: u64,
+    how: How,
+}
+
+#[derive(Clone, Copy, Debug)]
+enum How {
+    /// `table[key << 3 | d]`, `key` the `4w` relevant key bits (`b <= 7`).
+    Whole(&'static [u8]),
+    /// Per-round tables (`4 <= w <= 6`): `round[(ka << 2w) | (kb << w) | x]` is one round
+    /// `x -> y ^ (y >> ceil(w/2))`, `y = ((x ^ ka) (kb | 1)) mod 2^w`, and `last[(k << w) | x]` the
+    /// closing `x -> y ^ (y >> max(1, ceil(ceil(w/2)/2)))`, `y = (x + k) mod 2^w`; one pass of
+    /// `permute_words` is three rounds and the closing step, repeated while the value is `>= b`.
+    Rounds(&'static [u8], &'static [u8]),
+    /// `permute_words` itself.
+    Direct,
+}
+
+fn width(b: u32) -> u32 {
+    32 - (b - 1).leading_zeros()
+}
+
+fn whole_table(b: u32) -> &'static [u8] {
+    static TABLES: [OnceLock<Vec<u8>>; 3] = [OnceLock::new(), OnceLock::new(), OnceLock::new()];
+    let slot = match b {
+        3 => 0,
+        5 => 1,
+        7 => 2,
+        _ => unreachable!("whole tables exist for b = 3, 5, 7 only"),
+    };
+    TABLES[slot].get_or_init(|| {
+        let w = width(b);
+        let m = (1u64 << w) - 1;
+        let mut t = vec![0u8; 8 << (4 * w)];
+        for key in 0..1u64 << (4 * w) {
+            let k = |r: u32| (key >> (r * w)) & m;
+            let a = k(0) | (k(1) << 32);
+            let bw = k(2) | (k(3) << 32);
+            for d in 0..b {
+                t[(key << 3 | d as u64) as usize] = permute_words(d, b, a, bw) as u8;
+            }
+        }
+        t
+    })
+}
+
+fn round_tables(w: u32) -> (&'static [u8], &'static [u8]) {
+    static TABLES: [OnceLock<(Vec<u8>, Vec<u8>)>; 3] =
+        [OnceLock::new(), OnceLock::new(), OnceLock::new()];
+    let t = TABLES[(w - 4) as usize].get_or_init(|| {
+        let m = (1u32 << w) - 1;
+        let shift = w.div_ceil(2);
+        let last_shift = shift.div_ceil(2).max(1);
+        let mut round = vec![0u8; 1 << (3 * w)];
+        for ka in 0..=m {
+            for kb in 0..=m {
+                for x in 0..=m {
+                    let y = ((x ^ ka).wrapping_mul(kb | 1)) & m;
+                    round[((ka << (2 * w)) | (kb << w) | x) as usize] = (y ^ (y >> shift)) as u8;
+                }
+            }
+        }
+        let mut last = vec![0u8; 1 << (2 * w)];
+        for k in 0..=m {
+            for x in 0..=m {
+                let y = x.wrapping_add(k) & m;
+                last[((k << w) | x) as usize] = (y ^ (y >> last_shift)) as u8;
+            }
+        }
+        (round, last)
+    });
+    (&t.0, &t.1)
+}
+
+impl NodePerm {
+    /// The permutation of base `b >= 2`.
+    pub fn new(b: u32) -> NodePerm {
+        let w = width(b);
+        let how = match (b, w) {
+            (3 | 5 | 7, _) => How::Whole(whole_table(b)),
+            (_, 4..=6) => {
+                let (r, l) = round_tables(w);
+                How::Rounds(r, l)
+            }
+            _ => How::Direct,
+        };
+        NodePerm {
+            b,
+            w,
+            mask: (1u64 << w) - 1,
+            how,
+        }
+    }
+
+    /// `sigma(d)` at the node with hash `node`.
+    #[inline(always)]
+    pub fn apply(&self, d: u64, node: u64) -> u64 {
+        let second = mix64(node ^ GOLDEN_GAMMA);
+        self.apply_words(d, node, second)
+    }
+
+    /// `sigma(d)` with the node's second key word `second = mix64(node ^ gamma)` given.
+    #[inline(always)]
+    pub fn apply_words(&self, d: u64, node: u64, second: u64) -> u64 {
+        let (m, w) = (self.mask, self.w);
+        let k = [node & m, (node >> 32) & m, second & m, (second >> 32) & m];
+        match self.how {
+            How::Whole(t) => {
+                let key = k[0] | k[1] << w | k[2] << (2 * w) | k[3] << (3 * w);
+                t[(key << 3 | d) as usize] as u64
+            }
+            How::Rounds(round, last) => {
+                let o0 = ((k[0] << w | k[1]) << w) as usize;
+                let o1 = ((k[1] << w | k[2]) << w) as usize;
+                let o2 = ((k[2] << w | k[3]) << w) as usize;
+                let o3 = (k[3] << w) as usize;
+                let mut x = d as usize;
+                loop {
+                    x = round[o0 | x] as usize;
+                    x = round[o1 | x] as usize;
+                    x = round[o2 | x] as usize;
+                    x = last[o3 | x] as usize;
+                    if x < self.b as usize {
+                        return x as u64;
+                    }
+                }
+            }
+            How::Direct => permute_words(d as u32, self.b, node, second) as u64,
+        }
+    }
+}
+
+/// The child hash of `node` along digit `d`.
+#[inline(always)]
+pub fn child(node: u64, d: u64) -> u64 {
+    mix64(node.wrapping_add((d + 1).wrapping_mul(GOLDEN_GAMMA)))
+}
+
+/// Reusable buffers of batched generation (no allocation once warm).
+#[derive(Clone, Debug, Default)]
+pub struct OwenBatch {
+    /// `(node hash, partial numerator)` after the first `K` digits, per `i mod b^K`.
+    top: Vec<(u64, u64)>,
+}
+
+impl OwenBatch {
+    /// `out[p]` = the Owen-scrambled numerator of index `first + p` in `base` (`b >= 3`) keyed by
+    /// `key`; every index must be below the period.
+    pub fn numerators(&mut self, base: &Base, key: u64, first: u64, out: &mut [u64]) {
+        debug_assert!(base.b >= 3);
+        let count = out.len() as u64;
+        if count == 0 {
+            return;
+        }
+        debug_assert!(first + (count - 1) < base.period);
+        let b = base.b as u64;
+        let nd = base.digits as usize;
+        let perm = NodePerm::new(base.b);
+        // Depth of the shared top: b^K <= MAX_TABLE, used at least twice per entry.
+        let (mut depth, mut span) = (0usize, 1u64);
+        while depth < nd && span * b <= MAX_TABLE && 2 * span * b <= count {
+            span *= b;
+            depth += 1;
+        }
+        self.build_top(base, &perm, key, depth, span);
+        // Digits of `first`, least significant first.
+        let mut digits = [0u64; MAX_DIGITS];
+        let mut q = first;
+        for d in digits.iter_mut().take(nd) {
+            let (qq, r) = base.div_b.div_rem(q);
+            *d = r;
+            q = qq;
+        }
+        let c = (first % span) as usize;
+        let run = Run {
+            top: &self.top,
+            perm,
+            b,
+            depth,
+            nd,
+            span: span as usize,
+        };
+        // Monomorphised for the commonest bases so that `acc * b` is a shift-and-add.
+        match b {
+            3 => run.go(digits, c, out, |a| a * 3),
+            5 => run.go(digits, c, out, |a| a * 5),
+            7 => run.go(digits, c, out, |a| a * 7),
+            _ => run.go(digits, c, out, |a| a * b),
+        }
+    }
+
+    /// Fill `top[c]`, `c < b^depth = span`, with the node and partial numerator after the first
+    /// `depth` digits of any index `i` with `i mod b^depth = c`.
+    fn build_top(&mut self, base: &Base, perm: &NodePerm, key: u64, depth: usize, span: u64) {
+        let b = base.b as u64;
+        self.top.clear();
+        self.top.resize(span as usize, (0, 0));
+        self.top[0] = (mix64(key ^ ROOT), 0);
+        // Level j holds entries 0..b^j; child c + d b^j of entry c, written for d descending so
+        // entry c (d = 0) is overwritten last.
+        let mut width = 1usize;
+        for _ in 0..depth {
+            for c in 0..width {
+                let (node, acc) = self.top[c];
+                let second = mix64(node ^ GOLDEN_GAMMA);
+                for d in (0..b).rev() {
+                    self.top[c + d as usize * width] =
+                        (child(node, d), acc * b + perm.apply_words(d, node, second));
+                }
+            }
+            width *= b as usize;
+        }
+    }
+}
+
+/// The lockstep loop of [`OwenBatch::numerators`] over a shared top of depth `depth`.
+struct Run<'a> {
+    top: &'a [(u64, u64)],
+    perm: NodePerm,
+    b: u64,
+    depth: usize,
+    nd: usize,
+    span: usize,
+}
+
+impl Run<'_> {
+    /// Numerators of consecutive indices starting at the one with `digits` (least significant
+    /// first) and `i mod b^depth = c`; `mul_b(a) = a b`.
+    #[inline(always)]
+    fn go(
+        &self,
+        mut digits: [u64; MAX_DIGITS],
+        mut c: usize,
+        out: &mut [u64],
+        mul_b: impl Fn(u64) -> u64,
+    ) {
+        let (b, nd, depth) = (self.b, self.nd, self.depth);
+        // (d + 1) gamma per digit, kept beside the digit so the child hash needs no multiply.
+        let mut gam = [0u64; MAX_DIGITS];
+        for (g, &d) in gam.iter_mut().zip(&digits) {
+            *g = (d + 1).wrapping_mul(GOLDEN_GAMMA);
+        }
+        let advance =
+            |digits: &mut [u64; MAX_DIGITS], gam: &mut [u64; MAX_DIGITS], c: &mut usize| {
+                let mut j = 0;
+                digits[0] += 1;
+                gam[0] = gam[0].wrapping_add(GOLDEN_GAMMA);
+                while digits[j] == b && j + 1 < nd {
+                    digits[j] = 0;
+                    gam[j] = GOLDEN_GAMMA;
+                    j += 1;
+                    digits[j] += 1;
+                    gam[j] = gam[j].wrapping_add(GOLDEN_GAMMA);
+                }
+                *c += 1;
+                if *c == self.span {
+                    *c = 0;
+                }
+            };
+        let mut chunks = out.chunks_exact_mut(LANES);
+        for chunk in &mut chunks {
+            let mut node = [0u64; LANES];
+            let mut acc = [0u64; LANES];
+            let mut dig = [[(0u64, 0u64); LANES]; MAX_DIGITS];
+            for l in 0..LANES {
+                (node[l], acc[l]) = self.top[c];
+                for j in depth..nd {
+                    dig[j][l] = (digits[j], gam[j]);
+                }
+                advance(&mut digits, &mut gam, &mut c);
+            }
+            for dj in &dig[depth..nd] {
+                for l in 0..LANES {
+                    let (d, g) = dj[l];
+                    acc[l] = mul_b(acc[l]) + self.perm.apply(d, node[l]);
+                    node[l] = mix64(node[l].wrapping_add(g));
+                }
+            }
+            chunk.copy_from_slice(&acc);
+        }
+        for x in chunks.into_remainder() {
+            let (mut node, mut acc) = self.top[c];
+            for (&d, &g) in digits[depth..nd].iter().zip(&gam[depth..nd]) {
+                acc = mul_b(acc) + self.perm.apply(d, node);
+                node = mix64(node.wrapping_add(g));
+            }
+            *x = acc;
+            advance(&mut digits, &mut gam, &mut c);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sampler::radical_inverse::{bases, owen_numerator};
+
+    #[test]
+    fn tables_match_permute_words() {
+        for b in [3u32, 5, 7, 11, 13, 17, 31, 37, 61, 67, 8161] {
+            let p = NodePerm::new(b);
+            let mut x = 9u64;
+            for _ in 0..20_000 {
+                x = mix64(x.wrapping_add(b as u64));
+                let (a, s) = (x, mix64(x ^ 1));
+                for d in 0..b {
+                    assert_eq!(
+                        p.apply_words(d as u64, a, s),
+                        permute_words(d, b, a, s) as u64
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn batches_match_the_definition() {
+        let mut batch = OwenBatch::default();
+        for dim in [1usize, 2, 3, 4, 5, 10, 30, 200, 1023] {
+            let base = &bases()[dim];
+            for (first, count) in [
+                (0u64, 1usize),
+                (0, 7),
+                (17, 100),
+                (5, 3000),
+                (123_456, 9000),
+                ((1 << 32) - 100, 100),
+            ] {
+                let key = mix64(first ^ dim as u64);
+                let mut out = vec![0u64; count];
+                batch.numerators(base, key, first, &mut out);
+                for (p, &n) in out.iter().enumerate() {
+                    assert_eq!(
+                        n,
+                        owen_numerator(base, first + p as u64, key),
+                        "base {} index {}",
+                        base.b,
+                        first + p as u64
+                    );
+                }
+            }
+        }
+    }
+}
