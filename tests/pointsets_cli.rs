@@ -139,6 +139,72 @@ fn analyze_writes_plots_and_finds_the_net() {
 }
 
 #[test]
+fn analyze_averages_spectra_over_files_and_reads_stdin() {
+    let dir = tmp("analyze-many");
+    let mut files = Vec::new();
+    for seed in ["1", "2", "3"] {
+        let file = dir.join(format!("sobol-{seed}.csv"));
+        let o = run_cli(&[
+            "points",
+            "--sampler",
+            "sobol",
+            "--randomize",
+            "owen",
+            "--n",
+            "64",
+            "--dims",
+            "3",
+            "--seed",
+            seed,
+            "--out",
+            file.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        files.push(file);
+    }
+    let out = dir.join("report");
+    let mut args = vec!["analyze"];
+    args.extend(files.iter().map(|f| f.to_str().unwrap()));
+    args.extend(["--out", out.to_str().unwrap(), "--k", "8"]);
+    let o = run_cli(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8(o.stdout).unwrap();
+    assert!(text.contains("averaged over 3 of 3 files"), "{text}");
+    assert!(text.contains("star D*"), "{text}");
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("analysis.json")).unwrap()).unwrap();
+    assert_eq!(v["mean_spectrum"]["averaged"], 3);
+    assert_eq!(v["files"].as_array().unwrap().len(), 3);
+    // Owen-scrambled Sobol keeps the (0, m, 2)-net property of dims 0-1.
+    assert_eq!(v["files"][0]["projection_t"][0]["t"], 0);
+    assert!(v["files"][0]["star_discrepancy"].as_f64().unwrap() > 0.0);
+    for f in ["analysis.json", "scatter.png", "spectrum.png", "radial.png"] {
+        assert!(out.join(f).exists(), "{f}");
+    }
+    // Standard input.
+    let mut child = bin()
+        .args(["analyze", "-", "--out", dir.join("stdin").to_str().unwrap()])
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    use std::io::Write as _;
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(&std::fs::read(&files[0]).unwrap())
+        .unwrap();
+    let o = child.wait_with_output().unwrap();
+    assert!(o.status.success());
+    assert!(
+        String::from_utf8(o.stdout)
+            .unwrap()
+            .contains("(t=0, m=6, 2)-net")
+    );
+}
+
+#[test]
 fn bad_input_exits_2_and_names_the_value() {
     let cases: &[(&[&str], &[&str])] = &[
         (

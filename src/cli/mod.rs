@@ -55,7 +55,8 @@ enum Command {
     Points(pointsets::PointsArgs),
     /// Discrepancy of a CSV point file (the value is the last token).
     Discrepancy(pointsets::DiscrepancyArgs),
-    /// Discrepancies, stratification checks, scatter and spectrum of a CSV point file.
+    /// Discrepancies (exact star discrepancy for small sets), net t-values, stratification checks,
+    /// scatter and spectrum of CSV point files (`-`: stdin); spectra averaged over several files.
     Analyze(pointsets::AnalyzeArgs),
     /// Run the point-set study and write its report.
     Pointsets(pointsets::PointsetsArgs),

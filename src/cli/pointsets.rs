@@ -163,12 +163,17 @@ pub fn discrepancy_cmd(a: &DiscrepancyArgs) -> anyhow::Result<Status> {
     Ok(Status::Pass)
 }
 
-// `mcverify analyze`: discrepancies, stratification checks, scatter and spectrum of a point file.
+// `mcverify analyze`: discrepancies, net quality, stratification checks, scatter and spectrum of
+// one or more point files.
 #[derive(Args, Debug)]
 pub struct AnalyzeArgs {
-    /// CSV file, one point per line, values in [0, 1).
-    file: PathBuf,
-    /// Output directory (default reports/analyze/<file stem>).
+    /// CSV files, one point per line, values in [0, 1) (`-` reads standard input). With several
+    /// files (realisations of a randomised sampler) the spectra of dims 0-1 are averaged, as pbrt's
+    /// pspec does, and the other measures are reported per file.
+    #[arg(required = true, num_args = 1..)]
+    files: Vec<PathBuf>,
+    /// Output directory (default target/mcverify/analyze/<file stem>, or .../average for
+    /// several files).
     #[arg(long)]
     out: Option<PathBuf>,
     /// Spectrum frequencies |k| <= K.
@@ -176,25 +181,70 @@ pub struct AnalyzeArgs {
     k: u32,
 }
 
-/// Run `analyze` (the measuring is [`study::analyze`]).
+/// Read a point file, or standard input for `-`.
+fn read_points_or_stdin(path: &Path) -> anyhow::Result<PointSet> {
+    if path.as_os_str() == "-" {
+        let mut text = String::new();
+        std::io::Read::read_to_string(&mut std::io::stdin().lock(), &mut text)
+            .context("cannot read points from standard input")?;
+        return parse_csv(&text).context("invalid points on standard input");
+    }
+    read_points(path)
+}
+
+/// Run `analyze` (the measuring is [`study::analyze`]; several files: [`study::mean_spectrum`]).
 pub fn analyze(a: &AnalyzeArgs) -> anyhow::Result<Status> {
     if a.k == 0 || a.k > study::MAX_ANALYZE_K {
         bail!("--k {} is out of range 1..={}", a.k, study::MAX_ANALYZE_K);
     }
-    let ps = read_points(&a.file)?;
-    check_analyze_size(&ps, "analyze")?;
-    let stem = a
-        .file
-        .file_stem()
-        .map(|s| s.to_string_lossy().to_string())
-        .unwrap_or_else(|| "points".into());
+    if a.files.iter().filter(|f| f.as_os_str() == "-").count() > 1 {
+        bail!("'-' (standard input) may be given once");
+    }
+    let mut analyses = Vec::with_capacity(a.files.len());
+    for file in &a.files {
+        let ps = read_points_or_stdin(file)?;
+        check_analyze_size(&ps, "analyze")?;
+        let name = if file.as_os_str() == "-" {
+            "-".to_string()
+        } else {
+            file.display().to_string()
+        };
+        analyses
+            .push(study::analyze(&ps, &name, a.k).with_context(|| format!("analyzing {name}"))?);
+    }
+    let stem = match a.files.as_slice() {
+        [one] if one.as_os_str() == "-" => "stdin".to_string(),
+        [one] => one
+            .file_stem()
+            .map(|s| s.to_string_lossy().to_string())
+            .unwrap_or_else(|| "points".into()),
+        _ => "average".to_string(),
+    };
     let dir = a
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("target/mcverify/analyze").join(&stem));
-    let analysis = study::analyze(&ps, &a.file.display().to_string(), a.k)?;
-    study::write_analysis(&dir, &stem, &analysis)?;
-    print_analysis(&analysis);
+    for analysis in &analyses {
+        print_analysis(analysis);
+    }
+    if let [one] = analyses.as_slice() {
+        study::write_analysis(&dir, &stem, one)?;
+    } else {
+        let mean = study::mean_spectrum(&analyses);
+        study::write_analyses(&dir, &stem, &analyses, mean.as_ref())?;
+        match &mean {
+            Some(m) => println!(
+                "spectrum of dims 0-1 averaged over {} of {} files: low-frequency power (0<|k|<=8) {:.3}, peak {:.3} at ({}, {})",
+                m.averaged,
+                analyses.len(),
+                m.low_frequency_power,
+                m.peak_power.0,
+                m.peak_power.1,
+                m.peak_power.2
+            ),
+            None => println!("no file has 2 dimensions: no spectrum to average"),
+        }
+    }
     println!("  wrote {}", dir.display());
     Ok(Status::Pass)
 }
@@ -207,10 +257,32 @@ fn print_analysis(analysis: &study::Analysis) {
     for m in Method::ALL {
         println!("  {:<10} {:e}", m.label(), analysis.discrepancy[m.name()]);
     }
+    if let Some(d) = analysis.star_discrepancy {
+        println!(
+            "  {:<10} {d:e} (exact, open and closed anchored boxes)",
+            "star D*"
+        );
+    }
     if let Some((t, m)) = analysis.net_t {
         println!(
             "  first 2^{m} points of dims 0-1: a (t={t}, m={m}, 2)-net in base 2{}",
             if t == 0 { " (optimal)" } else { "" }
+        );
+    }
+    if let Some(worst) = analysis.projection_t.iter().max_by_key(|p| p.t)
+        && analysis.dims > 2
+    {
+        let best = analysis.projection_t.iter().map(|p| p.t).min().unwrap_or(0);
+        println!(
+            "  2D projections as (t, m, 2)-nets: t from {best} to {} (worst: dims {}-{})",
+            worst.t, worst.a, worst.b
+        );
+    }
+    if let Some(t) = analysis.t_value {
+        println!(
+            "  whole set: a (t={t}, m={}, {})-net in base 2",
+            analysis.n.ilog2(),
+            analysis.dims
         );
     }
     for c in &analysis.latin {

@@ -327,6 +327,94 @@ fn finish(m: Method, ps: &PointSet, blocks: &[(Neumaier, Neumaier, Neumaier)]) -
     )
 }
 
+/// Default work bound of [`star_discrepancy`] in point visits (`(n + 1)^(s - 1) n`): about a
+/// second on one core; 2D sets up to 2^15 points, 3D up to about 1000, 4D up to about 180.
+pub const DEFAULT_STAR_WORK: u64 = 1 << 30;
+
+/// The exact star discrepancy (L-infinity) of `ps` in `[0, 1]^s`:
+/// `D*_n = sup_y max(V(y) - A([0, y))/n, A([0, y])/n - V(y))` over anchored boxes, open and closed,
+/// with `V(y) = prod_j y_j` and `A` the number of points in the box; `None` when the work
+/// `(n + 1)^(s - 1) n` exceeds `max_work` or the set is empty.
+///
+/// **Algorithm.** `A([0, y))` is constant while each `y_j` stays in a half-open gap `(g_k, g_(k+1)]`
+/// between consecutive coordinates of dimension `j` (with `g = 1` appended) and `V` grows, so the
+/// open-box supremum is attained on the grid of coordinates and 1; likewise the closed-box supremum
+/// on the grid of coordinates (Niederreiter 1992, §2.1; in 2D this is the sweep of Bundschuh and
+/// Zhu, "A method for exact calculation of the discrepancy of low-dimensional finite point sets I",
+/// Abh. Math. Sem. Univ. Hamburg 63, 1993). For every grid value of dimensions `0..s-1`
+/// (`(n + 1)^(s - 1)` of them) one merge of the points, sorted by their last coordinate, with the
+/// last dimension's grid gives both counts at every last-dimension grid value: `O((n + 1)^(s - 1) n
+/// s)` time, `O(n s)` memory; 2D is the `O(n^2)` sweep. Values are exact up to the rounding of the
+/// products `V(y)` (a few ulps).
+pub fn star_discrepancy(ps: &PointSet, max_work: u64) -> Option<f64> {
+    let (n, s) = (ps.n, ps.dims);
+    if n == 0 || s == 0 {
+        return None;
+    }
+    let work = ((n + 1) as u128)
+        .checked_pow(s as u32 - 1)?
+        .saturating_mul(n as u128);
+    if work > max_work as u128 {
+        return None;
+    }
+    // Grid of each dimension: the sorted distinct coordinates, then 1.
+    let grids: Vec<Vec<f64>> = (0..s)
+        .map(|j| {
+            let mut g: Vec<f64> = ps.iter().map(|p| p[j]).collect();
+            g.sort_by(f64::total_cmp);
+            g.dedup();
+            if g.last().is_none_or(|&x| x < 1.0) {
+                g.push(1.0);
+            }
+            g
+        })
+        .collect();
+    let last = s - 1;
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&a, &b| ps.point(a)[last].total_cmp(&ps.point(b)[last]));
+    let inv_n = 1.0 / n as f64;
+    let mut idx = vec![0usize; last];
+    let mut worst = 0.0f64;
+    let mut open = vec![false; n];
+    let mut closed = vec![false; n];
+    loop {
+        let y: Vec<f64> = idx.iter().zip(&grids).map(|(&k, g)| g[k]).collect();
+        let vol: f64 = y.iter().product();
+        for (r, &p) in order.iter().enumerate() {
+            let x = ps.point(p);
+            open[r] = (0..last).all(|j| x[j] < y[j]);
+            closed[r] = (0..last).all(|j| x[j] <= y[j]);
+        }
+        // Merge the sorted last coordinates with the last grid.
+        let (mut po, mut pc, mut co, mut cc) = (0usize, 0usize, 0usize, 0usize);
+        for &g in &grids[last] {
+            while po < n && ps.point(order[po])[last] < g {
+                co += open[po] as usize;
+                po += 1;
+            }
+            while pc < n && ps.point(order[pc])[last] <= g {
+                cc += closed[pc] as usize;
+                pc += 1;
+            }
+            let v = vol * g;
+            worst = worst.max(v - co as f64 * inv_n).max(cc as f64 * inv_n - v);
+        }
+        // Next grid value of dimensions 0..s-1 (an odometer).
+        let mut j = 0;
+        loop {
+            if j == last {
+                return Some(worst);
+            }
+            idx[j] += 1;
+            if idx[j] < grids[j].len() {
+                break;
+            }
+            idx[j] = 0;
+            j += 1;
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -408,5 +496,82 @@ mod tests {
             .collect();
         let cd = discrepancy(&PointSet::new(2, data), Method::Centered);
         assert!((cd - 0.008142039609053464).abs() < 1e-15, "{cd}");
+    }
+
+    /// The definition by brute force: every grid point of every dimension's coordinates and 1,
+    /// both counts by a pass over the points.
+    fn star_brute(ps: &PointSet) -> f64 {
+        let grids: Vec<Vec<f64>> = (0..ps.dims)
+            .map(|j| ps.iter().map(|p| p[j]).chain([1.0]).collect())
+            .collect();
+        let total: usize = grids.iter().map(|g| g.len()).product();
+        let mut worst = 0.0f64;
+        for mut id in 0..total {
+            let y: Vec<f64> = grids
+                .iter()
+                .map(|g| {
+                    let v = g[id % g.len()];
+                    id /= g.len();
+                    v
+                })
+                .collect();
+            let v: f64 = y.iter().product();
+            let open = ps
+                .iter()
+                .filter(|p| p.iter().zip(&y).all(|(a, b)| a < b))
+                .count();
+            let closed = ps
+                .iter()
+                .filter(|p| p.iter().zip(&y).all(|(a, b)| a <= b))
+                .count();
+            let n = ps.n as f64;
+            worst = worst.max(v - open as f64 / n).max(closed as f64 / n - v);
+        }
+        worst
+    }
+
+    #[test]
+    fn star_discrepancy_matches_brute_force_and_known_values() {
+        let mut x = 11u64;
+        for dims in 1..=3usize {
+            for n in [1usize, 2, 3, 5, 8, 13] {
+                for coarse in [false, true] {
+                    let data: Vec<f64> = (0..n * dims)
+                        .map(|_| {
+                            x = crate::rng::mix64(x.wrapping_add(7));
+                            let u = crate::rng::u64_to_unit(x);
+                            // Coarse values repeat, which exercises ties and closed boxes.
+                            if coarse { (u * 4.0).floor() / 4.0 } else { u }
+                        })
+                        .collect();
+                    let ps = PointSet::new(dims, data);
+                    let fast = star_discrepancy(&ps, DEFAULT_STAR_WORK).unwrap();
+                    let brute = star_brute(&ps);
+                    assert!(
+                        (fast - brute).abs() < 1e-14,
+                        "{dims}D n={n}: {fast} vs {brute}"
+                    );
+                }
+            }
+        }
+        // One point (a, b): max(a, b, 1 - ab).
+        let (a, b) = (0.3, 0.6);
+        let one = star_discrepancy(&PointSet::new(2, vec![a, b]), 100).unwrap();
+        assert!((one - (1.0f64 - a * b).max(a).max(b)).abs() < 1e-15);
+        // 1D: (2i + 1)/(2n) has D* = 1/(2n); i/n has D* = 1/n.
+        for n in [1usize, 4, 10] {
+            let mid = PointSet::new(
+                1,
+                (0..n)
+                    .map(|i| (2 * i + 1) as f64 / (2 * n) as f64)
+                    .collect(),
+            );
+            let left = PointSet::new(1, (0..n).map(|i| i as f64 / n as f64).collect());
+            assert!((star_discrepancy(&mid, 1000).unwrap() - 0.5 / n as f64).abs() < 1e-15);
+            assert!((star_discrepancy(&left, 1000).unwrap() - 1.0 / n as f64).abs() < 1e-15);
+        }
+        // The work bound.
+        let big = PointSet::new(3, vec![0.5; 300]);
+        assert_eq!(star_discrepancy(&big, 1000), None);
     }
 }

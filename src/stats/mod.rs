@@ -5,6 +5,7 @@ pub mod chi2;
 pub mod discrepancy;
 pub mod domain;
 pub mod fit;
+pub mod nets;
 pub mod projection;
 pub mod quadrature;
 pub mod spectrum;

@@ -37,7 +37,10 @@ mod strata;
 mod summary;
 mod table;
 
-pub use analyze::{Analysis, MAX_ANALYZE_K, MAX_ANALYZE_POINTS, analyze, write_analysis};
+pub use analyze::{
+    ANALYZE_NET_WORK, ANALYZE_STAR_WORK, Analysis, MAX_ANALYZE_K, MAX_ANALYZE_POINTS, MeanSpectrum,
+    analyze, mean_spectrum, write_analyses, write_analysis,
+};
 pub use report::{scatter_panels, spectrum_image, write_report};
 pub use result::{
     ConvergenceRow, Gate, Lecture, LecturePanel, MeanSd, PointsetsResult, ProjectionResult,
