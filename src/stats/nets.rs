@@ -28,7 +28,7 @@ pub const MAX_M: u32 = 24;
 pub const DEFAULT_MAX_WORK: u64 = 1 << 28;
 
 /// Why a t-value was not computed.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum NetError {
     /// `n` is not a power of two (or is zero).
     #[error("{0} points: a net in base 2 has 2^m points")]
