@@ -1,6 +1,7 @@
 //! The Halton sequence with four randomisations.
 
 use super::hash::{self, pixel_id};
+use super::owen_halton::OwenBatch;
 use super::radical_inverse::{
     Base, DigitPermutations, PRIME_COUNT, bases, owen_numerator, radical_inverse_numerator, to_unit,
 };
@@ -86,6 +87,9 @@ pub struct Halton {
     /// Digit permutations per dimension, valid when the stamp equals `generation`.
     perms: Vec<(u64, DigitPermutations)>,
     generation: u64,
+    /// Owen scrambling's batch buffers and numerator scratch (reused: no allocation once warm).
+    owen: OwenBatch,
+    owen_numerators: Vec<u64>,
 }
 
 impl Halton {
@@ -108,6 +112,8 @@ impl Halton {
             offset: 0,
             perms: Vec::new(),
             generation: 0,
+            owen: OwenBatch::default(),
+            owen_numerators: Vec::new(),
         };
         h.set_pixel(UVec2::ZERO);
         Ok(h)
@@ -257,6 +263,43 @@ impl Halton {
     }
 }
 
+impl Halton {
+    /// Fill for `Owen`: dimension by dimension, base 2 per index (its hash is cheap), other bases
+    /// by [`OwenBatch`] (consecutive indices in lockstep with a shared top of the scrambling
+    /// tree), bit-identical to [`owen_numerator`]. Indices wrap at 2^32 as in `start`.
+    fn fill_owen(&mut self, first: u32, d: usize, own: usize, out: &mut [f64]) {
+        let count = out.len() / d;
+        let before_wrap = count.min((u32::MAX - first) as usize + 1);
+        let mut nums = std::mem::take(&mut self.owen_numerators);
+        nums.clear();
+        nums.resize(count, 0);
+        for (k, base) in bases()[..own].iter().enumerate() {
+            let key = derive(self.pixel_key, k as u64);
+            if base.b == 2 {
+                for (p, n) in nums.iter_mut().enumerate() {
+                    *n = owen_numerator(base, first.wrapping_add(p as u32) as u64, key);
+                }
+            } else {
+                let (head, tail) = nums.split_at_mut(before_wrap);
+                self.owen.numerators(base, key, first as u64, head);
+                self.owen.numerators(base, key, 0, tail);
+            }
+            for (point, &n) in out.chunks_exact_mut(d).zip(&nums) {
+                point[k] = to_unit(n, base);
+            }
+        }
+        if own < d {
+            for (p, point) in out.chunks_exact_mut(d).enumerate() {
+                let index = first.wrapping_add(p as u32) as u64;
+                for (k, x) in point.iter_mut().enumerate().skip(own) {
+                    *x = hash::unit(derive(self.pixel_key, k as u64), index);
+                }
+            }
+        }
+        self.owen_numerators = nums;
+    }
+}
+
 impl Sampler for Halton {
     fn name(&self) -> String {
         format!("halton-{}", self.randomize.name())
@@ -293,16 +336,7 @@ impl Sampler for Halton {
             }
         }
         if self.randomize == HaltonRandomize::Owen {
-            for (p, point) in out.chunks_exact_mut(d).enumerate() {
-                let index = first.wrapping_add(p as u32);
-                for (k, (x, base)) in point.iter_mut().zip(&bases[..own]).enumerate() {
-                    let key = derive(self.pixel_key, k as u64);
-                    *x = to_unit(owen_numerator(base, base.reduce(index as u64), key), base);
-                }
-                for (k, x) in point.iter_mut().enumerate().skip(own) {
-                    *x = hash::unit(derive(self.pixel_key, k as u64), index as u64);
-                }
-            }
+            self.fill_owen(first, d, own, out);
         } else {
             self.fill_incremental(first, d, own, out);
         }
@@ -335,5 +369,89 @@ mod tests {
             assert_eq!(p.x, x);
             assert!((p.y - y).abs() < 1e-14, "{i}: {} vs {y}", p.y);
         }
+    }
+}
+
+/// Pinned values: a hash of the bit patterns of a few thousand Owen-scrambled (and other) Halton
+/// values, computed from the implementation as of the commit that added this test, so that a
+/// faster implementation can be proved to give bit-identical points.
+#[cfg(test)]
+mod pinned {
+    use super::*;
+    use crate::rng::mix64;
+    use crate::sampler::radical_inverse::{base, owen_numerator};
+
+    fn fold(h: u64, v: u64) -> u64 {
+        mix64(h ^ v).wrapping_add(0x9E37_79B9_7F4A_7C15)
+    }
+
+    /// Fill and next_1d values over seeds, pixels, dimension counts and start indices up to 2^32 - 1.
+    fn sampler_hash(randomize: HaltonRandomize) -> u64 {
+        let mut h = 0u64;
+        for seed in [0u64, 1, 0xdead_beef] {
+            let mut s = Halton::new(64, randomize, seed).unwrap();
+            for pixel in [UVec2::ZERO, UVec2::new(3, 7)] {
+                for dims in [1u32, 2, 3, 16, 41] {
+                    for first in [0u32, 5, 1000, 123_456, (1 << 31) + 7, u32::MAX - 9] {
+                        let count = 10usize;
+                        let mut out = vec![0.0; count * dims as usize];
+                        s.fill(pixel, first, dims, &mut out);
+                        for v in &out {
+                            h = fold(h, v.to_bits());
+                        }
+                    }
+                }
+                for index in [0u32, 77, 99_999, u32::MAX] {
+                    s.start(pixel, index);
+                    for _ in 0..1030 {
+                        h = fold(h, s.next_1d().to_bits());
+                    }
+                }
+            }
+        }
+        h
+    }
+
+    #[test]
+    fn owen_halton_values_are_pinned() {
+        assert_eq!(
+            sampler_hash(HaltonRandomize::Owen),
+            14_964_177_500_077_757_880
+        );
+    }
+
+    #[test]
+    fn other_halton_values_are_pinned() {
+        let got: Vec<u64> = [
+            HaltonRandomize::None,
+            HaltonRandomize::Offset,
+            HaltonRandomize::Permute,
+        ]
+        .into_iter()
+        .map(sampler_hash)
+        .collect();
+        assert_eq!(
+            got,
+            [
+                2_858_054_715_688_942_516,
+                9_278_635_198_644_191_495,
+                7_079_946_644_942_322_474
+            ]
+        );
+    }
+
+    #[test]
+    fn owen_numerators_are_pinned() {
+        let mut h = 0u64;
+        let mut x = 42u64;
+        for dim in (0..PRIME_COUNT).step_by(7) {
+            let b = base(dim);
+            for _ in 0..8 {
+                x = mix64(x.wrapping_add(1));
+                let i = b.reduce(x >> (x % 40));
+                h = fold(h, owen_numerator(b, i, mix64(x ^ 5)));
+            }
+        }
+        assert_eq!(h, 11_242_833_925_298_428_900);
     }
 }
