@@ -33,6 +33,7 @@ pub fn histogram<P: DomainPoint, S: Source<P>>(
     grid: &Grid,
     samples: u64,
 ) -> (Vec<u64>, Bad<P>) {
+    use std::sync::atomic::{AtomicBool, Ordering};
     use std::sync::{Mutex, PoisonError, TryLockError};
     let cells = grid.cells();
     let unit = src.unit().max(1);
@@ -52,6 +53,18 @@ pub fn histogram<P: DomainPoint, S: Source<P>>(
         let found = process_chunk(src, grid, u, n, h);
         *b = earliest(b.take(), found);
     };
+    // A unit that unwinds (a batch callback aborting the test, or a panic) decides the test; the
+    // units not yet started are skipped, so a long test ends within one unit of the abort (a
+    // Ctrl-C from Python cancels the callbacks and must not wait for 10^9 more samples).
+    let stop = AtomicBool::new(false);
+    struct StopOnUnwind<'a>(&'a AtomicBool);
+    impl Drop for StopOnUnwind<'_> {
+        fn drop(&mut self) {
+            if std::thread::panicking() {
+                self.0.store(true, Ordering::Relaxed);
+            }
+        }
+    }
     let mut total = vec![0u64; cells];
     let mut bad = None;
     let mut first = 0;
@@ -61,6 +74,10 @@ pub fn histogram<P: DomainPoint, S: Source<P>>(
             .into_par_iter()
             .with_max_len(1)
             .for_each(|u| {
+                if stop.load(Ordering::Relaxed) {
+                    return;
+                }
+                let _stop = StopOnUnwind(&stop);
                 let u = u as u64;
                 let n = (samples - u * unit).min(unit) as usize;
                 let slot = rayon::current_thread_index().unwrap_or(0) % accs.len();
