@@ -21,7 +21,7 @@ use crate::stats::chi2::{
     case_key, guarded, run_cached, test_grid,
 };
 use crate::stats::domain::{
-    CellIntegrals, DensityFault, Domain, DomainError, DomainPoint, Grid, SLOW, cell_integrals,
+    CellIntegrals, DensityFault, Domain, DomainError, DomainPoint, Grid, SLOW, cell_integrals_with,
 };
 use crate::support::{PointKind, Support};
 use glam::{DVec2, DVec3};
@@ -224,7 +224,7 @@ fn with_source<P: Row, S: Source<P>>(
         prefetch_first(w, grid, src, cfg, &pdf_memo, &inv_memo);
         // The cell integrals go into the cache, where the test below finds them.
         cache.get_or_compute(&w.name, grid, || {
-            integrals_by_level::<P>(grid, &w.support, w.pdf, batch, &pdf_memo)
+            integrals_by_level::<P>(grid, &w.support, w.pdf, batch, &pdf_memo, cfg)
         })?;
         let pdf = |p: P| {
             pdf_memo
@@ -297,20 +297,27 @@ fn integrals_by_level<P: Row>(
     pdf: &RowFn,
     batch: usize,
     memo: &Memo<f64>,
+    cfg: &Config,
 ) -> Result<Result<CellIntegrals, DensityFault>, DomainError> {
     const MAX_ROUNDS: usize = 256;
     for _ in 0..MAX_ROUNDS {
         let missing: Mutex<Vec<P>> = Mutex::new(Vec::new());
-        let result = cell_integrals(grid, support, |c| {
-            let p = P::from_param(c);
-            memo.get(p).unwrap_or_else(|| {
-                missing
-                    .lock()
-                    .unwrap_or_else(PoisonError::into_inner)
-                    .push(p);
-                0.0
-            })
-        })?;
+        let tol = cfg.cubature_tolerance();
+        let result = cell_integrals_with(
+            grid,
+            support,
+            |c| {
+                let p = P::from_param(c);
+                memo.get(p).unwrap_or_else(|| {
+                    missing
+                        .lock()
+                        .unwrap_or_else(PoisonError::into_inner)
+                        .push(p);
+                    0.0
+                })
+            },
+            tol,
+        )?;
         let mut missing = missing.into_inner().unwrap_or_else(PoisonError::into_inner);
         if missing.is_empty() {
             return Ok(result);

@@ -1,6 +1,7 @@
 //! The settings of one chi-square test, their limits, and the default resolution per domain.
 
 use crate::stats::domain::{Domain, DomainError, UNIT_TOLERANCE};
+use crate::stats::quadrature::Tolerance;
 use serde::Serialize;
 
 /// Settings of one test.
@@ -117,6 +118,21 @@ impl Config {
     /// Largest allowed inverse round-trip error: `inverse_tolerance` or the precision's floor.
     pub fn effective_inverse_tolerance(&self) -> f64 {
         self.inverse_tolerance.max(self.precision.floors().1)
+    }
+
+    /// Tolerances of the cell integrals' cubature: the default (relative 1e-10) for `f64`; for
+    /// `f32` a relative floor of 1e-5, since a single-precision density is noisy at ~1e-7
+    /// relative and a tighter rule would refine every cell to its depth limit chasing that noise
+    /// (an expected count off by 1e-5 relative is far inside the counts' own noise).
+    pub fn cubature_tolerance(&self) -> Tolerance {
+        let t = Tolerance::default();
+        match self.precision {
+            Precision::F64 => t,
+            Precision::F32 => Tolerance {
+                rel: t.rel.max(1e-5),
+                ..t
+            },
+        }
     }
 
     /// Largest allowed `|integral - 1|`: `integral_tolerance` or the precision's floor.

@@ -11,7 +11,7 @@ use super::pearson::{chi2_sf, pearson};
 use super::reasons::{self, Reason};
 use super::source::{Bad, Source};
 use super::{Histogram, Outcome};
-use crate::stats::domain::{Domain, DomainError, DomainPoint, Grid, cell_integrals};
+use crate::stats::domain::{Domain, DomainError, DomainPoint, Grid, cell_integrals_with};
 use crate::support::Support;
 use glam::DVec2;
 
@@ -208,7 +208,14 @@ where
     D: Fn(P) -> f64 + Sync,
     I: Fn(P) -> Option<DVec2> + Sync,
 {
-    let compute = || cell_integrals(grid, support, |c| pdf(P::from_param(c)));
+    let compute = || {
+        cell_integrals_with(
+            grid,
+            support,
+            |c| pdf(P::from_param(c)),
+            cfg.cubature_tolerance(),
+        )
+    };
     let ((observed, bad), (integrals, (first, checks, points))) = rayon::join(
         || histogram(src, grid, cfg.samples),
         || {

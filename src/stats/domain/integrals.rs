@@ -43,6 +43,20 @@ pub fn cell_integrals<F>(
 where
     F: Fn(DVec2) -> f64 + Sync,
 {
+    cell_integrals_with(grid, support, density, Tolerance::default())
+}
+
+/// [`cell_integrals`] with the cubature's tolerances `tol` (looser for a density computed in
+/// single precision, whose rounding noise no rule can integrate to 1e-10).
+pub fn cell_integrals_with<F>(
+    grid: &Grid,
+    support: &Support,
+    density: F,
+    tol: Tolerance,
+) -> Result<Result<CellIntegrals, DensityFault>, DomainError>
+where
+    F: Fn(DVec2) -> f64 + Sync,
+{
     // `Whole` fits every domain; otherwise the support's kind must be the domain's.
     let domain = grid.domain.kind();
     if let Some(kind) = support.kind()
@@ -53,7 +67,6 @@ where
             domain: domain.name(),
         });
     }
-    let tol = Tolerance::default();
     // One row per work item: rows differ widely in cost (those outside the support are free).
     let rows: Vec<(Vec<f64>, Option<DensityFault>, u32)> = (0..grid.ny as usize)
         .into_par_iter()

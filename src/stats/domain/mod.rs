@@ -19,7 +19,7 @@ mod integrals;
 mod plane;
 mod sphere;
 
-pub use integrals::{CellIntegrals, DensityFault, cell_integrals};
+pub use integrals::{CellIntegrals, DensityFault, cell_integrals, cell_integrals_with};
 
 use crate::math::{TAU, atan2_approx_f32, sin_cos};
 use crate::support::PointKind;
