@@ -1,0 +1,7 @@
+"""Shared set-up: the example ports are importable (examples/ holds the numpy warps)."""
+
+import pathlib
+import sys
+
+EXAMPLES = pathlib.Path(__file__).resolve().parents[1] / "examples"
+sys.path.insert(0, str(EXAMPLES))
