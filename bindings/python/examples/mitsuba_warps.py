@@ -43,7 +43,11 @@ def _vectorised(mi):
         # Dr.Jit arrays convert to numpy as (components, n).
         return np.asarray(x).T
 
-    return p2, v3, rows, lambda x: np.asarray(x)
+    def flat(x, n):
+        # A constant density (the cone's) comes back as one value: broadcast it to every point.
+        return np.broadcast_to(np.asarray(x, dtype=np.float32).reshape(-1), (n,))
+
+    return p2, v3, rows, flat
 
 
 def _scalar(mi):
@@ -61,12 +65,12 @@ def warps(mi, vectorised, cos_max=0.5):
         return [
             ("mi.warp.square_to_cosine_hemisphere",
              lambda u: rows(W.square_to_cosine_hemisphere(p2(u))),
-             lambda w: flat(W.square_to_cosine_hemisphere_pdf(v3(w))),
+             lambda w: flat(W.square_to_cosine_hemisphere_pdf(v3(w)), len(w)),
              lambda w: rows(W.cosine_hemisphere_to_square(v3(w))),
              mcverify.Support.hemisphere()),
             (f"mi.warp.square_to_uniform_cone(cos_cutoff={cos_max})",
              lambda u: rows(W.square_to_uniform_cone(p2(u), cos_max)),
-             lambda w: flat(W.square_to_uniform_cone_pdf(v3(w), cos_max)),
+             lambda w: flat(W.square_to_uniform_cone_pdf(v3(w), cos_max), len(w)),
              lambda w: rows(W.uniform_cone_to_square(v3(w), cos_max)),
              mcverify.Support.cap(cos_max)),
         ]

@@ -15,7 +15,7 @@
 use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Mutex, PoisonError};
 use std::time::{Duration, Instant};
 
@@ -118,6 +118,14 @@ pub struct Callback<'s> {
     pub out_cols: Option<usize>,
     /// The test's shared state.
     pub shared: &'s Shared,
+    /// Most rows this callable may be given in one test (`u64::MAX`: no limit), and how many it
+    /// was given so far. The pdf has one: a density whose rounding noise the cubature cannot
+    /// integrate (single-precision code tested with `precision="f64"`) would make the cell
+    /// integrals refine every cell level after level, for hours; past the budget the test is
+    /// rejected with a reason that says so.
+    pub budget: u64,
+    /// Rows given so far.
+    pub used: AtomicU64,
 }
 
 impl Callback<'_> {
@@ -191,8 +199,18 @@ impl Callback<'_> {
         if self.shared.cancelled.load(Ordering::SeqCst) {
             return Err(CANCELLED.into());
         }
+        let rows = input.len() / self.in_cols.unwrap_or(1);
+        let used = self.used.fetch_add(rows as u64, Ordering::SeqCst) + rows as u64;
+        if used > self.budget {
+            return Err(format!(
+                "the cell integrals would need more than {} values of the {} callback: the cubature \
+                 refines while its rules disagree, and rounding noise (a density computed in single \
+                 precision) never lets them agree to 1e-10; if the density is float32 code, pass \
+                 precision=\"f32\"",
+                self.budget, self.name
+            ));
+        }
         Python::attach(|py| {
-            let rows = input.len() / self.in_cols.unwrap_or(1);
             let arr = numpy::PyArray1::from_slice(py, input);
             let arg = match self.in_cols {
                 Some(c) => {

@@ -11,10 +11,12 @@ use crate::callbacks::{Callback, Shared, run_detached};
 use crate::outcome::Outcome;
 use glam::DVec2;
 use mcverify::check::foreign::{ForeignSampler, ForeignWarp, test_foreign};
-use mcverify::stats::chi2::{Config, IntegralCache, Precision};
+use mcverify::stats::chi2::{Config, IntegralCache, Precision, default_resolution};
+use mcverify::stats::domain::Domain;
 use mcverify::support::PointKind;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
+use std::sync::atomic::AtomicU64;
 use std::sync::{Arc, Mutex, PoisonError};
 
 /// Most (pdf, support) pairs whose expected counts are kept.
@@ -22,6 +24,15 @@ const CACHE_ENTRIES: usize = 32;
 
 /// Most rows per callback call (each batch is held in memory a few times over).
 const MAX_BATCH: usize = 1 << 26;
+
+/// Most density values one test asks of the pdf callback, or [`PDF_PER_CELL`] per histogram
+/// cell if that is more. A smooth density on the default grids needs far fewer (the cosine
+/// hemisphere at 101 x 50 cells: 2.1e5 values with its support, 4.1e5 without); the cubature's
+/// levels grow four-fold each, so a density it cannot converge on crosses this bound within a
+/// few levels.
+const PDF_BUDGET: u64 = 1 << 22;
+/// See [`PDF_BUDGET`].
+const PDF_PER_CELL: u64 = 256;
 
 type Entry = (Py<PyAny>, String, Arc<IntegralCache>);
 
@@ -155,16 +166,29 @@ pub fn chi2_test(
         Some(2)
     };
     let shared = Shared::new(py)?;
-    let cb = |name, func: &Bound<'_, PyAny>, in_cols, out_cols| Callback {
+    let cb = |name, func: &Bound<'_, PyAny>, in_cols, out_cols, budget| Callback {
         name,
         func: func.clone().unbind(),
         in_cols,
         out_cols,
         shared: &shared,
+        budget,
+        used: AtomicU64::new(0),
     };
-    let sample_cb = cb("sample", &sample, Some(2), dim);
-    let pdf_cb = cb("pdf", &pdf, dim, None);
-    let inv_cb = inverse.as_ref().map(|f| cb("inverse", f, dim, uv));
+    let [nx, ny] = resolution
+        .unwrap_or_else(|| default_resolution(&Domain::of_kind(kind, kind.default_bounds())));
+    let cells = nx as u64
+        * if kind == PointKind::Line {
+            1
+        } else {
+            ny as u64
+        };
+    let pdf_budget = PDF_BUDGET.max(PDF_PER_CELL.saturating_mul(cells));
+    let sample_cb = cb("sample", &sample, Some(2), dim, u64::MAX);
+    let pdf_cb = cb("pdf", &pdf, dim, None, pdf_budget);
+    let inv_cb = inverse
+        .as_ref()
+        .map(|f| cb("inverse", f, dim, uv, u64::MAX));
     let cache = cache.then(|| cache_for(&pdf, &format!("{support:?}")));
     let map = |u: &[f64], out: &mut [f64]| sample_cb.rows(u, out);
     let draw = |state: u128, out: &mut [f64]| sample_cb.stream(state, out);

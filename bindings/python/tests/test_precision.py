@@ -1,5 +1,6 @@
 """Precision: a float32 port is accepted with precision="f32", the same code with a pdf 1% off is
-rejected, and precision="f64" rejects the correct f32 code on the inverse round trip."""
+rejected, and precision="f64" rejects the correct f32 code (its density's rounding noise defeats the
+f64 cubature tolerance; the reason says to pass precision="f32")."""
 
 import numpy as np
 
@@ -27,15 +28,12 @@ def test_f32_code_with_a_pdf_one_percent_off_is_rejected():
     assert "integra" in r.reason, r.reason
 
 
-def test_f64_precision_rejects_correct_f32_code_on_the_inverse():
-    # An f32 round trip misses by ~1e-7 typically and far more near the pole, above the f64
-    # inverse tolerance of 1e-6; f32 directions are unit to ~1e-7, inside the f64 unit
-    # tolerance of 1e-6, so it is the inverse that fails.
+def test_f64_precision_rejects_correct_f32_code():
+    # Under f64 tolerances the f32 density's rounding noise (~1e-7 relative) keeps the cubature's
+    # two rules from agreeing to 1e-10, so the cell integrals refine level after level; the pdf
+    # budget stops that and the reason points at precision="f32". (The f32 inverse, off by
+    # ~1e-7 and more near the pole, would fail the f64 round-trip tolerance of 1e-6 as well.)
     r = mcverify.chi2_test(cosine_hemisphere_f32, cosine_hemisphere_pdf_f32,
                            inverse=cosine_hemisphere_inverse_f32, precision="f64", **KW)
     assert not r.accepted
-    assert "inverse" in r.reason, r.reason
-    # Without an inverse the f64 test accepts the same code: the f32 density and directions are
-    # within the f64 tolerances.
-    r = mcverify.chi2_test(cosine_hemisphere_f32, cosine_hemisphere_pdf_f32, precision="f64", **KW)
-    assert r.accepted, r.reason
+    assert "cell integrals would need more than" in r.reason and 'precision="f32"' in r.reason, r.reason

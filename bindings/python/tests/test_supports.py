@@ -1,5 +1,7 @@
 """Every Support piece from Python, unions, and bad pieces."""
 
+import re
+
 import numpy as np
 import pytest
 
@@ -36,7 +38,7 @@ def test_unions_of_one_kind():
         (lambda: Support.disk((0, 0), -1), "Support.disk: radius = -1 must be a finite number > 0"),
         (lambda: Support.band(0.5, 0.2), "Support.band: z0 = 0.5, z1 = 0.2 must satisfy -1 <= z0 < z1 <= 1"),
         (lambda: Support.cap(1.0), "must satisfy -1 <= z0 < z1 <= 1"),
-        (lambda: Support.rect((1, 0), (0, 1)), "Support.rect: min = [1.0, 0.0] must be below max"),
+        (lambda: Support.rect((1, 0), (0, 1)), re.escape("Support.rect: min = [1.0, 0.0] must be below max")),
         (lambda: Support.grid((0, 0), (1, 1), 0, 2), "Support.grid: nx = 0, ny = 2 must be >= 1"),
         (lambda: Support.polygon([[0, 0], [1, 0]]), "Support.polygon: 2 vertices given"),
         (lambda: Support.polygon([[0, 0], [1, 1], [1, 0], [0, 1]]), "convex polygon"),
