@@ -12,7 +12,8 @@ samples, each harness used the way its users use it:
   written) and in-process through the native module's private ``_rust_warp_test``;
 - Mitsuba 3's ``mitsuba.chi2.ChiSquareTest`` with ``mi.warp.square_to_cosine_hemisphere`` and its
   pdf, ``SphericalDomain()``, its defaults and ``sample_count`` set, on the ``llvm_ad_rgb``
-  variant (run in a scratch directory: it writes chi2_data.py when a test fails).
+  variant (run in a scratch directory: it writes chi2_data.py when a test fails), its pdf
+  clamped to 0 below the horizon (see ``mitsuba_setup``).
 
 Prints the median wall time of ``--runs`` runs of each. Usage, from the repository root after
 ``cargo build --release`` and ``pip install ./bindings/python``:
@@ -80,13 +81,16 @@ def mitsuba_setup():
     except Exception as e:  # no LLVM >= 15 here
         print(f"mitsuba llvm_ad_rgb unavailable ({e}); skipping Mitsuba")
         return None
+    import drjit as dr
     from mitsuba.chi2 import ChiSquareTest, SphericalDomain
 
     def run(n):
         test = ChiSquareTest(
             domain=SphericalDomain(),
             sample_func=lambda s: mi.warp.square_to_cosine_hemisphere(s),
-            pdf_func=lambda v: mi.warp.square_to_cosine_hemisphere_pdf(v),
+            # Mitsuba's pdf is z / pi for every z (negative below the horizon, where its
+            # cubature also evaluates it and then stops: "negative PDF value"), so clamp it.
+            pdf_func=lambda v: dr.select(v.z >= 0, mi.warp.square_to_cosine_hemisphere_pdf(v), 0),
             sample_dim=2,
             sample_count=n,
         )
