@@ -20,6 +20,7 @@ fn value_error(e: impl std::fmt::Display) -> PyErr {
 /// `n` points of a Rust sampler in `dims` dimensions, shape `(n, dims)`.
 #[pyfunction]
 #[pyo3(signature = (sampler, n, dims, seed, randomize, strata, replicate))]
+#[allow(clippy::too_many_arguments)] // one per keyword of `mcverify.points`
 pub fn points<'py>(
     py: Python<'py>,
     sampler: &str,
