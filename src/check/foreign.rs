@@ -303,6 +303,7 @@ fn integrals_by_level<P: Row>(
     const MAX_ROUNDS: usize = 256;
     for _ in 0..MAX_ROUNDS {
         let missing: Mutex<Vec<P>> = Mutex::new(Vec::new());
+        // The grid carries the precision's cubature tolerance (see `test_grid`).
         let result = cell_integrals(grid, support, |c| {
             let p = P::from_param(c);
             memo.get(p).unwrap_or_else(|| {
