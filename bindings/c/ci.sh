@@ -13,8 +13,11 @@ lib="target/$triple/release"  # .cargo/config.toml builds for the host triple, n
 out="target/capi"
 mkdir -p "$out"
 
-cargo fmt -p mcverify-c --check
-nice -n 10 cargo clippy -p mcverify-c --all-targets -- -D warnings
+# (Formatting and lints of the whole workspace are .ci/run's; run them here only when asked.)
+if [ "${MCV_LINT:-0}" = 1 ]; then
+    cargo fmt -p mcverify-c --check
+    nice -n 10 cargo clippy -p mcverify-c --all-targets -- -D warnings
+fi
 nice -n 10 cargo build --release -p mcverify-c
 nice -n 10 cargo test --release -p mcverify-c
 

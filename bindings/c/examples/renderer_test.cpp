@@ -222,8 +222,8 @@ int main() {
     expect(good.accepted, "CosineHemisphere", good);
 
     mcv::Result bug = mcv::test_sphere_warp<ForgotInvPi>("pbrt_cosine_forgot_inv_pi");
-    expect(!bug.accepted && bug.reason.find("integrates to") != std::string::npos, "ForgotInvPi",
-           bug);
+    // Caught by the pointwise Jacobian check (pdf * |det DT| = pi, not 1) before the integral.
+    expect(!bug.accepted && bug.reason.find("not 1") != std::string::npos, "ForgotInvPi", bug);
 
     mcv::Result thrown = mcv::test_sphere_warp<ThrowingPdf>("pbrt_cosine_throwing_pdf");
     expect(!thrown.accepted && thrown.reason.find("pdf_f callback") != std::string::npos &&
