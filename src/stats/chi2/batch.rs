@@ -9,7 +9,7 @@
 
 #[cfg(doc)]
 use super::source::StreamSource;
-use super::source::{Bad, CHUNK, MapSource, Source, count};
+use super::source::{Bad, CHUNK, MapSource, Source, count, first_by_units};
 use crate::rng;
 use crate::stats::domain::{DomainPoint, Grid};
 use glam::DVec2;
@@ -77,18 +77,9 @@ impl<F> BatchMapSource<F> {
     where
         F: Fn(&[DVec2], &mut Vec<P>) -> BatchResult,
     {
-        let n = u.len();
-        let mut out = Vec::with_capacity(n);
-        if let Err(why) = (self.map)(u, &mut out) {
-            abort(why);
-        }
-        if out.len() != n {
-            abort(format!(
-                "the sampler returned {} points for a batch of {n} inputs",
-                out.len()
-            ));
-        }
-        out
+        let mut out = Vec::with_capacity(u.len());
+        let r = (self.map)(u, &mut out);
+        checked(r, out, u.len(), "a batch of", "inputs")
     }
 }
 
@@ -101,27 +92,11 @@ impl<P: DomainPoint, F: Fn(&[DVec2], &mut Vec<P>) -> BatchResult + Sync> Source<
 
     fn fill(&self, unit: u64, n: usize, grid: &Grid, hist: &mut [u32]) -> Bad<P> {
         let base = unit * self.batch;
-        let mut bad = None;
-        for (i, p) in self.points(base, n).into_iter().enumerate() {
-            count(
-                p.bin_fast(grid),
-                base + i as u64,
-                || p,
-                grid,
-                hist,
-                &mut bad,
-            );
-        }
-        bad
+        count_all(self.points(base, n), base, grid, hist)
     }
 
     fn first(&self, n: u64) -> Vec<P> {
-        let mut out = Vec::with_capacity(n as usize);
-        while (out.len() as u64) < n {
-            let take = (n - out.len() as u64).min(self.batch) as usize;
-            out.extend(self.points(out.len() as u64, take));
-        }
-        out
+        first_by_units(n, self.batch, |u, take| self.points(u * self.batch, take))
     }
 
     fn input_of(&self, i: u64) -> Option<DVec2> {
@@ -154,16 +129,8 @@ impl<F> BatchStreamSource<F> {
     {
         let state = rng::stream_from_key(rng::derive(self.key, chunk)).state();
         let mut out = Vec::with_capacity(n);
-        if let Err(why) = (self.sample)(state, n, &mut out) {
-            abort(why);
-        }
-        if out.len() != n {
-            abort(format!(
-                "the sampler returned {} points for a chunk of {n} samples",
-                out.len()
-            ));
-        }
-        out
+        let r = (self.sample)(state, n, &mut out);
+        checked(r, out, n, "a chunk of", "samples")
     }
 }
 
@@ -175,35 +142,47 @@ impl<P: DomainPoint, F: Fn(u128, usize, &mut Vec<P>) -> BatchResult + Sync> Sour
     }
 
     fn fill(&self, chunk: u64, n: usize, grid: &Grid, hist: &mut [u32]) -> Bad<P> {
-        let base = chunk * CHUNK;
-        let mut bad = None;
-        for (i, p) in self.chunk(chunk, n).into_iter().enumerate() {
-            count(
-                p.bin_fast(grid),
-                base + i as u64,
-                || p,
-                grid,
-                hist,
-                &mut bad,
-            );
-        }
-        bad
+        count_all(self.chunk(chunk, n), chunk * CHUNK, grid, hist)
     }
 
     fn first(&self, n: u64) -> Vec<P> {
-        let mut out = Vec::with_capacity(n as usize);
-        let mut c = 0;
-        while (out.len() as u64) < n {
-            let take = (n - out.len() as u64).min(CHUNK) as usize;
-            out.extend(self.chunk(c, take));
-            c += 1;
-        }
-        out
+        first_by_units(n, CHUNK, |c, take| self.chunk(c, take))
     }
 
     fn input_of(&self, _: u64) -> Option<DVec2> {
         None
     }
+}
+
+/// A callback's points, or the end of the test: its own error, or a count other than the `n`
+/// asked for (`what` and `unit` word the reason).
+fn checked<P>(r: BatchResult, out: Vec<P>, n: usize, what: &str, unit: &str) -> Vec<P> {
+    if let Err(why) = r {
+        abort(why);
+    }
+    if out.len() != n {
+        abort(format!(
+            "the sampler returned {} points for {what} {n} {unit}",
+            out.len()
+        ));
+    }
+    out
+}
+
+/// Bin `points`, samples `base ..`, into `hist`; the first invalid one.
+fn count_all<P: DomainPoint>(points: Vec<P>, base: u64, grid: &Grid, hist: &mut [u32]) -> Bad<P> {
+    let mut bad = None;
+    for (i, p) in points.into_iter().enumerate() {
+        count(
+            p.bin_fast(grid),
+            base + i as u64,
+            || p,
+            grid,
+            hist,
+            &mut bad,
+        );
+    }
+    bad
 }
 
 #[cfg(test)]

@@ -114,7 +114,7 @@ where
     let mut found = JacobianFinding::default();
     for (&(i, u, h1, h2, v), t) in todo.iter().zip(shifted.chunks_exact(8)) {
         let t0 = first[i].embed();
-        let t: Vec<_> = t.iter().map(|p| p.embed()).collect();
+        let t: [glam::DVec3; 8] = std::array::from_fn(|k| t[k].embed());
         // Central, forward and backward differences at step h (k = 0) and 4h (k = 1).
         let diffs = |k: usize, axis: usize, h: f64| {
             let (p, m, h) = (

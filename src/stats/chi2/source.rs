@@ -174,20 +174,32 @@ impl<P: DomainPoint, F: Fn(&mut Pcg64Mcg) -> P + Sync> Source<P> for StreamSourc
     }
 
     fn first(&self, n: u64) -> Vec<P> {
-        let mut out = Vec::with_capacity(n as usize);
-        let mut chunk = 0;
-        while (out.len() as u64) < n {
+        first_by_units(n, CHUNK, |chunk, take| {
             let mut rng = rng::stream_from_key(rng::derive(self.key, chunk));
-            let take = (n - out.len() as u64).min(CHUNK);
-            out.extend((0..take).map(|_| (self.sample)(&mut rng)));
-            chunk += 1;
-        }
-        out
+            (0..take).map(|_| (self.sample)(&mut rng)).collect()
+        })
     }
 
     fn input_of(&self, _: u64) -> Option<DVec2> {
         None
     }
+}
+
+/// The first `n` samples, unit after unit (`unit` samples each): `draw(u, take)` gives the first
+/// `take` samples of unit `u`.
+pub(super) fn first_by_units<P>(
+    n: u64,
+    unit: u64,
+    mut draw: impl FnMut(u64, usize) -> Vec<P>,
+) -> Vec<P> {
+    let mut out = Vec::with_capacity(n as usize);
+    let mut u = 0;
+    while (out.len() as u64) < n {
+        let take = (n - out.len() as u64).min(unit) as usize;
+        out.extend(draw(u, take));
+        u += 1;
+    }
+    out
 }
 
 /// The first invalid sample of a work unit: its index, why, and the point.
