@@ -6,8 +6,8 @@
 pub mod foreign;
 
 use crate::stats::chi2::{
-    Config, IntegralCache, MapSource, Outcome, case_key, default_resolution, panic_message,
-    run_cached,
+    Config, Done, IntegralCache, MapSource, Outcome, Part, case_key, default_resolution,
+    panic_message, run_part,
 };
 use crate::stats::domain::{Domain, DomainError, DomainPoint};
 use crate::warp::{Warp, WarpPoint};
@@ -45,6 +45,23 @@ pub fn test_warp_cached<W: Warp>(
 where
     W::Point: DomainPoint,
 {
+    match test_warp_part(w, cfg, cache, Part::Whole)? {
+        Done::Outcome(o) => Ok(*o),
+        Done::Counts(_) => unreachable!("the whole test ends in an outcome"),
+    }
+}
+
+/// [`test_warp_cached`] in parts, for sharding (see [`crate::stats::chi2::part`]). A warp whose
+/// name, bounds or support panic gives empty counts, and its outcome when finished.
+pub fn test_warp_part<W: Warp>(
+    w: &W,
+    cfg: &Config,
+    cache: Option<&IntegralCache>,
+    part: Part,
+) -> Result<Done, DomainError>
+where
+    W::Point: DomainPoint,
+{
     // The warp's own descriptions run under the same guard as its sampling (see `run_cached`).
     let described = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         (w.name(), warp_domain(w), w.support())
@@ -58,19 +75,22 @@ where
             let res = cfg
                 .resolution
                 .unwrap_or_else(|| default_resolution(&domain));
+            if let Part::Count(_) = part {
+                return Ok(Done::Counts(Default::default()));
+            }
             let msg = panic_message(payload.as_ref());
-            return Ok(Outcome::panicked(
+            return Ok(Done::Outcome(Box::new(Outcome::panicked(
                 "(unnamed warp)".into(),
                 domain,
                 res,
                 cfg,
                 &format!("{msg} (in name, bounds or support)"),
-            ));
+            ))));
         }
     };
     let key = case_key(cfg.seed, &name);
     let src = MapSource::new(key, |u| w.sample(u));
-    run_cached(
+    run_part(
         &name,
         domain,
         &support,
@@ -79,5 +99,6 @@ where
         Some(|p| w.inverse(p)),
         cfg,
         cache,
+        part,
     )
 }

@@ -3,6 +3,7 @@
 use super::Status;
 use mcverify::stats::chi2::Precision;
 use mcverify::study::chi2::{Chi2, Spec, SuiteResult};
+use mcverify::study::shard::run_shard;
 use mcverify::study::{Executed, WriteOptions, execute};
 use std::io::Write as _;
 use std::path::PathBuf;
@@ -37,6 +38,11 @@ pub struct Args {
     /// Print the run as JSON on stdout instead of a table.
     #[arg(long)]
     json: bool,
+    /// Run only shard m of n (`m/n`, 0 <= m < n; `auto` from a Slurm job array, `auto/N` from a
+    /// Kubernetes Indexed Job of N completions) and write its partial into the output directory;
+    /// `mcverify merge` joins the partials.
+    #[arg(long, value_name = "m/n|auto")]
+    shard: Option<mcverify::study::shard::ShardArg>,
 }
 
 fn parse_precision(s: &str) -> Result<Precision, String> {
@@ -119,6 +125,11 @@ pub fn main(args: Args) -> anyhow::Result<Status> {
         resolution: None,
         precision: args.precision,
     };
+    if let Some(arg) = args.shard {
+        let shard = super::merge::resolve(arg)?;
+        let path = run_shard::<Chi2>(&spec, shard, &args.out, &mut super::run::progress)?;
+        return Ok(super::merge::report_partial(shard, &path));
+    }
     let opts = WriteOptions {
         plots: !args.no_plots,
     };

@@ -2,6 +2,7 @@
 
 use super::Status;
 use mcverify::study::convergence::{Convergence, Spec};
+use mcverify::study::shard::run_shard;
 use mcverify::study::{Executed, WriteOptions, execute};
 use std::path::PathBuf;
 use std::time::Instant;
@@ -25,6 +26,11 @@ pub struct Args {
     /// Skip the plots.
     #[arg(long)]
     no_plots: bool,
+    /// Run only shard m of n (`m/n`, 0 <= m < n; `auto` from a Slurm job array, `auto/N` from a
+    /// Kubernetes Indexed Job of N completions) and write its partial into the output directory;
+    /// `mcverify merge` joins the partials.
+    #[arg(long, value_name = "m/n|auto")]
+    shard: Option<mcverify::study::shard::ShardArg>,
 }
 
 /// Run the study.
@@ -45,6 +51,11 @@ pub fn main(args: Args) -> anyhow::Result<Status> {
             "target/mcverify/convergence"
         })
     });
+    if let Some(arg) = args.shard {
+        let shard = super::merge::resolve(arg)?;
+        let path = run_shard::<Convergence>(&spec, shard, &out, &mut super::run::progress)?;
+        return Ok(super::merge::report_partial(shard, &path));
+    }
     let opts = WriteOptions {
         plots: !args.no_plots,
     };

@@ -6,6 +6,7 @@ use clap::{Parser, Subcommand};
 mod bench;
 mod chi2;
 mod converge;
+mod merge;
 mod pointsets;
 mod render;
 mod run;
@@ -62,6 +63,8 @@ enum Command {
     Pointsets(pointsets::PointsetsArgs),
     /// Render a Mitsuba-XML scene with ao or direct lighting.
     Render(render::RenderArgs),
+    /// Merge the partial files of a sharded run (`--shard m/n`) into the result the unsharded run writes.
+    Merge(merge::Args),
 }
 
 /// Parse the command line, run, and map the outcome to an exit code (errors print and exit 2).
@@ -117,5 +120,6 @@ fn dispatch(command: Command) -> anyhow::Result<Status> {
         Command::Discrepancy(a) => pointsets::discrepancy_cmd(&a),
         Command::Analyze(a) => pointsets::analyze(&a),
         Command::Pointsets(a) => pointsets::pointsets(&a),
+        Command::Merge(a) => merge::main(a),
     }
 }

@@ -19,6 +19,11 @@ pub struct RunArgs {
     /// Which of the spec's `[scale.*]` overrides to apply.
     #[arg(long, default_value = "quick")]
     scale: study::Scale,
+    /// Run only shard m of n (`m/n`, 0 <= m < n; `auto` from a Slurm job array, `auto/N` from a
+    /// Kubernetes Indexed Job of N completions) and write its partial into the output directory;
+    /// `mcverify merge` joins the partials.
+    #[arg(long, value_name = "m/n|auto")]
+    shard: Option<mcverify::study::shard::ShardArg>,
 }
 
 // Arguments of `mcverify report`.
@@ -75,6 +80,11 @@ pub fn run(args: RunArgs) -> anyhow::Result<Status> {
     let out = args
         .out
         .unwrap_or_else(|| default_out(&args.spec, Path::new(super::SCRATCH)));
+    if let Some(arg) = args.shard {
+        let shard = super::merge::resolve(arg)?;
+        let path = exp.run_shard(shard, &out, &mut progress)?;
+        return Ok(super::merge::report_partial(shard, &path));
+    }
     let (status, summary) = run_experiment(&exp, &out)?;
     println!("{summary}");
     println!("wrote {}", out.display());

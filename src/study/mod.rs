@@ -27,6 +27,7 @@ pub mod render;
 
 pub mod experiment;
 pub mod registry;
+pub mod shard;
 
 // The catalog moved under `chi2`; lecture and bench use it at its old path.
 pub use chi2::catalog;

@@ -2,43 +2,108 @@
 //! `mcverify report` (its order), the kinds list and the subcommand shortcuts derive.
 
 use super::experiment::{Error, Executed, Kind, Verdict, WriteOptions, execute};
+use super::shard::{self, Header, Shard, Sharded};
 use super::{SpecError, bench, chi2, convergence, lecture, pointsets, render};
 use std::any::Any;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// The kinds, in the order `mcverify report` runs them (specs of one kind by file name).
 pub static REGISTRY: &[Entry] = &[
     Entry::of::<lecture::Lecture>(),
-    Entry::of::<chi2::Chi2>(),
-    Entry::of::<chi2::Chi2FalseAlarm>(),
-    Entry::of::<chi2::Chi2Power>(),
+    Entry::sharded::<chi2::Chi2>(),
+    Entry::sharded::<chi2::Chi2FalseAlarm>(),
+    Entry::sharded::<chi2::Chi2Power>(),
     Entry::of::<pointsets::Pointsets>(),
-    Entry::of::<convergence::Convergence>(),
+    Entry::sharded::<convergence::Convergence>(),
     Entry::of::<render::Render>(),
     Entry::of::<bench::Bench>(),
 ];
 
 /// Parses a spec's fields as one kind.
 type ParseFn = fn(&str, toml::Table) -> Result<Box<dyn Loaded>, SpecError>;
+/// Merges the checked partials of one kind into a directory.
+type MergeFn =
+    fn(&[(Header, PathBuf)], &Path, WriteOptions, &mut dyn FnMut(&str)) -> Result<Verdict, Error>;
 
-/// One registered kind: its name and how to parse its spec.
+/// One registered kind: its name, how to parse its spec, and (for kinds that shard) how to merge
+/// its partials.
 pub struct Entry {
     /// The `kind` of its spec files.
     pub name: &'static str,
     /// [`Kind::VOLATILE`].
     pub volatile: bool,
     parse: ParseFn,
+    merge: Option<MergeFn>,
 }
 
 impl Entry {
-    /// The entry of kind `K`.
+    /// The entry of kind `K`, which does not shard.
     pub const fn of<K: Kind>() -> Entry {
         Entry {
             name: K::NAME,
             volatile: K::VOLATILE,
             parse: parse_kind::<K>,
+            merge: None,
         }
     }
+
+    /// The entry of kind `K`, which shards.
+    pub const fn sharded<K: Sharded>() -> Entry {
+        Entry {
+            name: K::NAME,
+            volatile: K::VOLATILE,
+            parse: parse_sharded::<K>,
+            merge: Some(merge_kind::<K>),
+        }
+    }
+
+    /// Whether its runs shard.
+    pub fn shards(&self) -> bool {
+        self.merge.is_some()
+    }
+}
+
+/// The names of the kinds that shard.
+pub fn sharded_kind_names() -> Vec<&'static str> {
+    REGISTRY
+        .iter()
+        .filter(|e| e.shards())
+        .map(|e| e.name)
+        .collect()
+}
+
+/// Merge partial files (of any kind that shards) into `out`, after checking that they are the
+/// shards of one run, each once; returns the verdict and the partials read in shard order.
+pub fn merge(
+    parts: &[PathBuf],
+    out: &Path,
+    opts: WriteOptions,
+    progress: &mut dyn FnMut(&str),
+) -> Result<(Verdict, Vec<PathBuf>), Error> {
+    let ordered = shard::check_headers(parts)?;
+    let kind = &ordered[0].0.kind;
+    let entry = entry(kind).ok_or_else(|| {
+        Error::other(shard::MergeError(format!(
+            "merge: {} is a partial of unknown kind `{kind}`",
+            ordered[0].1.display()
+        )))
+    })?;
+    let Some(merge) = entry.merge else {
+        return Err(Error::other(shard::MergeError(format!(
+            "merge: kind `{kind}` does not shard"
+        ))));
+    };
+    let verdict = merge(&ordered, out, opts, progress)?;
+    Ok((verdict, ordered.into_iter().map(|(_, p)| p).collect()))
+}
+
+fn merge_kind<K: Sharded>(
+    ordered: &[(Header, PathBuf)],
+    out: &Path,
+    opts: WriteOptions,
+    progress: &mut dyn FnMut(&str),
+) -> Result<Verdict, Error> {
+    Ok(shard::merge::<K>(ordered, out, opts, progress)?.verdict)
 }
 
 /// The names of every kind, in registry order.
@@ -68,15 +133,22 @@ pub(crate) fn parse(path: &str, kind: &str, table: toml::Table) -> Result<Experi
     Ok(Experiment((entry.parse)(path, table)?))
 }
 
+fn parse_spec<K: Kind>(path: &str, table: toml::Table) -> Result<K::Spec, SpecError> {
+    <K::Spec as serde::Deserialize>::deserialize(toml::Value::Table(table)).map_err(|e| {
+        SpecError::Parse {
+            path: path.into(),
+            msg: e.to_string().trim().to_string(),
+        }
+    })
+}
+
 fn parse_kind<K: Kind>(path: &str, table: toml::Table) -> Result<Box<dyn Loaded>, SpecError> {
-    let spec =
-        <K::Spec as serde::Deserialize>::deserialize(toml::Value::Table(table)).map_err(|e| {
-            SpecError::Parse {
-                path: path.into(),
-                msg: e.to_string().trim().to_string(),
-            }
-        })?;
-    Ok(Box::new(Typed::<K>(spec)))
+    Ok(Box::new(Typed::<K>(parse_spec::<K>(path, table)?, None)))
+}
+
+fn parse_sharded<K: Sharded>(path: &str, table: toml::Table) -> Result<Box<dyn Loaded>, SpecError> {
+    let spec = parse_spec::<K>(path, table)?;
+    Ok(Box::new(Typed::<K>(spec, Some(shard::run_shard::<K>))))
 }
 
 /// An experiment read from a spec file: a spec of some registered kind.
@@ -91,7 +163,11 @@ impl std::fmt::Debug for Experiment {
 impl Experiment {
     /// A spec of kind `K`.
     pub fn new<K: Kind>(spec: K::Spec) -> Experiment {
-        Experiment(Box::new(Typed::<K>(spec)))
+        Experiment(Box::new(Typed::<K>(spec, None)))
+    }
+    /// A spec of kind `K`, which shards.
+    pub fn new_sharded<K: Sharded>(spec: K::Spec) -> Experiment {
+        Experiment(Box::new(Typed::<K>(spec, Some(shard::run_shard::<K>))))
     }
     /// The spec's `kind`.
     pub fn kind(&self) -> &'static str {
@@ -114,6 +190,16 @@ impl Experiment {
     ) -> Result<Verdict, Error> {
         self.0.execute(out, opts, progress)
     }
+    /// Run shard `shard` of it and write the partial into `out` ([`shard::run_shard`]); an error
+    /// naming the kinds that shard if this one does not.
+    pub fn run_shard(
+        &self,
+        shard: Shard,
+        out: &Path,
+        progress: &mut dyn FnMut(&str),
+    ) -> Result<PathBuf, Error> {
+        self.0.run_shard(shard, out, progress)
+    }
 }
 
 trait Loaded: Send + Sync {
@@ -126,9 +212,19 @@ trait Loaded: Send + Sync {
         progress: &mut dyn FnMut(&str),
     ) -> Result<Verdict, Error>;
     fn as_any(&self) -> &dyn Any;
+    fn run_shard(
+        &self,
+        shard: Shard,
+        out: &Path,
+        progress: &mut dyn FnMut(&str),
+    ) -> Result<PathBuf, Error>;
 }
 
-struct Typed<K: Kind>(K::Spec);
+/// Runs one shard of a spec of kind `K`.
+type ShardFn<K> =
+    fn(&<K as Kind>::Spec, Shard, &Path, &mut dyn FnMut(&str)) -> Result<PathBuf, Error>;
+
+struct Typed<K: Kind>(K::Spec, Option<ShardFn<K>>);
 
 impl<K: Kind> Loaded for Typed<K> {
     fn kind(&self) -> &'static str {
@@ -148,5 +244,20 @@ impl<K: Kind> Loaded for Typed<K> {
     }
     fn as_any(&self) -> &dyn Any {
         &self.0
+    }
+    fn run_shard(
+        &self,
+        shard: Shard,
+        out: &Path,
+        progress: &mut dyn FnMut(&str),
+    ) -> Result<PathBuf, Error> {
+        match self.1 {
+            Some(f) => f(&self.0, shard, out, progress),
+            None => Err(Error::Spec(SpecError::Invalid(format!(
+                "kind `{}` does not shard (kinds that do: {})",
+                K::NAME,
+                sharded_kind_names().join(", ")
+            )))),
+        }
     }
 }

@@ -24,20 +24,55 @@ fn process_chunk<P: DomainPoint, S: Source<P>>(
 }
 
 /// Histogram of `samples` draws from `src` on `grid`, and the first invalid sample if any.
-///
-/// Work units are taken one at a time (rayon's default splitting hands out runs of units, and the
-/// thread holding the last run works alone while the other idles); each thread adds into its own
-/// counts, and the counts are integers, so the sum is the same for any thread count and schedule.
 pub fn histogram<P: DomainPoint, S: Source<P>>(
     src: &S,
     grid: &Grid,
     samples: u64,
 ) -> (Vec<u64>, Bad<P>) {
+    let units = samples.div_ceil(src.unit().max(1));
+    histogram_units(src, grid, samples, 0..units)
+}
+
+/// Which copy of the hot loops this machine runs (`avx512`, `avx2` or `baseline`): the copies
+/// compute the same bits, but a sharded run records the path in its fingerprint.
+pub fn simd_path() -> &'static str {
+    #[cfg(target_arch = "x86_64")]
+    {
+        let avx2 = is_x86_feature_detected!("avx2")
+            && is_x86_feature_detected!("fma")
+            && is_x86_feature_detected!("bmi1")
+            && is_x86_feature_detected!("bmi2");
+        let avx512 = is_x86_feature_detected!("avx512f")
+            && is_x86_feature_detected!("avx512dq")
+            && is_x86_feature_detected!("avx512vl");
+        if avx2 && avx512 {
+            return "avx512";
+        }
+        if avx2 {
+            return "avx2";
+        }
+    }
+    "baseline"
+}
+
+/// The counts of the work units `units` of a test of `samples` draws (unit `k` holds samples
+/// `k * unit ..`, the last one possibly short): a shard of a test counts a range of units, and
+/// counts of consecutive ranges add up to [`histogram`]'s exactly.
+///
+/// Work units are taken one at a time (rayon's default splitting hands out runs of units, and the
+/// thread holding the last run works alone while the other idles); each thread adds into its own
+/// counts, and the counts are integers, so the sum is the same for any thread count and schedule.
+pub fn histogram_units<P: DomainPoint, S: Source<P>>(
+    src: &S,
+    grid: &Grid,
+    samples: u64,
+    range: std::ops::Range<u64>,
+) -> (Vec<u64>, Bad<P>) {
     use std::sync::atomic::{AtomicBool, Ordering};
     use std::sync::{Mutex, PoisonError, TryLockError};
     let cells = grid.cells();
     let unit = src.unit().max(1);
-    let units = samples.div_ceil(unit);
+    let units = range.end.min(samples.div_ceil(unit));
     // Counts are u32 within a pass (half the cache footprint of u64, which the scatter feels); a
     // pass covers fewer than 2^32 samples, so no cell can overflow, and passes add up in u64.
     let units_per_pass = (u32::MAX as u64 / unit).max(1);
@@ -67,7 +102,7 @@ pub fn histogram<P: DomainPoint, S: Source<P>>(
     }
     let mut total = vec![0u64; cells];
     let mut bad = None;
-    let mut first = 0;
+    let mut first = range.start;
     while first < units {
         let last = (first + units_per_pass).min(units);
         (first as usize..last as usize)

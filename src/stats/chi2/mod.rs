@@ -29,15 +29,17 @@ mod cache;
 mod checks;
 pub mod config;
 mod jacobian;
+pub mod part;
 mod pearson;
 mod reasons;
 mod run;
 pub mod source;
 
 pub use batch::{Abort, BatchMapSource, BatchResult, BatchStreamSource, abort};
-pub use binning::histogram;
+pub use binning::{histogram, histogram_units, simd_path};
 pub use cache::{IntegralCache, Integrals};
 pub use config::{Config, MAX_CHECKS, MAX_SAMPLES, Precision, default_resolution};
+pub use part::{Counts, Done, Part, SHARD_BLOCK, run_part};
 pub use pearson::{chi2_sf, sidak};
 pub use run::{guarded, panic_message, run, run_cached, test_grid};
 pub use source::{Bad, CHUNK, MAP_UNIT, MapSource, Source, StreamSource};

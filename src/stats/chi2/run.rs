@@ -3,11 +3,12 @@
 //! outcome's reason is the first failed check (see [`super::reasons`]).
 
 use super::batch::Abort;
-use super::binning::histogram;
+use super::binning::{histogram, histogram_units};
 use super::cache::{IntegralCache, Integrals};
 use super::checks::{Checks, check_first};
 use super::config::{Config, default_resolution};
 use super::jacobian::{JacobianFinding, check_jacobian};
+use super::part::{Counts, Failure};
 use super::pearson::{chi2_sf, pearson};
 use super::reasons::{self, Reason};
 use super::source::{Bad, Source};
@@ -72,8 +73,76 @@ where
     cfg.validate()?;
     let grid = test_grid(domain, cfg)?;
     guarded(name, &grid, cfg, || {
-        run_checked(name, grid.clone(), support, src, pdf, inverse, cfg, cache)
+        run_checked(
+            name,
+            grid.clone(),
+            support,
+            src,
+            pdf,
+            inverse,
+            cfg,
+            cache,
+            None,
+        )
     })
+}
+
+/// [`run_cached`] on counts given by the shards of a test instead of its own histogram (see
+/// [`super::part`]); the outcome is the one [`run_cached`] gives, bit for bit.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn run_given<P, S, D, I>(
+    name: &str,
+    domain: Domain,
+    support: &Support,
+    src: &S,
+    pdf: D,
+    inverse: Option<I>,
+    cfg: &Config,
+    cache: Option<&IntegralCache>,
+    counts: &Counts,
+) -> Result<Outcome, DomainError>
+where
+    P: DomainPoint,
+    S: Source<P>,
+    D: Fn(P) -> f64 + Sync,
+    I: Fn(P) -> Option<DVec2> + Sync,
+{
+    cfg.validate()?;
+    let grid = test_grid(domain, cfg)?;
+    let res = [grid.nx, grid.ny];
+    match &counts.failure {
+        // What `guarded` makes of the same failure in a one-piece test.
+        Some(Failure::Abort(why)) => {
+            let mut out = Outcome::blank(name.to_string(), grid.domain, res, cfg);
+            out.reason = why.clone();
+            Ok(out)
+        }
+        Some(Failure::Panic(msg)) => Ok(Outcome::panicked(
+            name.to_string(),
+            grid.domain,
+            res,
+            cfg,
+            msg,
+        )),
+        None if counts.counts.len() != grid.cells() => Err(DomainError::Config(format!(
+            "the shards' counts have {} cells, the test's grid {}",
+            counts.counts.len(),
+            grid.cells()
+        ))),
+        None => guarded(name, &grid, cfg, || {
+            run_checked(
+                name,
+                grid.clone(),
+                support,
+                src,
+                pdf,
+                inverse,
+                cfg,
+                cache,
+                Some(counts),
+            )
+        }),
+    }
 }
 
 /// The grid a test of `cfg` on `domain` bins into (its resolution, or the domain's default, and
@@ -136,6 +205,7 @@ fn run_checked<P, S, D, I>(
     inverse: Option<I>,
     cfg: &Config,
     cache: Option<&IntegralCache>,
+    given: Option<&Counts>,
 ) -> Result<Outcome, DomainError>
 where
     P: DomainPoint,
@@ -161,6 +231,7 @@ where
         inverse.as_ref(),
         cfg,
         cache,
+        given,
     );
     if let Some(bad) = bad {
         out.reason = reasons::invalid_sample(bad);
@@ -208,6 +279,7 @@ fn parallel_phase<P, S, D, I>(
     inverse: Option<&I>,
     cfg: &Config,
     cache: Option<&IntegralCache>,
+    given: Option<&Counts>,
 ) -> Phase<P>
 where
     P: DomainPoint,
@@ -217,7 +289,10 @@ where
 {
     let compute = || cell_integrals(grid, support, |c| pdf(P::from_param(c)));
     let ((observed, bad), (integrals, (first, checks, jacobian, points))) = rayon::join(
-        || histogram(src, grid, cfg.samples),
+        || match given {
+            None => histogram(src, grid, cfg.samples),
+            Some(c) => (c.counts.clone(), first_invalid(src, grid, cfg.samples, c)),
+        },
         || {
             rayon::join(
                 || match cache {
@@ -245,6 +320,19 @@ where
         jacobian,
         points,
     }
+}
+
+/// The first invalid sample of given counts, found again by recounting only its work unit (the
+/// counts keep its index alone; the reason needs the sample and what is wrong with it).
+fn first_invalid<P: DomainPoint, S: Source<P>>(
+    src: &S,
+    grid: &Grid,
+    samples: u64,
+    c: &Counts,
+) -> super::source::Bad<P> {
+    let i = c.first_invalid?;
+    let u = i / src.unit().max(1);
+    histogram_units(src, grid, samples, u..u + 1).1
 }
 
 /// The expected counts `N x integral` per cell, and the samples that fell where the density

@@ -4,10 +4,11 @@
 use super::FalseAlarmSpec;
 use super::measures::{clopper_pearson, ks_uniform};
 use super::select::{CaseError, select};
-use crate::stats::chi2::{Config, Outcome};
+use crate::stats::chi2::Config;
 use crate::study::Error;
+use crate::study::shard::MergeError;
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Rejections of one warp over the seeds.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -47,17 +48,35 @@ pub struct FalseAlarmResult {
     pub ks_critical_99: f64,
 }
 
-/// Run the false-alarm study. A spec error, or a case whose test cannot be set up.
-pub fn run_false_alarm(spec: &FalseAlarmSpec) -> Result<FalseAlarmResult, Error> {
+/// One test of the study: a warp at one seed (what a shard keeps of its outcome).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FalseAlarmTest {
+    /// The p-value, if the test got that far.
+    pub p_value: Option<f64>,
+    /// Whether the test rejected.
+    pub rejected: bool,
+    /// The reason of a rejection.
+    pub reason: Option<String>,
+}
+
+/// The study's tests in one flat list, case-major: test `t` is case `t / seeds` at seed
+/// `spec.seed + t % seeds` (so both cores stay busy to the end, and shards split it evenly).
+pub fn tests_total(spec: &FalseAlarmSpec) -> Result<u64, Error> {
+    Ok(select(&spec.warps, false)?.len() as u64 * spec.seeds as u64)
+}
+
+/// The tests `range` of the flat list (see [`tests_total`]).
+pub fn run_tests(
+    spec: &FalseAlarmSpec,
+    range: std::ops::Range<u64>,
+) -> Result<Vec<FalseAlarmTest>, Error> {
     spec.validate()?;
     let cases = select(&spec.warps, false)?;
-    // One flat job list (case-major), so both cores stay busy to the end.
-    let jobs: Vec<(usize, u64)> = (0..cases.len())
-        .flat_map(|c| (0..spec.seeds as u64).map(move |s| (c, s)))
-        .collect();
-    let outcomes: Vec<Result<Outcome, CaseError>> = jobs
-        .par_iter()
-        .map(|&(c, s)| {
+    let seeds = spec.seeds as u64;
+    let outcomes: Vec<Result<FalseAlarmTest, CaseError>> = range
+        .into_par_iter()
+        .map(|t| {
+            let (c, s) = ((t / seeds) as usize, t % seeds);
             let cfg = Config {
                 samples: spec.samples,
                 seed: spec.seed.wrapping_add(s),
@@ -65,28 +84,57 @@ pub fn run_false_alarm(spec: &FalseAlarmSpec) -> Result<FalseAlarmResult, Error>
                 keep_points: 0,
                 ..Config::default()
             };
-            cases[c].run(&cfg).map_err(|e| CaseError::new(&cases[c], e))
+            let o = cases[c]
+                .run(&cfg)
+                .map_err(|e| CaseError::new(&cases[c], e))?;
+            Ok(FalseAlarmTest {
+                p_value: o.p_value,
+                rejected: !o.accepted,
+                reason: (!o.accepted).then_some(o.reason),
+            })
         })
         .collect();
-    let outcomes = outcomes
+    outcomes
         .into_iter()
         .collect::<Result<Vec<_>, _>>()
-        .map_err(Error::other)?;
+        .map_err(Error::other)
+}
+
+/// Run the false-alarm study. A spec error, or a case whose test cannot be set up.
+pub fn run_false_alarm(spec: &FalseAlarmSpec) -> Result<FalseAlarmResult, Error> {
+    let tests = run_tests(spec, 0..tests_total(spec)?)?;
+    assemble(spec, tests)
+}
+
+/// The study's result from every test's record, in the flat list's order.
+pub fn assemble(
+    spec: &FalseAlarmSpec,
+    tests: Vec<FalseAlarmTest>,
+) -> Result<FalseAlarmResult, Error> {
+    let cases = select(&spec.warps, false)?;
+    let seeds = spec.seeds as usize;
+    if tests.len() != cases.len() * seeds {
+        return Err(Error::other(MergeError(format!(
+            "the false-alarm study has {} tests, the records hold {}",
+            cases.len() * seeds,
+            tests.len()
+        ))));
+    }
     let mut out = Vec::new();
     let mut all_p = Vec::new();
     for (c, case) in cases.iter().enumerate() {
-        let o = &outcomes[c * spec.seeds as usize..(c + 1) * spec.seeds as usize];
+        let o = &tests[c * seeds..(c + 1) * seeds];
         let p: Vec<f64> = o.iter().filter_map(|x| x.p_value).collect();
         all_p.extend(&p);
         let other: Vec<String> = o
             .iter()
-            .filter(|x| !x.accepted && x.p_value.is_none_or(|p| p >= spec.alpha))
-            .map(|x| x.reason.clone())
+            .filter(|x| x.rejected && x.p_value.is_none_or(|p| p >= spec.alpha))
+            .map(|x| x.reason.clone().unwrap_or_default())
             .collect();
         out.push(FalseAlarmCase {
             name: case.name.clone(),
             tests: spec.seeds,
-            rejections: o.iter().filter(|x| !x.accepted).count() as u32,
+            rejections: o.iter().filter(|x| x.rejected).count() as u32,
             ks_distance: ks_uniform(&p),
             other_failures: other,
         });

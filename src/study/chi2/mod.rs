@@ -29,7 +29,9 @@ pub use spec::{
 pub use suite::{CaseResult, SuiteResult, run};
 
 use super::experiment::verdict_text;
+use super::shard::Sharded;
 use super::{Env, Error, Kind, SpecError, Verdict, WriteOptions};
+use std::ops::Range;
 use std::path::Path;
 
 /// The chi-square gate suite (`kind = "chi2"`).
@@ -135,5 +137,71 @@ impl Kind for Chi2Power {
                 uncertain
             ),
         }
+    }
+}
+
+// Sharding (see `study::shard`): the suite on blocks of samples of its cases (partials are
+// integer histograms, which add exactly), the two studies on their tests (seeds).
+
+impl Sharded for Chi2 {
+    type Partial = Vec<suite::CaseCounts>;
+    fn units(spec: &Spec) -> Result<u64, Error> {
+        Ok(suite::units_total(spec)?)
+    }
+    fn run_units(spec: &Spec, range: Range<u64>, _: &mut Env) -> Result<Self::Partial, Error> {
+        Ok(suite::count_units(spec, range)?)
+    }
+    fn assemble(
+        spec: &Spec,
+        parts: &mut dyn Iterator<Item = Result<Self::Partial, Error>>,
+        _: &mut Env,
+    ) -> Result<SuiteResult, Error> {
+        suite::assemble(spec, parts)
+    }
+}
+
+impl Sharded for Chi2FalseAlarm {
+    type Partial = Vec<false_alarm::FalseAlarmTest>;
+    fn units(spec: &FalseAlarmSpec) -> Result<u64, Error> {
+        false_alarm::tests_total(spec)
+    }
+    fn run_units(
+        spec: &FalseAlarmSpec,
+        range: Range<u64>,
+        _: &mut Env,
+    ) -> Result<Self::Partial, Error> {
+        false_alarm::run_tests(spec, range)
+    }
+    fn assemble(
+        spec: &FalseAlarmSpec,
+        parts: &mut dyn Iterator<Item = Result<Self::Partial, Error>>,
+        _: &mut Env,
+    ) -> Result<FalseAlarmResult, Error> {
+        let mut tests = Vec::new();
+        for p in parts {
+            tests.extend(p?);
+        }
+        false_alarm::assemble(spec, tests)
+    }
+}
+
+impl Sharded for Chi2Power {
+    type Partial = Vec<f64>;
+    fn units(spec: &PowerSpec) -> Result<u64, Error> {
+        power::tests_total(spec)
+    }
+    fn run_units(spec: &PowerSpec, range: Range<u64>, _: &mut Env) -> Result<Vec<f64>, Error> {
+        power::run_tests(spec, range)
+    }
+    fn assemble(
+        spec: &PowerSpec,
+        parts: &mut dyn Iterator<Item = Result<Vec<f64>, Error>>,
+        _: &mut Env,
+    ) -> Result<PowerResult, Error> {
+        let mut tests = Vec::new();
+        for p in parts {
+            tests.extend(p?);
+        }
+        power::assemble(spec, &tests)
     }
 }

@@ -7,7 +7,9 @@ use crate::study::SpecError;
 use rayon::prelude::*;
 
 /// The replicate errors of a study: `errors[s][k][i]` are those of sampler `s`, integrand `k` at
-/// `N = ladder[i]`.
+/// `N = ladder[i]`, one per replicate of a range (a shard measures a range; [`Errors::append`]
+/// joins consecutive ranges into the errors of the whole study).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Errors {
     /// The ladder, sorted and without repeats.
     pub ladder: Vec<u64>,
@@ -21,6 +23,17 @@ impl Errors {
         samplers: &[StudySampler],
         integrands: &[Integrand],
     ) -> Result<Errors, SpecError> {
+        Errors::measure_range(spec, samplers, integrands, 0..spec.replicates)
+    }
+
+    /// The errors of the replicates `reps` only: each replicate's point sets and integrand
+    /// instances are keyed by its index, so they are the ones the whole study draws.
+    pub fn measure_range(
+        spec: &super::Spec,
+        samplers: &[StudySampler],
+        integrands: &[Integrand],
+        reps: std::ops::Range<u32>,
+    ) -> Result<Errors, SpecError> {
         let mut ladder = spec.n.clone();
         ladder.sort_unstable();
         ladder.dedup();
@@ -33,7 +46,7 @@ impl Errors {
             let mut per_n = Vec::new();
             for &n in &ladder {
                 let seed_n = crate::rng::derive(seed, n);
-                per_n.push(errors_at(s, integrands, n, spec.replicates, seed_n)?);
+                per_n.push(errors_at(s, integrands, n, reps.clone(), seed_n)?);
             }
             // Transpose [N][integrand] to [integrand][N].
             errors.push(
@@ -43,6 +56,34 @@ impl Errors {
             );
         }
         Ok(Errors { ladder, errors })
+    }
+
+    /// Append the errors of the next range of replicates (same samplers, integrands, ladder).
+    pub fn append(&mut self, next: Errors) -> Result<(), String> {
+        let shape = |e: &Errors| -> Vec<usize> {
+            e.errors
+                .iter()
+                .flat_map(|s| s.iter().map(|k| k.len()))
+                .collect()
+        };
+        if next.ladder != self.ladder || shape(&next) != shape(self) {
+            return Err("the replicate errors of the shards have different shapes".into());
+        }
+        for (a, b) in self.errors.iter_mut().zip(next.errors) {
+            for (a, b) in a.iter_mut().zip(b) {
+                for (a, b) in a.iter_mut().zip(b) {
+                    a.extend(b);
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Replicates held (per sampler, integrand and N; `None` when they differ or there are none).
+    pub fn replicates(&self) -> Option<usize> {
+        let mut lens = self.errors.iter().flatten().flatten().map(Vec::len);
+        let first = lens.next()?;
+        lens.all(|l| l == first).then_some(first)
     }
 
     /// The replicate errors of sampler `s` on integrand `k`, per N of the ladder.
@@ -62,7 +103,7 @@ fn errors_at(
     s: &StudySampler,
     integrands: &[Integrand],
     n: u64,
-    replicates: u32,
+    replicates: std::ops::Range<u32>,
     seed: u64,
 ) -> Result<Vec<Vec<f64>>, SpecError> {
     let mut per_k: Vec<Vec<f64>> = vec![Vec::new(); integrands.len()];
@@ -74,7 +115,7 @@ fn errors_at(
             .filter(|&k| integrands[k].dims() == d)
             .collect();
         let group: Vec<Integrand> = idx.iter().map(|&k| integrands[k]).collect();
-        let e = errors_for(s, &group, n, replicates, seed)?;
+        let e = errors_for(s, &group, n, replicates.clone(), seed)?;
         for (j, k) in idx.into_iter().enumerate() {
             per_k[k] = e[j].clone();
         }
@@ -87,14 +128,14 @@ fn errors_for(
     s: &StudySampler,
     integrands: &[Integrand],
     n: u64,
-    replicates: u32,
+    replicates: std::ops::Range<u32>,
     seed: u64,
 ) -> Result<Vec<Vec<f64>>, SpecError> {
     let dims = integrands.iter().map(|f| f.dims()).max().unwrap_or(2) as u32;
     // Replicates in parallel, each filling its own point set once and scoring every integrand on
     // it; results are collected in replicate order, so they do not depend on the thread count.
     let proto = s.build(n, seed)?;
-    let per_rep: Vec<Vec<f64>> = (0..replicates)
+    let per_rep: Vec<Vec<f64>> = replicates
         .into_par_iter()
         .map_init(
             || (proto.box_clone(), Vec::<f64>::new()),

@@ -9,13 +9,13 @@ mod line;
 mod planar;
 mod spherical;
 
-use crate::check::test_warp_cached;
-use crate::stats::chi2::{Config, IntegralCache, Outcome};
+use crate::check::test_warp_part;
+use crate::stats::chi2::{Config, Counts, Done, IntegralCache, Outcome, Part};
 use crate::stats::domain::{DomainError, DomainPoint};
 use crate::warp::{Warp, planted};
 use glam::{DVec2, DVec3};
 
-type RunFn = Box<dyn Fn(&Config, &IntegralCache) -> Result<Outcome, DomainError> + Send + Sync>;
+type RunFn = Box<dyn Fn(&Config, &IntegralCache, Part) -> Result<Done, DomainError> + Send + Sync>;
 
 /// One registered test.
 pub struct Case {
@@ -38,11 +38,36 @@ impl Case {
     /// Run the test with `cfg`. A case with its own resolution (the isotropic lobes, whose power
     /// depends on it) keeps it; the others take `cfg.resolution` (or their domain's default).
     pub fn run(&self, cfg: &Config) -> Result<Outcome, DomainError> {
+        match self.part(cfg, Part::Whole)? {
+            Done::Outcome(o) => Ok(*o),
+            Done::Counts(_) => unreachable!("the whole test ends in an outcome"),
+        }
+    }
+
+    /// The counts of the samples `range` of the test with `cfg` (a shard's part; see
+    /// [`crate::stats::chi2::part`]).
+    pub fn count(&self, cfg: &Config, range: std::ops::Range<u64>) -> Result<Counts, DomainError> {
+        match self.part(cfg, Part::Count(range))? {
+            Done::Counts(c) => Ok(c),
+            Done::Outcome(_) => unreachable!("a count part ends in counts"),
+        }
+    }
+
+    /// The test with `cfg` finished on the counts of all its samples: the outcome [`Case::run`]
+    /// gives.
+    pub fn finish(&self, cfg: &Config, counts: &Counts) -> Result<Outcome, DomainError> {
+        match self.part(cfg, Part::Given(counts))? {
+            Done::Outcome(o) => Ok(*o),
+            Done::Counts(_) => unreachable!("a given part ends in an outcome"),
+        }
+    }
+
+    fn part(&self, cfg: &Config, part: Part) -> Result<Done, DomainError> {
         let mut c = cfg.clone();
         if self.resolution.is_some() {
             c.resolution = self.resolution;
         }
-        (self.run)(&c, &self.cache)
+        (self.run)(&c, &self.cache, part)
     }
 }
 
@@ -58,7 +83,7 @@ where
         planted: false,
         defect: None,
         resolution,
-        run: Box::new(move |cfg, cache| test_warp_cached(&w, cfg, Some(cache))),
+        run: Box::new(move |cfg, cache, part| test_warp_part(&w, cfg, Some(cache), part)),
         cache: IntegralCache::default(),
     }
 }
@@ -79,7 +104,7 @@ where
         planted: true,
         defect: Some(defect),
         resolution,
-        run: Box::new(move |cfg, cache| test_warp_cached(&w, cfg, Some(cache))),
+        run: Box::new(move |cfg, cache, part| test_warp_part(&w, cfg, Some(cache), part)),
         cache: IntegralCache::default(),
     }
 }

@@ -19,7 +19,7 @@ fn rejection_disk_case() -> Case {
         planted: false,
         defect: None,
         resolution: None,
-        run: Box::new(move |cfg, cache| {
+        run: Box::new(move |cfg, cache, part| {
             let src = StreamSource::new(
                 case_key(cfg.seed, &run_name),
                 |rng: &mut rand_pcg::Pcg64Mcg| {
@@ -31,7 +31,7 @@ fn rejection_disk_case() -> Case {
                 max: DVec2::ONE,
             };
             let no_inverse = None::<fn(DVec2) -> Option<DVec2>>;
-            chi2::run_cached(
+            chi2::run_part(
                 &run_name,
                 domain,
                 &Support::unit_disk(),
@@ -40,6 +40,7 @@ fn rejection_disk_case() -> Case {
                 no_inverse,
                 cfg,
                 Some(cache),
+                part,
             )
         }),
         cache: IntegralCache::default(),

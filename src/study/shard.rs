@@ -1,0 +1,603 @@
+//! Sharding: one experiment split into `n` independent processes (a Slurm array, a Kubernetes
+//! Indexed Job, or a loop of shell commands), each writing a *partial* file, and the merge that
+//! turns the partials back into exactly the `result.json` (and plots) the unsharded run writes.
+//!
+//! A kind that shards ([`Sharded`]) numbers its work in *units* (a seed of a study, a replicate, a
+//! block of 2^20 samples of one test) and says how a range of units is computed and how the
+//! records of every unit, in unit order, become its result. Shard `m` of `n` covers the units
+//! `[m U / n, (m + 1) U / n)`. Byte identity holds because a unit's record depends on the spec and
+//! the unit's index alone (every stream is keyed by (seed, experiment, index)), and because the
+//! records are combined in one fixed order whatever the shard count: integer histograms add
+//! exactly, and floating-point values are kept per unit (never summed per shard), so the merge
+//! forms the same sums, in the same order, as the unsharded run.
+//!
+//! A partial file is JSON: a header ([`Header`]: the spec itself and its hash, the seed, `m/n`,
+//! the unit range, and the build fingerprint) and the kind's data. It is written atomically, so an
+//! interrupted shard leaves no partial behind.
+
+use super::SpecError;
+use super::experiment::{Env, Error, Executed, Kind, WriteOptions};
+use crate::output::{self, OutputError};
+use serde::{Deserialize, Serialize, de::DeserializeOwned};
+use std::collections::BTreeMap;
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+use std::time::{Instant, SystemTime};
+
+/// A kind whose runs split into independent units (see the module docs).
+pub trait Sharded: Kind {
+    /// What a shard computes for its range of units: the units' records, or sums that combine
+    /// exactly (integer counts).
+    type Partial: Serialize + DeserializeOwned;
+    /// How many units the run has.
+    fn units(spec: &Self::Spec) -> Result<u64, Error>;
+    /// The records of the units `range` (a sub-range of `0..units`).
+    fn run_units(
+        spec: &Self::Spec,
+        range: Range<u64>,
+        env: &mut Env,
+    ) -> Result<Self::Partial, Error>;
+    /// The result from the partials of consecutive ranges that together cover every unit, in unit
+    /// order (read one at a time, so they need not all be in memory at once).
+    fn assemble(
+        spec: &Self::Spec,
+        parts: &mut dyn Iterator<Item = Result<Self::Partial, Error>>,
+        env: &mut Env,
+    ) -> Result<Self::Result, Error>;
+}
+
+/// Shard `m` of `n` (`0 <= m < n`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Shard {
+    /// This shard's index.
+    pub m: u32,
+    /// How many shards.
+    pub n: u32,
+}
+
+/// At most this many shards (a partial per shard; far more than any array a cluster takes).
+pub const MAX_SHARDS: u32 = 1 << 20;
+
+impl Shard {
+    /// `m/n`, checked.
+    pub fn new(m: u32, n: u32) -> Result<Shard, SpecError> {
+        if n == 0 || n > MAX_SHARDS {
+            return Err(SpecError::field(
+                "shard",
+                format!("{m}/{n}"),
+                "m/n with 1 <= n <= 2^20",
+            ));
+        }
+        if m >= n {
+            return Err(SpecError::field(
+                "shard",
+                format!("{m}/{n}"),
+                "m/n with 0 <= m < n",
+            ));
+        }
+        Ok(Shard { m, n })
+    }
+
+    /// The units of this shard out of `total`: `[m total / n, (m + 1) total / n)`.
+    pub fn range(self, total: u64) -> Range<u64> {
+        let at = |k: u32| ((k as u128 * total as u128) / self.n as u128) as u64;
+        at(self.m)..at(self.m + 1)
+    }
+
+    /// The partial file's name in its output directory.
+    pub fn file_name(self) -> String {
+        format!("partial-{:05}-of-{:05}.json", self.m, self.n)
+    }
+
+    /// The shard a job array gives this process, from `--shard auto` (or `auto/N`): Slurm's
+    /// `SLURM_ARRAY_TASK_ID - SLURM_ARRAY_TASK_MIN` of `SLURM_ARRAY_TASK_COUNT` (step 1 only), or
+    /// Kubernetes' `JOB_COMPLETION_INDEX` of `N` (an Indexed Job does not export its count).
+    pub fn from_env(
+        count: Option<u32>,
+        var: &dyn Fn(&str) -> Option<String>,
+    ) -> Result<Shard, SpecError> {
+        let num = |name: &'static str| -> Result<Option<u64>, SpecError> {
+            match var(name) {
+                None => Ok(None),
+                Some(v) => v
+                    .trim()
+                    .parse::<u64>()
+                    .map(Some)
+                    .map_err(|_| SpecError::field(name, v, "a non-negative integer")),
+            }
+        };
+        let fits = |name: &'static str, v: u64| {
+            u32::try_from(v).map_err(|_| SpecError::field(name, v, "below 2^32"))
+        };
+        if let Some(id) = num("SLURM_ARRAY_TASK_ID")? {
+            let min = num("SLURM_ARRAY_TASK_MIN")?.unwrap_or(0);
+            let Some(count) = num("SLURM_ARRAY_TASK_COUNT")? else {
+                return Err(SpecError::Invalid(
+                    "--shard auto: SLURM_ARRAY_TASK_ID is set but SLURM_ARRAY_TASK_COUNT is not"
+                        .into(),
+                ));
+            };
+            if let Some(step) = num("SLURM_ARRAY_TASK_STEP")?
+                && step != 1
+            {
+                return Err(
+                    SpecError::field("SLURM_ARRAY_TASK_STEP", step, "1").with_hint(
+                        "submit the array as --array=0-(n-1) so that task ids are m = 0..n",
+                    ),
+                );
+            }
+            let m = id.checked_sub(min).ok_or_else(|| {
+                SpecError::field("SLURM_ARRAY_TASK_ID", id, "at least SLURM_ARRAY_TASK_MIN")
+            })?;
+            let n = fits("SLURM_ARRAY_TASK_COUNT", count)?;
+            return Shard::new(fits("SLURM_ARRAY_TASK_ID", m)?, n);
+        }
+        if let Some(idx) = num("JOB_COMPLETION_INDEX")? {
+            let Some(n) = count else {
+                return Err(SpecError::Invalid(
+                    "--shard auto: JOB_COMPLETION_INDEX is set; give the job's completions as --shard auto/N".into(),
+                ));
+            };
+            return Shard::new(fits("JOB_COMPLETION_INDEX", idx)?, n);
+        }
+        Err(SpecError::Invalid(
+            "--shard auto: neither SLURM_ARRAY_TASK_ID (a Slurm job array) nor JOB_COMPLETION_INDEX (a Kubernetes Indexed Job) is set; give --shard m/n".into(),
+        ))
+    }
+}
+
+impl std::str::FromStr for Shard {
+    type Err = String;
+    /// `m/n`.
+    fn from_str(s: &str) -> Result<Shard, String> {
+        let (m, n) = s
+            .split_once('/')
+            .ok_or_else(|| format!("shard `{s}` must be m/n (0 <= m < n) or auto"))?;
+        let m: u32 = m
+            .trim()
+            .parse()
+            .map_err(|_| format!("shard `{s}`: m must be an integer"))?;
+        let n: u32 = n
+            .trim()
+            .parse()
+            .map_err(|_| format!("shard `{s}`: n must be an integer"))?;
+        Shard::new(m, n).map_err(|e| e.to_string())
+    }
+}
+
+/// What a command line asks for: a shard, or the job array's own index.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ShardArg {
+    /// `--shard m/n`.
+    Fixed(Shard),
+    /// `--shard auto` or `--shard auto/N`.
+    Auto(Option<u32>),
+}
+
+impl std::str::FromStr for ShardArg {
+    type Err = String;
+    fn from_str(s: &str) -> Result<ShardArg, String> {
+        match s.strip_prefix("auto") {
+            Some("") => Ok(ShardArg::Auto(None)),
+            Some(rest) => {
+                let n = rest
+                    .strip_prefix('/')
+                    .and_then(|n| n.parse::<u32>().ok())
+                    .filter(|&n| (1..=MAX_SHARDS).contains(&n))
+                    .ok_or_else(|| {
+                        format!("shard `{s}` must be auto or auto/N with 1 <= N <= 2^20")
+                    })?;
+                Ok(ShardArg::Auto(Some(n)))
+            }
+            None => s.parse().map(ShardArg::Fixed),
+        }
+    }
+}
+
+impl ShardArg {
+    /// The shard, reading the job array's variables for `auto`.
+    pub fn resolve(self) -> Result<Shard, SpecError> {
+        match self {
+            ShardArg::Fixed(s) => Ok(s),
+            ShardArg::Auto(count) => {
+                let s = Shard::from_env(count, &|k| std::env::var(k).ok())?;
+                match count {
+                    Some(c) if c != s.n => Err(SpecError::Invalid(format!(
+                        "--shard auto/{c}: the job array has {} tasks",
+                        s.n
+                    ))),
+                    _ => Ok(s),
+                }
+            }
+        }
+    }
+}
+
+/// What produced a partial: results of different builds are merged only when every code path they
+/// took is known to give the same bits.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Fingerprint {
+    /// Crate version.
+    pub version: String,
+    /// Git revision the binary was built from (`unknown` outside a checkout).
+    pub git_revision: String,
+    /// `rustc --version` of the build.
+    pub rustc: String,
+    /// The vector path the hot loops dispatched to at run time (`avx512`, `avx2` or `baseline`).
+    pub simd: String,
+}
+
+impl Fingerprint {
+    /// This build on this machine.
+    pub fn current() -> Fingerprint {
+        Fingerprint {
+            version: env!("CARGO_PKG_VERSION").into(),
+            git_revision: env!("MCVERIFY_GIT_REVISION").into(),
+            rustc: env!("MCVERIFY_RUSTC_VERSION").into(),
+            simd: crate::stats::chi2::simd_path().into(),
+        }
+    }
+
+    /// The fields that must agree for a merge. The vector path may differ: the dispatched copies
+    /// of the hot loops compute bit-identical results (IEEE operations lane by lane, no
+    /// contraction into FMA; tested in `stats::chi2::binning` and the renderer's integrator), so
+    /// nodes with and without AVX-512 merge.
+    fn must_match(&self) -> (&str, &str, &str) {
+        (&self.version, &self.git_revision, &self.rustc)
+    }
+}
+
+/// The header of a partial file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Header {
+    /// Always `"mcverify-partial"`.
+    pub format: String,
+    /// The experiment kind.
+    pub kind: String,
+    /// A 64-bit hash of the spec's JSON (hex).
+    pub spec_hash: String,
+    /// The spec's master seed, when it has one.
+    pub seed: Option<u64>,
+    /// This shard.
+    pub shard: Shard,
+    /// The units this shard covers.
+    pub units: [u64; 2],
+    /// All units of the run.
+    pub total_units: u64,
+    /// What produced it.
+    pub fingerprint: Fingerprint,
+}
+
+const FORMAT: &str = "mcverify-partial";
+
+#[derive(Serialize)]
+struct PartialOut<'a, S: Serialize, P: Serialize> {
+    header: Header,
+    spec: &'a S,
+    data: &'a P,
+}
+
+#[derive(Deserialize)]
+struct PartialIn {
+    header: Header,
+    spec: serde_json::Value,
+    data: serde_json::Value,
+}
+
+/// The spec's JSON and its hash: the merge compares hashes and rebuilds the spec from the JSON.
+fn spec_json<S: Serialize>(spec: &S) -> (serde_json::Value, String) {
+    let v = serde_json::to_value(spec).expect("specs always serialise");
+    let text = serde_json::to_string(&v).expect("JSON values always print");
+    (v, format!("{:016x}", crate::rng::hash_str(&text)))
+}
+
+/// Run shard `shard` of `spec` and write its partial into `out`; returns the partial's path.
+pub fn run_shard<K: Sharded>(
+    spec: &K::Spec,
+    shard: Shard,
+    out: &Path,
+    progress: &mut dyn FnMut(&str),
+) -> Result<PathBuf, Error> {
+    K::validate(spec)?;
+    output::ensure_dir(out)?;
+    let total = K::units(spec)?;
+    let range = shard.range(total);
+    progress(&format!(
+        "{} shard {}/{}: units {}..{} of {total}",
+        K::NAME,
+        shard.m,
+        shard.n,
+        range.start,
+        range.end
+    ));
+    let mut env = Env {
+        cache_dir: out,
+        facts: BTreeMap::new(),
+        progress,
+    };
+    let data = K::run_units(spec, range.clone(), &mut env)?;
+    let (v, hash) = spec_json(spec);
+    let header = Header {
+        format: FORMAT.into(),
+        kind: K::NAME.into(),
+        seed: v.get("seed").and_then(serde_json::Value::as_u64),
+        spec_hash: hash,
+        shard,
+        units: [range.start, range.end],
+        total_units: total,
+        fingerprint: Fingerprint::current(),
+    };
+    let path = out.join(shard.file_name());
+    let text = serde_json::to_string(&PartialOut {
+        header,
+        spec,
+        data: &data,
+    })
+    .expect("partials always serialise");
+    output::write_text(&path, &text)?;
+    Ok(path)
+}
+
+/// A merge that cannot go ahead; the message names the offending files.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct MergeError(pub String);
+
+/// The headers of `parts`, checked against each other: one kind, spec, seed, shard count and unit
+/// total, matching builds, and each shard exactly once. Returns them in shard order.
+pub fn check_headers(parts: &[PathBuf]) -> Result<Vec<(Header, PathBuf)>, Error> {
+    if parts.is_empty() {
+        return Err(Error::other(MergeError(
+            "merge: no partial files given".into(),
+        )));
+    }
+    let mut heads = Vec::new();
+    for p in parts {
+        heads.push((read_header(p)?, p.clone()));
+    }
+    let (first, first_path) = heads[0].clone();
+    let name = |p: &Path| p.display().to_string();
+    for (h, p) in &heads[1..] {
+        let differs = |what: &str, a: String, b: String| {
+            Error::other(MergeError(format!(
+                "merge: {} and {} are shards of different runs ({what}: {a} against {b})",
+                name(&first_path),
+                name(p)
+            )))
+        };
+        if h.kind != first.kind {
+            return Err(differs("kind", first.kind.clone(), h.kind.clone()));
+        }
+        if h.seed != first.seed {
+            return Err(differs(
+                "seed",
+                format!("{:?}", first.seed),
+                format!("{:?}", h.seed),
+            ));
+        }
+        if h.spec_hash != first.spec_hash {
+            return Err(differs(
+                "spec hash",
+                first.spec_hash.clone(),
+                h.spec_hash.clone(),
+            ));
+        }
+        if h.shard.n != first.shard.n {
+            return Err(differs(
+                "shard count",
+                first.shard.n.to_string(),
+                h.shard.n.to_string(),
+            ));
+        }
+        if h.total_units != first.total_units {
+            return Err(differs(
+                "units",
+                first.total_units.to_string(),
+                h.total_units.to_string(),
+            ));
+        }
+        if h.fingerprint.must_match() != first.fingerprint.must_match() {
+            return Err(differs(
+                "build (version, git revision, rustc)",
+                format!("{:?}", first.fingerprint.must_match()),
+                format!("{:?}", h.fingerprint.must_match()),
+            ));
+        }
+    }
+    let n = first.shard.n as usize;
+    let mut slot: Vec<Option<usize>> = vec![None; n];
+    for (i, (h, p)) in heads.iter().enumerate() {
+        let m = h.shard.m as usize;
+        if let Some(j) = slot[m] {
+            return Err(Error::other(MergeError(format!(
+                "merge: {} and {} are both shard {m}/{n}",
+                name(&heads[j].1),
+                name(p)
+            ))));
+        }
+        if h.units != {
+            let r = h.shard.range(h.total_units);
+            [r.start, r.end]
+        } {
+            return Err(Error::other(MergeError(format!(
+                "merge: {} claims units {:?}, not those of shard {m}/{n}",
+                name(p),
+                h.units
+            ))));
+        }
+        slot[m] = Some(i);
+    }
+    let missing: Vec<String> = (0..n)
+        .filter(|&m| slot[m].is_none())
+        .map(|m| format!("{m}/{n}"))
+        .collect();
+    if !missing.is_empty() {
+        return Err(Error::other(MergeError(format!(
+            "merge: missing shard(s) {} (given {} of {n} partials; the first is {})",
+            missing.join(", "),
+            heads.len(),
+            name(&first_path)
+        ))));
+    }
+    let mut ordered = Vec::with_capacity(n);
+    for s in slot {
+        ordered.push(heads[s.expect("every slot is filled")].clone());
+    }
+    Ok(ordered)
+}
+
+fn corrupt(p: &Path, why: impl std::fmt::Display) -> Error {
+    Error::other(MergeError(format!(
+        "merge: {} is not a complete mcverify partial: {why}",
+        p.display()
+    )))
+}
+
+fn read_partial(p: &Path) -> Result<PartialIn, Error> {
+    let text = std::fs::read_to_string(p).map_err(|e| {
+        Error::Output(OutputError::Io {
+            path: p.to_path_buf(),
+            source: e,
+        })
+    })?;
+    let part: PartialIn = serde_json::from_str(&text).map_err(|e| corrupt(p, e))?;
+    if part.header.format != FORMAT {
+        return Err(corrupt(p, format!("format `{}`", part.header.format)));
+    }
+    Ok(part)
+}
+
+fn read_header(p: &Path) -> Result<Header, Error> {
+    let part = read_partial(p)?;
+    // The header's hash must be the spec's own: a hand-edited spec is a different run.
+    let text = serde_json::to_string(&part.spec).expect("JSON values always print");
+    if format!("{:016x}", crate::rng::hash_str(&text)) != part.header.spec_hash {
+        return Err(corrupt(p, "its spec does not match its spec hash"));
+    }
+    Ok(part.header)
+}
+
+/// The spec kind `K` recorded in a partial (the merge needs no spec file).
+pub fn spec_of<K: Kind>(path: &Path) -> Result<K::Spec, Error> {
+    let part = read_partial(path)?;
+    let spec: K::Spec = serde_json::from_value(part.spec).map_err(|e| corrupt(path, e))?;
+    // The spec must survive its JSON round trip, or the merged run would not be the one run.
+    if spec_json(&spec).1 != part.header.spec_hash {
+        return Err(corrupt(path, "its spec does not read back as written"));
+    }
+    Ok(spec)
+}
+
+/// Merge the partials `ordered` (checked by [`check_headers`]) of kind `K` into `out`: the same
+/// `result.json` and plots the unsharded run writes, then `run.json`.
+pub fn merge<K: Sharded>(
+    ordered: &[(Header, PathBuf)],
+    out: &Path,
+    opts: WriteOptions,
+    progress: &mut dyn FnMut(&str),
+) -> Result<Executed<K::Result>, Error> {
+    let spec = spec_of::<K>(&ordered[0].1)?;
+    K::validate(&spec)?;
+    output::ensure_dir(out)?;
+    let started = SystemTime::now();
+    let t0 = Instant::now();
+    let mut env = Env {
+        cache_dir: out,
+        facts: BTreeMap::new(),
+        progress,
+    };
+    let mut read = Vec::new();
+    let mut parts = ordered.iter().map(|(_, p)| -> Result<K::Partial, Error> {
+        let part = read_partial(p)?;
+        read.push(p.display().to_string());
+        serde_json::from_value(part.data).map_err(|e| corrupt(p, e))
+    });
+    let result = K::assemble(&spec, &mut parts, &mut env)?;
+    drop(parts);
+    let t_run = t0.elapsed().as_secs_f64();
+    K::write(out, &spec, &result, opts)?;
+    let mut info = output::RunInfo::collect(started, t0.elapsed().as_secs_f64());
+    info.timings.insert("merge".into(), t_run);
+    info.timings.extend(env.facts);
+    output::write_json(&out.join("run.json"), &info)?;
+    let verdict = K::verdict(&spec, &result);
+    Ok(Executed { result, verdict })
+}
+
+/// Run every unit of `spec` through [`Sharded::run_units`] and [`Sharded::assemble`]: what a
+/// sharded kind's [`Kind::run`] is, so that one process and `n` shards compute the same records
+/// and combine them the same way.
+pub fn run_whole<K: Sharded>(spec: &K::Spec, env: &mut Env) -> Result<K::Result, Error> {
+    let total = K::units(spec)?;
+    let part = K::run_units(spec, 0..total, env)?;
+    K::assemble(spec, &mut std::iter::once(Ok(part)), env)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shards_tile_the_units() {
+        for total in [0u64, 1, 5, 44 * 200, u64::MAX / 3] {
+            for n in [1u32, 2, 3, 7, 1000] {
+                let mut next = 0;
+                for m in 0..n {
+                    let r = Shard::new(m, n).unwrap().range(total);
+                    assert_eq!(r.start, next);
+                    next = r.end;
+                }
+                assert_eq!(next, total);
+            }
+        }
+    }
+
+    #[test]
+    fn shard_arguments_are_checked() {
+        assert_eq!("2/7".parse::<Shard>().unwrap(), Shard { m: 2, n: 7 });
+        for bad in ["7/7", "1/0", "x/2", "3", "-1/2"] {
+            assert!(bad.parse::<Shard>().is_err(), "{bad}");
+        }
+        assert_eq!("auto".parse::<ShardArg>().unwrap(), ShardArg::Auto(None));
+        assert_eq!(
+            "auto/8".parse::<ShardArg>().unwrap(),
+            ShardArg::Auto(Some(8))
+        );
+        assert!("auto/0".parse::<ShardArg>().is_err());
+    }
+
+    #[test]
+    fn job_array_variables_give_the_shard() {
+        let env = |pairs: &'static [(&'static str, &'static str)]| {
+            move |k: &str| {
+                pairs
+                    .iter()
+                    .find(|(a, _)| *a == k)
+                    .map(|(_, v)| v.to_string())
+            }
+        };
+        let slurm = env(&[
+            ("SLURM_ARRAY_TASK_ID", "12"),
+            ("SLURM_ARRAY_TASK_MIN", "10"),
+            ("SLURM_ARRAY_TASK_COUNT", "4"),
+            ("SLURM_ARRAY_TASK_STEP", "1"),
+        ]);
+        assert_eq!(Shard::from_env(None, &slurm).unwrap(), Shard { m: 2, n: 4 });
+        let stepped = env(&[
+            ("SLURM_ARRAY_TASK_ID", "2"),
+            ("SLURM_ARRAY_TASK_COUNT", "4"),
+            ("SLURM_ARRAY_TASK_STEP", "2"),
+        ]);
+        let e = Shard::from_env(None, &stepped).unwrap_err().to_string();
+        assert!(e.contains("SLURM_ARRAY_TASK_STEP"), "{e}");
+        let k8s = env(&[("JOB_COMPLETION_INDEX", "3")]);
+        assert_eq!(
+            Shard::from_env(Some(5), &k8s).unwrap(),
+            Shard { m: 3, n: 5 }
+        );
+        let e = Shard::from_env(None, &k8s).unwrap_err().to_string();
+        assert!(e.contains("auto/N"), "{e}");
+        let e = Shard::from_env(None, &env(&[])).unwrap_err().to_string();
+        assert!(e.contains("SLURM_ARRAY_TASK_ID"), "{e}");
+    }
+}
