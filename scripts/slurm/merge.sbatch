@@ -1,0 +1,17 @@
+#!/usr/bin/env bash
+# The merge of a sharded mcverify run, submitted by `submit.sh` with a dependency on the whole
+# array (afterok), so it starts only when every shard has written its partial:
+#   sbatch --dependency=afterok:ARRAY_JOB scripts/slurm/merge.sbatch OUTDIR N
+# It writes OUTDIR/result/ (result.json and plots, the bytes the unsharded run writes); a missing
+# or foreign partial makes it fail, naming the file.
+#SBATCH --job-name=mcverify-merge
+#SBATCH --cpus-per-task=1
+#SBATCH --ntasks=1
+set -euo pipefail
+out=${1:?usage: merge.sbatch OUTDIR N}
+n=${2:?usage: merge.sbatch OUTDIR N}
+parts=()
+for ((m = 0; m < n; m++)); do
+  parts+=("$out/parts/$(printf 'partial-%05d-of-%05d.json' "$m" "$n")")
+done
+exec "${MCVERIFY:-mcverify}" merge "${parts[@]}" -o "$out/result"
