@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Single-node Slurm smoke test: run an experiment as a real Slurm job array of N shards and a
 # dependent merge, and check the merged result.json is byte-identical to the unsharded run's.
-#   scripts/slurm/smoke-test.sh [SPEC] [N] [EXPECTED_RESULT_JSON]
+#   [SCALE=full] scripts/slurm/smoke-test.sh [SPEC] [N] [EXPECTED_RESULT_JSON]
 # Defaults: experiments/chi2-false-alarm.toml at quick scale, 4 shards, compared with the
 # committed reports/chi2-false-alarm/result.json (the unsharded run's bytes, which CI's report
 # step re-derives). Given SPEC without EXPECTED, it runs the unsharded experiment to compare.
@@ -17,6 +17,7 @@ spec=${1:-experiments/chi2-false-alarm.toml}
 n=${2:-4}
 expected=${3:-}
 if [[ -z $expected && $# -lt 1 ]]; then expected=reports/chi2-false-alarm/result.json; fi
+scale=${SCALE:-quick}
 work=${SMOKE_DIR:-$root/target/slurm-smoke}
 bin=${MCVERIFY:-$root/target/x86_64-unknown-linux-gnu/release/mcverify}
 [[ -x $bin ]] || { echo "slurm smoke test: build the binary first (cargo build --release): no $bin" >&2; exit 2; }
@@ -121,11 +122,14 @@ fi
 rm -rf "$work"; mkdir -p "$work"
 t1=$(date +%s)
 status=0
-MCVERIFY=$bin scripts/slurm/submit.sh "$spec" "$work/sharded" "$n" quick --wait || status=$?
+MCVERIFY=$bin scripts/slurm/submit.sh "$spec" "$work/sharded" "$n" "$scale" --wait || status=$?
 echo "slurm smoke test: $n shards + merge through Slurm in $(( $(date +%s) - t1 )) s (exit $status)"
 [[ $status == 0 ]] || { tail -n 5 "$work"/sharded/logs/*.out >&2 || true; exit "$status"; }
 if [[ -z $expected ]]; then
-  "$bin" run "$spec" --out "$work/whole" >/dev/null
+  t2=$(date +%s)
+  "$bin" run "$spec" --scale "$scale" --out "$work/whole" >/dev/null
+  echo "slurm smoke test: the unsharded run took $(( $(date +%s) - t2 )) s"
+
   expected=$work/whole/result.json
 fi
 if cmp "$work/sharded/result/result.json" "$expected"; then
