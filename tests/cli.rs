@@ -180,3 +180,28 @@ fn result_json_is_byte_identical_across_thread_counts() {
         "result.json differs between 1 and 2 threads"
     );
 }
+
+/// `--time-limit` stops a run that takes too long (a CI watchdog) with exit 124 and says so,
+/// and leaves no temporary file.
+#[test]
+fn a_time_limit_stops_a_long_run_with_its_own_exit_code() {
+    let out = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("time-limit");
+    let _ = std::fs::remove_dir_all(&out);
+    let t0 = std::time::Instant::now();
+    let o = mcverify(&[
+        "chi2",
+        "--samples",
+        "1000000000",
+        "--time-limit",
+        "0.5",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(124), "{err}");
+    assert!(err.contains("time limit of 0.5 s"), "{err}");
+    assert!(t0.elapsed().as_secs_f64() < 10.0);
+    let o = mcverify(&["chi2", "--time-limit", "0"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("time limit"));
+}

@@ -242,3 +242,89 @@ fn a_sampler_that_runs_rayon_jobs_itself_is_counted_like_any_other() {
     );
     assert!(inside.accepted, "{}", inside.reason);
 }
+
+/// A stream sampler whose rejection loop can never accept would hang the test (and a CI gate);
+/// its draws per sample are bounded, so it is rejected with a reason naming the budget, the same
+/// reason at every thread count, and a sampler that needs many draws is not.
+#[test]
+fn a_rejection_loop_that_never_accepts_is_stopped_by_its_budget() {
+    use mcverify::stats::chi2::{StreamRng, StreamSource, run};
+    use mcverify::stats::domain::Domain;
+    use rand::Rng;
+    let domain = Domain::Plane {
+        min: DVec2::ZERO,
+        max: DVec2::ONE,
+    };
+    let cfg = Config {
+        samples: 100_000,
+        ..Config::default()
+    };
+    let no_inverse = None::<fn(DVec2) -> Option<DVec2>>;
+    let uniform = |_: DVec2| 1.0;
+    let stuck = StreamSource::new(7, |r: &mut StreamRng| {
+        loop {
+            let x = mcverify::rng::u64_to_unit(r.next_u64());
+            if x > 1.0 {
+                return DVec2::splat(x);
+            }
+        }
+    })
+    .with_budget(10_000);
+    let reasons: Vec<String> = [1, 2]
+        .into_iter()
+        .map(|threads| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let o = pool
+                .install(|| {
+                    run(
+                        "stuck",
+                        domain,
+                        &Support::rect(DVec2::ZERO, DVec2::ONE),
+                        &stuck,
+                        uniform,
+                        no_inverse,
+                        &cfg,
+                    )
+                })
+                .unwrap();
+            assert!(!o.accepted);
+            o.reason
+        })
+        .collect();
+    assert!(
+        reasons[0].contains("drew more than 10000 random numbers for one sample"),
+        "{}",
+        reasons[0]
+    );
+    assert_eq!(reasons[0], reasons[1]);
+    // 5000 draws per sample, within a budget of 10^4: accepted.
+    let patient = StreamSource::new(7, |r: &mut StreamRng| {
+        let mut last = 0;
+        for _ in 0..5000 {
+            last = r.next_u64();
+        }
+        DVec2::new(
+            mcverify::rng::u64_to_unit(last),
+            mcverify::rng::u64_to_unit(r.next_u64()),
+        )
+    })
+    .with_budget(10_000);
+    let small = Config {
+        samples: 2000,
+        ..Config::default()
+    };
+    let o = run(
+        "patient",
+        domain,
+        &Support::rect(DVec2::ZERO, DVec2::ONE),
+        &patient,
+        uniform,
+        no_inverse,
+        &small,
+    )
+    .unwrap();
+    assert!(!o.reason.contains("drew more than"), "{}", o.reason);
+}

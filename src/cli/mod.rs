@@ -34,6 +34,19 @@ pub enum Status {
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// Stop with exit code 124 after this many seconds of wall time (a watchdog for CI: a warp
+    /// or callback that never returns cannot be interrupted from inside the process otherwise).
+    #[arg(long, global = true, value_name = "SECONDS", value_parser = parse_time_limit)]
+    time_limit: Option<f64>,
+}
+
+fn parse_time_limit(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(t) if t > 0.0 && t <= 1e9 => Ok(t),
+        _ => Err(format!(
+            "time limit `{s}` must be a number of seconds in (0, 1e9]"
+        )),
+    }
 }
 
 // Subcommands' arguments are built only for the one invoked (clap's `defer`): building all ten
@@ -68,9 +81,9 @@ enum Command {
 }
 
 /// Parse the command line, run, and map the outcome to an exit code (errors print and exit 2).
-/// `on_interrupt` becomes the Ctrl-C (and SIGTERM, SIGHUP) handler; it is `main`'s, since only
-/// `main` exits.
-pub fn main(on_interrupt: fn()) -> ExitCode {
+/// `on_interrupt` becomes the Ctrl-C (and SIGTERM, SIGHUP) handler and `on_timeout` the
+/// `--time-limit` watchdog's; both are `main`'s, since only `main` exits.
+pub fn main(on_interrupt: fn(), on_timeout: fn(f64)) -> ExitCode {
     // The main thread is one of the RAYON_NUM_THREADS workers: the command's serial parts then do
     // not compete for a core with idle workers spinning beside it, and one thread fewer starts.
     // Started before parsing: a new thread starts on its parent's core and can take a millisecond
@@ -79,6 +92,15 @@ pub fn main(on_interrupt: fn()) -> ExitCode {
         .use_current_thread()
         .build_global();
     let cli = Cli::parse();
+    if let Some(limit) = cli.time_limit {
+        // A detached watchdog: the process exits (from `main`'s handler) when it fires.
+        let _ = std::thread::Builder::new()
+            .name("time-limit".into())
+            .spawn(move || {
+                std::thread::sleep(std::time::Duration::from_secs_f64(limit));
+                on_timeout(limit)
+            });
+    }
     // Installed after the pool has started its worker, which then gets the idle core first.
     if let Err(e) = ctrlc::set_handler(on_interrupt) {
         eprintln!("warning: cannot install the interrupt handler: {e}");

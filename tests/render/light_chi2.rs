@@ -1,6 +1,7 @@
 //! Chi-square test of light-sampled directions, and the emitter shortcut against closest hits.
 
 use super::*;
+use mcverify::stats::chi2::source::StreamRng;
 
 /// Chi-square test (the crate's `stats::chi2` harness) of the directions that light sampling
 /// produces toward the Cornell box's ceiling light, against the solid-angle density the
@@ -44,8 +45,8 @@ fn light_direction_sampling_passes_chi_square() {
         }]);
         let src = StreamSource::new(
             mcverify::rng::key(7, "light-chi2", k as u64),
-            |r: &mut rand_pcg::Pcg64Mcg| {
-                let u = |r: &mut rand_pcg::Pcg64Mcg| mcverify::rng::u64_to_unit(r.next_u64());
+            |r: &mut StreamRng| {
+                let u = |r: &mut StreamRng| mcverify::rng::u64_to_unit(r.next_u64());
                 let (a, b, c) = (u(r), u(r), u(r));
                 w.sample_light(x, a, DVec2::new(b, c))
                     .map_or(DVec3::ZERO, |ls| to_h(ls.wi))

@@ -203,7 +203,7 @@ mod tests {
         let a: Vec<DVec2> = one.first(2500);
         let b: Vec<DVec2> = batched.first(2500);
         assert_eq!(a, b);
-        let s = StreamSource::new(key, |r: &mut rand_pcg::Pcg64Mcg| {
+        let s = StreamSource::new(key, |r: &mut crate::stats::chi2::source::StreamRng| {
             DVec2::splat(rng::u64_to_unit(r.next_u64()))
         });
         let bs = BatchStreamSource::new(key, |state: u128, n, out: &mut Vec<DVec2>| {

@@ -42,7 +42,9 @@ pub use config::{Config, MAX_CHECKS, MAX_SAMPLES, Precision, default_resolution}
 pub use part::{Counts, Done, Part, SHARD_BLOCK, run_part};
 pub use pearson::{chi2_sf, sidak};
 pub use run::{guarded, panic_message, run, run_cached, test_grid};
-pub use source::{Bad, CHUNK, MAP_UNIT, MapSource, Source, StreamSource};
+pub use source::{
+    Bad, CHUNK, DEFAULT_STREAM_BUDGET, MAP_UNIT, MapSource, Source, StreamRng, StreamSource,
+};
 
 // The one place the statistics name the adapter above them: the README's public path of the test.
 pub use crate::check::test_warp; // README's public path

@@ -137,29 +137,113 @@ impl<P: DomainPoint, F: Fn(DVec2) -> P + Sync> Source<P> for MapSource<F> {
     }
 }
 
-/// A sampler consuming a stream: chunk `c` reads the PCG stream keyed by `(key, c)`.
-pub struct StreamSource<F> {
-    key: u64,
-    sample: F,
+/// Draws a stream sampler may take for one sample unless told otherwise: a rejection sampler
+/// accepting one proposal in a million stays far inside it, and a loop that can never accept is
+/// stopped after about 50 ms instead of hanging the test.
+pub const DEFAULT_STREAM_BUDGET: u64 = 1 << 24;
+
+/// The stream a stream-consuming sampler draws from: the chunk's keyed PCG stream (the same
+/// numbers as `Pcg64Mcg`), with a budget of draws per sample. Past the budget the test ends,
+/// rejected with a reason naming the budget: a sampler that never returns cannot hang a gate, and
+/// the verdict does not depend on the machine's speed.
+pub struct StreamRng {
+    inner: Pcg64Mcg,
+    left: u64,
+    budget: u64,
 }
 
-impl<F> StreamSource<F> {
-    /// The sampler `f`, fed by streams derived from `key`.
-    pub fn new(key: u64, sample: F) -> Self {
-        StreamSource { key, sample }
+impl StreamRng {
+    fn new(inner: Pcg64Mcg, budget: u64) -> StreamRng {
+        StreamRng {
+            inner,
+            left: budget,
+            budget,
+        }
+    }
+
+    /// A new sample starts: its budget is full again.
+    #[inline(always)]
+    fn next_sample(&mut self) {
+        self.left = self.budget;
+    }
+
+    #[inline(always)]
+    fn spend(&mut self, draws: u64) {
+        if self.left < draws {
+            super::batch::abort(format!(
+                "the sampler drew more than {} random numbers for one sample without returning it (a rejection loop that cannot accept?); a sampler that needs more sets StreamSource::with_budget",
+                self.budget
+            ));
+        }
+        self.left -= draws;
     }
 }
 
-impl<P: DomainPoint, F: Fn(&mut Pcg64Mcg) -> P + Sync> Source<P> for StreamSource<F> {
+impl rand::TryRng for StreamRng {
+    type Error = std::convert::Infallible;
+    #[inline(always)]
+    fn try_next_u32(&mut self) -> Result<u32, Self::Error> {
+        self.spend(1);
+        Ok(rand::Rng::next_u32(&mut self.inner))
+    }
+    #[inline(always)]
+    fn try_next_u64(&mut self) -> Result<u64, Self::Error> {
+        self.spend(1);
+        Ok(rand::Rng::next_u64(&mut self.inner))
+    }
+    fn try_fill_bytes(&mut self, dst: &mut [u8]) -> Result<(), Self::Error> {
+        self.spend((dst.len() as u64).div_ceil(8).max(1));
+        rand::Rng::fill_bytes(&mut self.inner, dst);
+        Ok(())
+    }
+}
+
+/// A sampler consuming a stream: chunk `c` reads the PCG stream keyed by `(key, c)`, through a
+/// [`StreamRng`] that bounds the draws per sample.
+pub struct StreamSource<F> {
+    key: u64,
+    sample: F,
+    budget: u64,
+}
+
+impl<F> StreamSource<F> {
+    /// The sampler `f`, fed by streams derived from `key`, with [`DEFAULT_STREAM_BUDGET`] draws
+    /// per sample.
+    pub fn new(key: u64, sample: F) -> Self {
+        StreamSource {
+            key,
+            sample,
+            budget: DEFAULT_STREAM_BUDGET,
+        }
+    }
+
+    /// The same with at most `draws` random numbers per sample (at least 1).
+    pub fn with_budget(self, draws: u64) -> Self {
+        StreamSource {
+            budget: draws.max(1),
+            ..self
+        }
+    }
+
+    fn stream(&self, chunk: u64) -> StreamRng {
+        StreamRng::new(
+            rng::stream_from_key(rng::derive(self.key, chunk)),
+            self.budget,
+        )
+    }
+}
+
+impl<P: DomainPoint, F: Fn(&mut StreamRng) -> P + Sync> Source<P> for StreamSource<F> {
     fn unit(&self) -> u64 {
         CHUNK
     }
 
     fn fill(&self, chunk: u64, n: usize, grid: &Grid, hist: &mut [u32]) -> Bad<P> {
-        let mut rng = rng::stream_from_key(rng::derive(self.key, chunk));
+        let mut rng = self.stream(chunk);
         let mut bad = None;
         let base = chunk * CHUNK;
         for i in 0..n {
+            rng.next_sample();
             let p = (self.sample)(&mut rng);
             count(
                 p.bin_fast(grid),
@@ -175,8 +259,13 @@ impl<P: DomainPoint, F: Fn(&mut Pcg64Mcg) -> P + Sync> Source<P> for StreamSourc
 
     fn first(&self, n: u64) -> Vec<P> {
         first_by_units(n, CHUNK, |chunk, take| {
-            let mut rng = rng::stream_from_key(rng::derive(self.key, chunk));
-            (0..take).map(|_| (self.sample)(&mut rng)).collect()
+            let mut rng = self.stream(chunk);
+            (0..take)
+                .map(|_| {
+                    rng.next_sample();
+                    (self.sample)(&mut rng)
+                })
+                .collect()
         })
     }
 

@@ -22,7 +22,7 @@ fn rejection_disk_case() -> Case {
         run: Box::new(move |cfg, cache, part| {
             let src = StreamSource::new(
                 case_key(cfg.seed, &run_name),
-                |rng: &mut rand_pcg::Pcg64Mcg| {
+                |rng: &mut chi2::source::StreamRng| {
                     warp::sample_uniform_disk_rejection(|| crate::rng::u64_to_unit(rng.next_u64()))
                 },
             );
