@@ -154,7 +154,7 @@ Result test_sphere_warp(const char *name, uint64_t samples = 1000000) {
     mcv_support *sup = nullptr;
     mcv_outcome *out = nullptr;
     Context ctx;
-    mcv_warp w = {};
+    mcv_warp w = MCV_WARP_INIT;  // every callback NULL, struct_size = sizeof(mcv_warp)
     w.name = name;
     w.user = &ctx;
     w.sample_f = SphereCallbacks<W>::sample;
@@ -218,6 +218,12 @@ static void expect(bool ok, const char *test, const mcv::Result &r) {
 }
 
 int main() {
+    // The library must be the one this header describes (its mcv_warp layout above all).
+    if (mcv_abi_version() != MCV_ABI_VERSION) {
+        std::printf("libmcverify has ABI %d, mcverify.h %d: rebuild against one version\n",
+                    mcv_abi_version(), MCV_ABI_VERSION);
+        return EXIT_FAILURE;
+    }
     mcv::Result good = mcv::test_sphere_warp<CosineHemisphereWarp>("pbrt_cosine_hemisphere");
     expect(good.accepted, "CosineHemisphere", good);
 

@@ -14,7 +14,7 @@
  *     mcv_config_new(&cfg);                   // 10^6 samples, seed 0, alpha 0.01
  *     mcv_support_new(MCV_SPHERE, &sup);
  *     mcv_support_add_hemisphere(sup);        // where the density is positive
- *     mcv_warp w = {0};
+ *     mcv_warp w = MCV_WARP_INIT;             // all NULL, struct_size = sizeof(mcv_warp)
  *     w.name = "my_cosine";  w.sample = my_sample;  w.pdf = my_pdf;  w.inverse = my_inverse;
  *     if (mcv_test_warp(cfg, sup, &w, &out) != MCV_OK) fprintf(stderr, "%s\n", mcv_last_error());
  *     int ok;  const char *why;
@@ -45,6 +45,12 @@
  * config, support or outcome may be read by several threads at once (e.g. two threads each
  * running mcv_test_warp with the same config and support), but must not be modified or freed
  * while another thread uses it. mcv_last_error is per thread.
+ *
+ * ABI. The library checks that its caller was compiled against a matching header: mcv_warp, the
+ * one struct the caller fills, starts with struct_size = sizeof(mcv_warp) (MCV_WARP_INIT sets it),
+ * and mcv_test_warp refuses a struct of another size (MCV_ERR_INVALID, naming both sizes) instead
+ * of misreading its fields. MCV_ABI_VERSION is the header's ABI version, mcv_abi_version() the
+ * library's; they differ when the program was built against another version of mcverify.h.
  *
  * NUMBERS. The same seed, N and warp name give the same histogram, statistic and p-value on any
  * thread count, and the same as the Rust crate's test of the same warp: sample i's uniforms
@@ -78,6 +84,14 @@ const char *mcv_last_error(void);
 /** The library's version, e.g. "0.1.0" (a static string). */
 const char *mcv_version(void);
 
+/** The version of the C ABI this header declares: raised whenever mcv_warp's layout or a
+ *  function's signature changes incompatibly. */
+#define MCV_ABI_VERSION 1
+
+/** The ABI version the library was built with; equal to MCV_ABI_VERSION when header and library
+ *  match (e.g. `if (mcv_abi_version() != MCV_ABI_VERSION) abort();` at start-up). */
+int mcv_abi_version(void);
+
 /* ---- Config: the settings of one test --------------------------------------------------------
  * Each setter checks its value at once and leaves the config unchanged when it is bad. */
 
@@ -88,7 +102,8 @@ typedef struct mcv_config mcv_config;
 #define MCV_F64 0
 /** Single precision: floors under the tolerances (unit length 1e-5, inverse round trip 1e-3,
  *  integral 1e-5) so that correct float code is not rejected for rounding alone. Use it with the
- *  float callbacks (sample_f, pdf_f, inverse_f) or any code that computes in float. */
+ *  float callbacks (sample_f, pdf_f, inverse_f,
+ *  sample_stream_f) or any code that computes in float. */
 #define MCV_F32 1
 
 /** New config in *out: 10^6 samples, seed 0, the domain's default resolution (line 64, plane
@@ -113,6 +128,24 @@ int mcv_config_set_batch(mcv_config *cfg, size_t batch);
 /** Threads that may call the callbacks: 0 (default) rayon's global pool, n in 1..=1024 a pool of
  *  n threads started for each test; 1 = the callbacks never run concurrently. */
 int mcv_config_set_threads(mcv_config *cfg, uint32_t threads);
+/** Largest allowed |integral of pdf - 1| over the domain (default 1e-3; a number >= 0). Under
+ *  MCV_F32 the larger of this and the precision's floor (1e-5) applies. */
+int mcv_config_set_integral_tolerance(mcv_config *cfg, double tolerance);
+/** Largest allowed inverse round-trip error |u - inverse(sample(u))|, max norm (default 1e-6; a
+ *  number >= 0). Under MCV_F32 the larger of this and the precision's floor (1e-3) applies. */
+int mcv_config_set_inverse_tolerance(mcv_config *cfg, double tolerance);
+/** Cells whose expected count is below this are pooled before the statistic (default 5; a
+ *  number >= 0). */
+int mcv_config_set_min_expected(mcv_config *cfg, double min_expected);
+/** How many of the first samples have their density checked for NaN, negative or zero values,
+ *  at most 2^24 (default 4096; 0 skips the check). */
+int mcv_config_set_pdf_checks(mcv_config *cfg, uint64_t checks);
+/** How many of the first samples have their inverse round trip checked, at most 2^24 (default
+ *  4096; 0 skips the check). */
+int mcv_config_set_inverse_checks(mcv_config *cfg, uint64_t checks);
+/** How many of the first samples of a warp with an inverse have the pointwise Jacobian check
+ *  pdf(T(u)) |det DT(u)| = 1, at most 2^24 (default 2048; 0 skips the check). */
+int mcv_config_set_jacobian_checks(mcv_config *cfg, uint64_t checks);
 
 /* ---- Support: the domain, its bounds, and where the density lives ----------------------------
  * Pieces must be disjoint and the density smooth inside each; the cell probabilities are then
@@ -175,6 +208,10 @@ typedef struct mcv_rng mcv_rng;
 uint64_t mcv_rng_next_u64(mcv_rng *rng);
 /** A double uniform on [0, 1): the next 64 bits' top 53 bits times 2^-53 (NaN if rng is NULL). */
 double mcv_rng_uniform(mcv_rng *rng);
+/** A float uniform on [0, 1): the next 64 bits' top 24 bits times 2^-24, never 1.0f (a double
+ *  uniform rounded to float can be); NaN if rng is NULL. One draw of the stream, like
+ *  mcv_rng_uniform. */
+float mcv_rng_uniform_f(mcv_rng *rng);
 /** Fill out[0..n) with uniforms, as n calls of mcv_rng_uniform would. */
 int mcv_rng_fill_uniform(mcv_rng *rng, double *out, size_t n);
 /** The stream's current 128-bit state as two halves, for code running its own PCG-64 (a port
@@ -192,18 +229,26 @@ typedef int (*mcv_map_f_fn)(const float *in, size_t n, float *out, void *user);
 /** A sampler that draws its own uniforms (rejection sampling): write n point rows at `out`,
  *  drawing from `rng` (the test's keyed stream for this chunk of samples). */
 typedef int (*mcv_stream_fn)(mcv_rng *rng, size_t n, double *out, void *user);
+/** The same writing float point rows (widened to double by the library, exactly). */
+typedef int (*mcv_stream_f_fn)(mcv_rng *rng, size_t n, float *out, void *user);
 
-/** A warp as callbacks on batches of rows. Initialise it with {0} and set what you have.
+/** A warp as callbacks on batches of rows. Initialise it with MCV_WARP_INIT (every callback
+ *  NULL, struct_size set) and set what you have.
  *  Let dim be 1 on a line, 2 in the plane, 3 on the sphere. Rows are row-major:
  *  - a sampler maps rows of 2 uniforms in [0, 1) to point rows of dim coordinates (a line
  *    warp gets 2 uniforms per row too and may ignore the second);
  *  - the density maps point rows to one value per row, in the measure of the domain;
  *  - the inverse maps point rows back to rows of 2 uniforms (line: 1).
- *  Set exactly one sampler (sample, sample_f or sample_stream), exactly one density (pdf or
- *  pdf_f), and at most one inverse (inverse or inverse_f; not with sample_stream). Variants may
+ *  Set exactly one sampler (sample, sample_f, sample_stream or sample_stream_f), exactly one
+ *  density (pdf or pdf_f), and at most one inverse (inverse or inverse_f; not with a stream
+ *  sampler). Variants may
  *  be mixed (e.g. sample_f with pdf). The float variants are meant for float code: set the
  *  config's precision to MCV_F32 with them. */
 typedef struct mcv_warp {
+    /** sizeof(mcv_warp) of the header the caller was compiled with (MCV_WARP_INIT sets it):
+     *  mcv_test_warp refuses any other value, so a program built against another version of
+     *  this header gets an error instead of misread fields. */
+    size_t struct_size;
     /** The warp's name (UTF-8, not NULL): keys the random stream with the seed, and names the
      *  warp in reasons. */
     const char *name;
@@ -217,7 +262,22 @@ typedef struct mcv_warp {
     mcv_map_f_fn pdf_f;
     mcv_map_f_fn inverse_f;
     mcv_stream_fn sample_stream;
+    mcv_stream_f_fn sample_stream_f;
 } mcv_warp;
+
+/** An mcv_warp with every field NULL and struct_size = sizeof(mcv_warp). */
+static inline mcv_warp mcv_warp_init(void) {
+#ifdef __cplusplus
+    mcv_warp w = {};
+#else
+    mcv_warp w = {0};
+#endif
+    w.struct_size = sizeof(mcv_warp);
+    return w;
+}
+
+/** Initialiser of an mcv_warp (`mcv_warp w = MCV_WARP_INIT;`): see mcv_warp_init. */
+#define MCV_WARP_INIT mcv_warp_init()
 
 /* ---- The test and its outcome ------------------------------------------------------------ */
 
@@ -226,8 +286,9 @@ typedef struct mcv_outcome mcv_outcome;
 
 /** Run the chi-square test of `warp` with `config` on the domain and support `support`. On
  *  MCV_OK *out holds the outcome (accepted or rejected, with its reason; free it with
- *  mcv_outcome_free). On an error (a NULL pointer, a malformed warp struct, a resolution or
- *  setting the domain refuses) *out is NULL, mcv_last_error says why, and no callback ran. */
+ *  mcv_outcome_free). On an error (a NULL pointer, a warp->struct_size other than this
+ *  library's sizeof(mcv_warp), a malformed warp struct, a resolution or setting the domain
+ *  refuses) *out is NULL, mcv_last_error says why, and no callback ran. */
 int mcv_test_warp(const mcv_config *config, const mcv_support *support, const mcv_warp *warp,
                   mcv_outcome **out);
 /** Free an outcome and the strings and arrays it lent (NULL does nothing). */

@@ -1,7 +1,9 @@
 //! `mcv_config`: the settings of one chi-square test (the core's [`Config`]) plus how the C
 //! callbacks are called: rows per call (`batch`) and the number of threads that may call them.
 //! Each setter checks its value at once, with the message [`Config::validate`] or the domain's
-//! [`DomainError`] gives, and leaves the config unchanged when the value is bad.
+//! [`DomainError`] gives, and leaves the config unchanged when the value is bad. Every count and
+//! tolerance of the core's `Config` has a setter except `keep_points` (the points kept for scatter
+//! plots, which the C outcome does not expose).
 
 use crate::{Error, deref_mut, free_box, guard, write_out};
 use mcverify_core::stats::chi2::{Config, Precision};
@@ -223,4 +225,103 @@ pub unsafe extern "C" fn mcv_config_set_threads(cfg: *mut McvConfig, threads: u3
     };
     // SAFETY: forwarded from the caller's contract.
     unsafe { set(cfg, FUNC, body) }
+}
+
+/// Largest allowed `|integral of pdf - 1|` (default 1e-3; a number >= 0). With `MCV_F32` the
+/// test applies the larger of this and the precision's floor.
+///
+/// # Safety
+/// `cfg` is NULL or a live config handle nothing else uses during the call.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn mcv_config_set_integral_tolerance(
+    cfg: *mut McvConfig,
+    tolerance: f64,
+) -> c_int {
+    let body = |c: &mut McvConfig| {
+        c.cfg.integral_tolerance = tolerance;
+        Ok(())
+    };
+    // SAFETY: forwarded from the caller's contract.
+    unsafe { set(cfg, "mcv_config_set_integral_tolerance", body) }
+}
+
+/// Largest allowed inverse round-trip error `|u - inverse(sample(u))|`, max norm (default
+/// 1e-6; a number >= 0). With `MCV_F32` the larger of this and the precision's floor applies.
+///
+/// # Safety
+/// `cfg` is NULL or a live config handle nothing else uses during the call.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn mcv_config_set_inverse_tolerance(
+    cfg: *mut McvConfig,
+    tolerance: f64,
+) -> c_int {
+    let body = |c: &mut McvConfig| {
+        c.cfg.inverse_tolerance = tolerance;
+        Ok(())
+    };
+    // SAFETY: forwarded from the caller's contract.
+    unsafe { set(cfg, "mcv_config_set_inverse_tolerance", body) }
+}
+
+/// Cells whose expected count is below this are pooled before the statistic (default 5; a
+/// number >= 0).
+///
+/// # Safety
+/// `cfg` is NULL or a live config handle nothing else uses during the call.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn mcv_config_set_min_expected(
+    cfg: *mut McvConfig,
+    min_expected: f64,
+) -> c_int {
+    let body = |c: &mut McvConfig| {
+        c.cfg.min_expected = min_expected;
+        Ok(())
+    };
+    // SAFETY: forwarded from the caller's contract.
+    unsafe { set(cfg, "mcv_config_set_min_expected", body) }
+}
+
+/// How many of the first samples have their density checked (NaN, negative, zero), at most
+/// 2^24 (default 4096; 0 skips the check).
+///
+/// # Safety
+/// `cfg` is NULL or a live config handle nothing else uses during the call.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn mcv_config_set_pdf_checks(cfg: *mut McvConfig, checks: u64) -> c_int {
+    let body = |c: &mut McvConfig| {
+        c.cfg.pdf_checks = checks;
+        Ok(())
+    };
+    // SAFETY: forwarded from the caller's contract.
+    unsafe { set(cfg, "mcv_config_set_pdf_checks", body) }
+}
+
+/// How many of the first samples have their inverse round trip checked, at most 2^24 (default
+/// 4096; 0 skips the check).
+///
+/// # Safety
+/// `cfg` is NULL or a live config handle nothing else uses during the call.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn mcv_config_set_inverse_checks(cfg: *mut McvConfig, checks: u64) -> c_int {
+    let body = |c: &mut McvConfig| {
+        c.cfg.inverse_checks = checks;
+        Ok(())
+    };
+    // SAFETY: forwarded from the caller's contract.
+    unsafe { set(cfg, "mcv_config_set_inverse_checks", body) }
+}
+
+/// How many of the first samples of a map with an inverse have the pointwise Jacobian check
+/// `pdf(T(u)) |det DT(u)| = 1`, at most 2^24 (default 2048; 0 skips the check).
+///
+/// # Safety
+/// `cfg` is NULL or a live config handle nothing else uses during the call.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn mcv_config_set_jacobian_checks(cfg: *mut McvConfig, checks: u64) -> c_int {
+    let body = |c: &mut McvConfig| {
+        c.cfg.jacobian_checks = checks;
+        Ok(())
+    };
+    // SAFETY: forwarded from the caller's contract.
+    unsafe { set(cfg, "mcv_config_set_jacobian_checks", body) }
 }

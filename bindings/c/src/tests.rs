@@ -75,6 +75,7 @@ unsafe extern "C" fn fails(_: *const f64, _: usize, _: *mut f64, _: *mut c_void)
 
 fn cosine_warp(name: &CStr) -> McvWarp {
     McvWarp {
+        struct_size: std::mem::size_of::<McvWarp>(),
         name: name.as_ptr(),
         user: null_mut(),
         sample: Some(sample),
@@ -84,6 +85,7 @@ fn cosine_warp(name: &CStr) -> McvWarp {
         pdf_f: None,
         inverse_f: None,
         sample_stream: None,
+        sample_stream_f: None,
     }
 }
 
@@ -192,7 +194,10 @@ fn header() -> (Vec<String>, Vec<(String, i64)>, Vec<String>) {
         let line = line.trim();
         if let Some(rest) = line.strip_prefix("#define MCV_") {
             let mut it = rest.split_whitespace();
-            if let (Some(name), Some(v)) = (it.next(), it.next()) {
+            // An expression macro (MCV_WARP_INIT) is the header's own, not an exported constant.
+            if let (Some(name), Some(v)) = (it.next(), it.next())
+                && !v.ends_with(')')
+            {
                 consts.push((format!("MCV_{name}"), v.parse().unwrap()));
             }
         } else if let Some(i) = line.find("mcv_")
@@ -293,6 +298,168 @@ fn the_header_matches_the_library() {
     assert_eq!(hw, rw, "mcv_warp fields: header vs library");
     assert_eq!(
         std::mem::size_of::<McvWarp>(),
-        9 * std::mem::size_of::<usize>()
+        11 * std::mem::size_of::<usize>()
     );
+}
+
+/// A struct of another header version is refused before any field past its size is read, with
+/// both sizes named; the library reports the header's ABI version.
+#[test]
+fn a_warp_of_another_size_is_refused() {
+    assert_eq!(mcv_abi_version(), MCV_ABI_VERSION);
+    let ours = std::mem::size_of::<McvWarp>();
+    let (mut cfg, mut sup, mut out) = (null_mut(), null_mut(), null_mut());
+    // SAFETY: live locals and handles made here, each freed once; the warps are whole structs.
+    unsafe {
+        assert_eq!(mcv_config_new(&mut cfg), MCV_OK);
+        assert_eq!(mcv_support_new(MCV_SPHERE, &mut sup), MCV_OK);
+        for size in [0, ours - 8, ours + 8] {
+            let w = McvWarp {
+                struct_size: size,
+                ..cosine_warp(c"w")
+            };
+            assert_eq!(mcv_test_warp(cfg, sup, &w, &mut out), MCV_ERR_INVALID);
+            assert!(out.is_null());
+            let msg = CStr::from_ptr(mcv_last_error())
+                .to_string_lossy()
+                .into_owned();
+            assert!(
+                msg.starts_with(&format!("mcv_test_warp: warp->struct_size = {size}"))
+                    && msg.contains(&format!("this library's mcv_warp is {ours} bytes")),
+                "{msg}"
+            );
+        }
+        mcv_support_free(sup);
+        mcv_config_free(cfg);
+    }
+}
+
+/// Every count and tolerance setter stores its value or refuses it with the core's words,
+/// leaving the config as it was.
+#[test]
+fn check_counts_and_tolerances_are_validated() {
+    let last = || {
+        // SAFETY: `mcv_last_error` never returns NULL and its string lives until the next call.
+        unsafe { CStr::from_ptr(mcv_last_error()) }
+            .to_string_lossy()
+            .into_owned()
+    };
+    let mut cfg = null_mut();
+    // SAFETY: `cfg` is a local, then a live handle freed once.
+    unsafe {
+        assert_eq!(mcv_config_new(&mut cfg), MCV_OK);
+        type SetF = unsafe extern "C" fn(*mut McvConfig, f64) -> c_int;
+        let floats: [(SetF, &str); 3] = [
+            (mcv_config_set_integral_tolerance, "integral_tolerance"),
+            (mcv_config_set_inverse_tolerance, "inverse_tolerance"),
+            (mcv_config_set_min_expected, "min_expected"),
+        ];
+        for (set, field) in floats {
+            let before = (*cfg).clone();
+            assert_eq!(set(cfg, -1.0), MCV_ERR_INVALID);
+            assert!(
+                last().ends_with(&format!("{field} = -1 must be a number >= 0")),
+                "{}",
+                last()
+            );
+            assert_eq!(set(cfg, f64::NAN), MCV_ERR_INVALID);
+            assert_eq!(*cfg, before);
+            assert_eq!(set(cfg, 0.25), MCV_OK);
+        }
+        let c = &(*cfg).cfg;
+        assert_eq!(
+            (c.integral_tolerance, c.inverse_tolerance, c.min_expected),
+            (0.25, 0.25, 0.25)
+        );
+        type SetN = unsafe extern "C" fn(*mut McvConfig, u64) -> c_int;
+        let counts: [(SetN, &str); 3] = [
+            (mcv_config_set_pdf_checks, "pdf_checks"),
+            (mcv_config_set_inverse_checks, "inverse_checks"),
+            (mcv_config_set_jacobian_checks, "jacobian_checks"),
+        ];
+        for (set, field) in counts {
+            assert_eq!(set(cfg, (1 << 24) + 1), MCV_ERR_INVALID);
+            assert!(
+                last().ends_with(&format!(
+                    "{field} = 16777217 is above the limit of 2^24 = 16777216"
+                )),
+                "{}",
+                last()
+            );
+            assert_eq!(set(cfg, 7), MCV_OK);
+        }
+        let c = &(*cfg).cfg;
+        assert_eq!(
+            (c.pdf_checks, c.inverse_checks, c.jacobian_checks),
+            (7, 7, 7)
+        );
+        mcv_config_free(cfg);
+    }
+}
+
+/// # Safety
+/// `out` holds `2 n` floats; `rng` is the call's live stream.
+unsafe extern "C" fn square_stream_f(
+    rng: *mut McvRng,
+    n: usize,
+    out: *mut f32,
+    _: *mut c_void,
+) -> c_int {
+    // SAFETY: the row layout of the header (plane: 2 floats per row), which the library
+    // guarantees; `rng` is the stream lent for this call.
+    unsafe {
+        let out = std::slice::from_raw_parts_mut(out, 2 * n);
+        for o in out {
+            *o = mcv_rng_uniform_f(rng);
+        }
+    }
+    0
+}
+
+/// # Safety
+/// `out` holds `n` doubles.
+unsafe extern "C" fn square_pdf(_: *const f64, n: usize, out: *mut f64, _: *mut c_void) -> c_int {
+    // SAFETY: the row layout of the header, which the library guarantees.
+    unsafe { std::slice::from_raw_parts_mut(out, n) }.fill(1.0);
+    0
+}
+
+/// A float stream sampler (uniform on the unit square, float uniforms from the test's stream)
+/// is accepted; it cannot be combined with another sampler.
+#[test]
+fn a_float_stream_sampler_is_tested() {
+    let (mut cfg, mut sup, mut out) = (null_mut(), null_mut(), null_mut());
+    let w = McvWarp {
+        sample: None,
+        pdf: Some(square_pdf),
+        inverse: None,
+        sample_stream_f: Some(square_stream_f),
+        ..cosine_warp(c"uniform square (float stream)")
+    };
+    // SAFETY: live locals and handles made here, each freed once.
+    unsafe {
+        assert_eq!(mcv_config_new(&mut cfg), MCV_OK);
+        assert_eq!(mcv_config_set_samples(cfg, 200_000), MCV_OK);
+        assert_eq!(mcv_config_set_precision(cfg, MCV_F32), MCV_OK);
+        assert_eq!(mcv_support_new(MCV_PLANE, &mut sup), MCV_OK);
+        assert_eq!(mcv_support_set_bounds(sup, 0.0, 0.0, 1.0, 1.0), MCV_OK);
+        assert_eq!(mcv_support_add_rect(sup, 0.0, 0.0, 1.0, 1.0), MCV_OK);
+        assert_eq!(mcv_test_warp(cfg, sup, &w, &mut out), MCV_OK);
+        let o = Box::from_raw(out);
+        assert!(o.outcome.accepted, "{}", o.outcome.reason);
+        let two = McvWarp {
+            sample: Some(sample),
+            ..w
+        };
+        assert_eq!(mcv_test_warp(cfg, sup, &two, &mut out), MCV_ERR_INVALID);
+        let msg = CStr::from_ptr(mcv_last_error())
+            .to_string_lossy()
+            .into_owned();
+        assert!(
+            msg.contains("exactly one of sample, sample_f, sample_stream and sample_stream_f"),
+            "{msg}"
+        );
+        mcv_support_free(sup);
+        mcv_config_free(cfg);
+    }
 }

@@ -1,13 +1,15 @@
 //! `mcv_warp` (a warp as C function pointers on batches of rows), the keyed random stream a
 //! stream sampler reads (`mcv_rng`), and `mcv_test_warp`, which runs the core's
-//! [`test_foreign`] on them, in rayon's global pool or in a pool of the configured size.
+//! [`test_foreign`] on them, in rayon's global pool or in a pool of the configured size. The
+//! struct's leading `struct_size` and `MCV_ABI_VERSION` guard against a caller compiled against
+//! another version of the header.
 //!
 //! Row layouts (row-major, `n` rows per call): a sampler maps rows of 2 uniforms to rows of
 //! `dim` coordinates (line 1, plane 2, sphere 3); the density maps point rows to one value each;
 //! the inverse maps point rows to rows of 2 uniforms (line: 1). The float variants take and fill
 //! `float` rows; the harness converts (a uniform is rounded to a float below 1, so [0, 1) stays
-//! [0, 1)). A callback's non-zero return ends the test, rejected, with a reason naming the
-//! callback, the warp and the code.
+//! [0, 1)); a float stream sampler's points are widened to doubles. A callback's non-zero
+//! return ends the test, rejected, with a reason naming the callback, the warp and the code.
 
 use crate::config::McvConfig;
 use crate::outcome::McvOutcome;
@@ -26,16 +28,29 @@ pub type MapFn = unsafe extern "C" fn(*const f64, usize, *mut f64, *mut c_void) 
 pub type MapFnF = unsafe extern "C" fn(*const f32, usize, *mut f32, *mut c_void) -> c_int;
 /// `int (*)(mcv_rng *rng, size_t n, double *out, void *user)`.
 pub type StreamFnC = unsafe extern "C" fn(*mut McvRng, usize, *mut f64, *mut c_void) -> c_int;
+/// `int (*)(mcv_rng *rng, size_t n, float *out, void *user)`.
+pub type StreamFnCF = unsafe extern "C" fn(*mut McvRng, usize, *mut f32, *mut c_void) -> c_int;
+
+/// The version of the C ABI (`MCV_ABI_VERSION` in the header): raised whenever a struct the
+/// caller fills (`mcv_warp`) or a function's signature changes incompatibly. Version 1 is the
+/// first with the version and `mcv_warp.struct_size` (the unversioned layout before it had no
+/// leading size).
+pub const MCV_ABI_VERSION: c_int = 1;
 
 /// A warp as callbacks; the C struct `mcv_warp` (same fields, same order).
 #[repr(C)]
 #[derive(Debug, Clone, Copy)]
 pub struct McvWarp {
+    /// `sizeof(mcv_warp)` as the caller's header declares it, checked against this library's
+    /// before any other field is read: a caller compiled against another version of the header
+    /// is refused with both sizes named instead of having its fields misread.
+    pub struct_size: usize,
     /// The warp's name (UTF-8, NUL-terminated): keys the random stream with the seed.
     pub name: *const c_char,
     /// Passed unchanged to every callback.
     pub user: *mut c_void,
-    /// Sampler on doubles (exactly one of `sample`, `sample_f`, `sample_stream`).
+    /// Sampler on doubles (exactly one of `sample`, `sample_f`, `sample_stream`,
+    /// `sample_stream_f`).
     pub sample: Option<MapFn>,
     /// Density on doubles (exactly one of `pdf`, `pdf_f`).
     pub pdf: Option<MapFn>,
@@ -49,6 +64,8 @@ pub struct McvWarp {
     pub inverse_f: Option<MapFnF>,
     /// Sampler drawing from the harness's keyed stream (rejection sampling).
     pub sample_stream: Option<StreamFnC>,
+    /// The same, writing float point rows.
+    pub sample_stream_f: Option<StreamFnCF>,
 }
 
 /// The random stream of one chunk (opaque to C): a PCG-64 MCG (`rand_pcg::Pcg64Mcg`).
@@ -183,6 +200,31 @@ fn stream_rows<'a>(
     }
 }
 
+/// A stream callback on float rows: as [`stream_rows`], the points written as floats and
+/// widened to doubles (exactly: every float is a double).
+fn stream_rows_f<'a>(
+    f: StreamFnCF,
+    who: Who<'a>,
+    user: User,
+    dim: usize,
+) -> impl Fn(u128, &mut [f64]) -> BatchResult + Sync + 'a {
+    move |state, output| {
+        let n = who.rows(output.len(), dim, output.len(), dim)?;
+        if n == 0 {
+            return Ok(());
+        }
+        let mut rng = McvRng(Pcg64Mcg::new(state));
+        let mut out = vec![0.0f32; output.len()];
+        // SAFETY: `rng` lives on this frame for the whole call and only this call uses it;
+        // `out` holds `n * dim` writable floats; `f` and `user` are the caller's.
+        who.check(unsafe { f(&mut rng, n, out.as_mut_ptr(), user.ptr()) })?;
+        for (o, v) in output.iter_mut().zip(out) {
+            *o = v as f64;
+        }
+        Ok(())
+    }
+}
+
 /// The warp's callbacks as the core's row functions, boxed so `ForeignWarp` can borrow them.
 struct Callbacks<'a> {
     sample: Sampler<'a>,
@@ -209,18 +251,26 @@ fn callbacks<'a>(w: &McvWarp, name: &'a str, kind: PointKind) -> Result<Callback
         callback,
         warp: name,
     };
-    let sample = match (w.sample, w.sample_f, w.sample_stream) {
-        (Some(f), None, None) => Sampler::Map(Box::new(map_rows(f, who("sample"), user, 2, dim))),
-        (None, Some(f), None) => {
+    let sample = match (w.sample, w.sample_f, w.sample_stream, w.sample_stream_f) {
+        (Some(f), None, None, None) => {
+            Sampler::Map(Box::new(map_rows(f, who("sample"), user, 2, dim)))
+        }
+        (None, Some(f), None, None) => {
             Sampler::Map(Box::new(map_rows_f(f, who("sample_f"), user, 2, dim, true)))
         }
-        (None, None, Some(f)) => {
+        (None, None, Some(f), None) => {
             Sampler::Stream(Box::new(stream_rows(f, who("sample_stream"), user, dim)))
         }
+        (None, None, None, Some(f)) => Sampler::Stream(Box::new(stream_rows_f(
+            f,
+            who("sample_stream_f"),
+            user,
+            dim,
+        ))),
         _ => {
             return Err(Error::invalid(
                 FUNC,
-                "warp: set exactly one of sample, sample_f and sample_stream",
+                "warp: set exactly one of sample, sample_f, sample_stream and sample_stream_f",
             ));
         }
     };
@@ -255,7 +305,7 @@ fn callbacks<'a>(w: &McvWarp, name: &'a str, kind: PointKind) -> Result<Callback
     if inverse.is_some() && matches!(sample, Sampler::Stream(_)) {
         return Err(Error::invalid(
             FUNC,
-            "warp: an inverse needs a map of uniforms (sample or sample_f), not sample_stream",
+            "warp: an inverse needs a map of uniforms (sample or sample_f), not a stream sampler (sample_stream or sample_stream_f)",
         ));
     }
     Ok(Callbacks {
@@ -263,6 +313,39 @@ fn callbacks<'a>(w: &McvWarp, name: &'a str, kind: PointKind) -> Result<Callback
         pdf,
         inverse,
     })
+}
+
+/// The warp behind `warp`, once its `struct_size` says the caller's `mcv_warp` is this
+/// library's: a caller built against another header version gets an error naming both sizes
+/// rather than having the fields after the size misread.
+///
+/// # Safety
+/// `warp` is NULL or points to a caller's `mcv_warp` of any header version (each starts with
+/// its `size_t struct_size`) that nothing writes during the call.
+unsafe fn checked_warp<'a>(warp: *const McvWarp) -> Result<&'a McvWarp, Error> {
+    const FUNC: &str = "mcv_test_warp";
+    if warp.is_null() {
+        return Err(Error::null(FUNC, "warp"));
+    }
+    // SAFETY: not NULL; every version of `mcv_warp` starts with a `size_t` at offset 0 and is
+    // aligned for it (it holds pointers), so one `usize` is readable whatever the caller's
+    // version, and the rest of the struct is read only once its size is known to be ours.
+    let size = unsafe { warp.cast::<usize>().read() };
+    let ours = std::mem::size_of::<McvWarp>();
+    if size != ours {
+        let hint = if size == 0 { " (0: never set)" } else { "" };
+        return Err(Error::invalid(
+            FUNC,
+            format!(
+                "warp->struct_size = {size}{hint}, but this library's mcv_warp is {ours} bytes \
+                 (ABI version {MCV_ABI_VERSION}): set it to sizeof(mcv_warp) (mcv_warp w = \
+                 MCV_WARP_INIT;) and compile against this library's mcverify.h"
+            ),
+        ));
+    }
+    // SAFETY: the caller's struct is ours (same size, same ABI version), live and unwritten for
+    // the call by the caller's contract.
+    unsafe { deref(warp, FUNC, "warp") }
 }
 
 /// Run the chi-square test of `warp` with the settings `config` on the domain and support
@@ -286,12 +369,13 @@ pub unsafe extern "C" fn mcv_test_warp(
             // SAFETY: `out` is not NULL and the caller guarantees it is writable.
             unsafe { out.write(std::ptr::null_mut()) };
         }
-        // SAFETY: the caller's contract on each pointer.
+        // SAFETY: the caller's contract on each pointer (the warp's size is checked before the
+        // warp is read as a whole).
         let (c, s, w) = unsafe {
             (
                 deref(config, FUNC, "config")?,
                 read_support(support, FUNC)?,
-                deref(warp, FUNC, "warp")?,
+                checked_warp(warp)?,
             )
         };
         if out.is_null() {
@@ -361,6 +445,28 @@ pub unsafe extern "C" fn mcv_rng_uniform(rng: *mut McvRng) -> f64 {
             mcverify_core::rng::u64_to_unit(r.0.next_u64())
         })
     })
+}
+
+/// A float uniform on [0, 1) from the next 64 bits (their top 24 bits times 2^-24, so never
+/// 1.0f, as a uniform double rounded to float can be); NaN if `rng` is NULL.
+///
+/// # Safety
+/// As for `mcv_rng_next_u64`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn mcv_rng_uniform_f(rng: *mut McvRng) -> f32 {
+    guard_value(f32::NAN, || {
+        // SAFETY: the caller's contract: NULL or the live stream of the current callback call.
+        unsafe { rng.as_mut() }.map_or(f32::NAN, |r| {
+            (r.0.next_u64() >> 40) as f32 * (1.0 / (1u64 << 24) as f32)
+        })
+    })
+}
+
+/// The ABI version this library was built with (`MCV_ABI_VERSION` of its header); a caller
+/// compares it with the `MCV_ABI_VERSION` it was compiled against.
+#[unsafe(no_mangle)]
+pub extern "C" fn mcv_abi_version() -> c_int {
+    MCV_ABI_VERSION
 }
 
 /// Fill `out[0..n]` with uniforms as `mcv_rng_uniform` draws them, in order.

@@ -1,7 +1,9 @@
 /* The C API's test program (bindings/c/ci.sh compiles it with the machine's cc against
  * libmcverify.a and runs it): a correct warp accepted, wrong densities rejected with their
  * reasons, bad arguments reported with their messages, a failing callback named in the reason,
- * the float variants, a stream sampler, a line warp, and threads = 1 (no concurrent calls).
+ * the float variants (also a float stream sampler), a stream sampler, a line warp, threads = 1
+ * (no concurrent calls), the check-count and tolerance setters, and the ABI guard (a warp struct
+ * of another size refused, naming both sizes).
  * Exit status 0 when every check passes; each failure prints its line and the check. */
 
 #include "mcverify.h"
@@ -177,6 +179,21 @@ static int disk_pdf(const double *p, size_t n, double *out, void *user) {
     return 0;
 }
 
+/* The same disk drawn in float from float uniforms. */
+static int disk_rejection_f(mcv_rng *rng, size_t n, float *out, void *user) {
+    (void)user;
+    for (size_t i = 0; i < n; i++) {
+        float x, y;
+        do {
+            x = 2.0f * mcv_rng_uniform_f(rng) - 1.0f;
+            y = 2.0f * mcv_rng_uniform_f(rng) - 1.0f;
+        } while (x * x + y * y >= 1.0f);
+        out[2 * i] = x;
+        out[2 * i + 1] = y;
+    }
+    return 0;
+}
+
 /* ---- A line warp: x = sqrt(u) on [0, 1], density 2x ------------------------------------- */
 
 static int sqrt_sample(const double *u, size_t n, double *out, void *user) {
@@ -200,8 +217,7 @@ static int sqrt_inverse(const double *p, size_t n, double *out, void *user) {
 /* ---- Helpers ------------------------------------------------------------------------------- */
 
 static mcv_warp cosine_warp(void) {
-    mcv_warp w;
-    memset(&w, 0, sizeof w);
+    mcv_warp w = MCV_WARP_INIT;
     w.name = "c_cosine_hemisphere";
     w.sample = cosine_sample;
     w.pdf = cosine_pdf;
@@ -429,8 +445,7 @@ static void test_float_variants(void) {
     mcv_config *c = config(1000000);
     OK(mcv_config_set_precision(c, MCV_F32));
     mcv_support *s = hemisphere();
-    mcv_warp w;
-    memset(&w, 0, sizeof w);
+    mcv_warp w = MCV_WARP_INIT;
     w.name = "c_cosine_hemisphere_f32";
     w.sample_f = cosine_sample_f;
     w.pdf_f = cosine_pdf_f;
@@ -463,8 +478,7 @@ static void test_one_thread(void) {
     OK(mcv_config_set_threads(c, 1));
     OK(mcv_config_set_batch(c, 10000));
     mcv_support *s = hemisphere();
-    mcv_warp w;
-    memset(&w, 0, sizeof w);
+    mcv_warp w = MCV_WARP_INIT;
     w.name = "c_cosine_probed";
     w.user = &pr;
     w.sample = probed_sample;
@@ -489,8 +503,7 @@ static void test_stream_and_line(void) {
     mcv_support *disk = NULL;
     OK(mcv_support_new(MCV_PLANE, &disk));
     OK(mcv_support_add_disk(disk, 0.0, 0.0, 1.0));
-    mcv_warp w;
-    memset(&w, 0, sizeof w);
+    mcv_warp w = MCV_WARP_INIT;
     w.name = "c_disk_rejection";
     w.sample_stream = disk_rejection;
     w.pdf = disk_pdf;
@@ -498,10 +511,20 @@ static void test_stream_and_line(void) {
     CHECK(accepted(o) == 1);
     mcv_outcome_free(o);
 
+    /* The float stream form, at single precision. */
+    OK(mcv_config_set_precision(c, MCV_F32));
+    w.name = "c_disk_rejection_f";
+    w.sample_stream = NULL;
+    w.sample_stream_f = disk_rejection_f;
+    o = run(c, disk, &w);
+    CHECK(accepted(o) == 1);
+    mcv_outcome_free(o);
+    OK(mcv_config_set_precision(c, MCV_F64));
+
     mcv_support *line = NULL;
     OK(mcv_support_new(MCV_LINE, &line));
     OK(mcv_support_add_interval(line, 0.0, 1.0));
-    memset(&w, 0, sizeof w);
+    w = mcv_warp_init();
     w.name = "c_sqrt_line";
     w.sample = sqrt_sample;
     w.pdf = ramp_pdf;
@@ -511,6 +534,106 @@ static void test_stream_and_line(void) {
     mcv_outcome_free(o);
     mcv_support_free(line);
     mcv_support_free(disk);
+    mcv_config_free(c);
+}
+
+static void test_checks_and_tolerances(void) {
+    puts("check counts and tolerances:");
+    mcv_config *c = config(1000000);
+    expect_error(mcv_config_set_integral_tolerance(c, -1.0), MCV_ERR_INVALID,
+                 "mcv_config_set_integral_tolerance: chi-square config: integral_tolerance = -1 "
+                 "must be a number >= 0",
+                 "integral_tolerance -1");
+    expect_error(mcv_config_set_inverse_tolerance(c, NAN), MCV_ERR_INVALID,
+                 "inverse_tolerance = NaN must be a number >= 0", "inverse_tolerance NaN");
+    expect_error(mcv_config_set_min_expected(c, -5.0), MCV_ERR_INVALID,
+                 "min_expected = -5 must be a number >= 0", "min_expected -5");
+    expect_error(mcv_config_set_pdf_checks(c, (uint64_t)1 << 25), MCV_ERR_INVALID,
+                 "pdf_checks = 33554432 is above the limit of 2^24 = 16777216", "pdf_checks 2^25");
+    expect_error(mcv_config_set_inverse_checks(c, (uint64_t)1 << 25), MCV_ERR_INVALID,
+                 "inverse_checks = 33554432 is above the limit of 2^24", "inverse_checks 2^25");
+    expect_error(mcv_config_set_jacobian_checks(c, (uint64_t)1 << 25), MCV_ERR_INVALID,
+                 "jacobian_checks = 33554432 is above the limit of 2^24", "jacobian_checks 2^25");
+    mcv_support *s = hemisphere();
+    mcv_warp w = cosine_warp();
+
+    /* The uniform hemisphere's density for cosine samples, with the inverse: the pointwise
+     * Jacobian check rejects it first; with jacobian_checks = 0 the histogram does. */
+    w.name = "cosine samples, uniform pdf";
+    w.pdf = uniform_pdf;
+    mcv_outcome *o = run(c, s, &w);
+    CHECK(accepted(o) == 0 && strstr(reason(o), "|det DT(u)|") != NULL);
+    mcv_outcome_free(o);
+    OK(mcv_config_set_jacobian_checks(c, 0));
+    o = run(c, s, &w);
+    CHECK(accepted(o) == 0 && strstr(reason(o), "< alpha") != NULL);
+    mcv_outcome_free(o);
+
+    /* Twice the density: rejected for its integral, unless the tolerance allows 2. */
+    w.name = "cosine samples, 2x pdf";
+    w.pdf = double_pdf;
+    w.inverse = NULL;
+    o = run(c, s, &w);
+    CHECK(accepted(o) == 0 && strstr(reason(o), "integrates to 2") != NULL);
+    mcv_outcome_free(o);
+    OK(mcv_config_set_integral_tolerance(c, 1.5));
+    o = run(c, s, &w);
+    CHECK(accepted(o) == 0 && strstr(reason(o), "integrates to") == NULL);
+    mcv_outcome_free(o);
+    OK(mcv_config_set_integral_tolerance(c, 1e-3));
+
+    /* The correct warp's inverse rounds (a round trip error ~1e-16): a tolerance of 0 rejects
+     * it; inverse_checks = 0 skips the round trip. */
+    w = cosine_warp();
+    OK(mcv_config_set_inverse_tolerance(c, 0.0));
+    o = run(c, s, &w);
+    CHECK(accepted(o) == 0 && strstr(reason(o), "inverse") != NULL);
+    mcv_outcome_free(o);
+    OK(mcv_config_set_inverse_checks(c, 0));
+    OK(mcv_config_set_pdf_checks(c, 16));
+    o = run(c, s, &w);
+    CHECK(accepted(o) == 1);
+    mcv_outcome_free(o);
+    OK(mcv_config_set_inverse_tolerance(c, 1e-6));
+
+    /* Pooling every cell (min_expected above N) leaves no degrees of freedom. */
+    w = cosine_warp();
+    OK(mcv_config_set_min_expected(c, 1e7));
+    o = run(c, s, &w);
+    CHECK(accepted(o) == 0 && strstr(reason(o), "dof = 0") != NULL);
+    mcv_outcome_free(o);
+    mcv_support_free(s);
+    mcv_config_free(c);
+}
+
+static void test_abi(void) {
+    puts("ABI guard:");
+    printf("  header ABI %d, library ABI %d, sizeof(mcv_warp) = %zu\n", MCV_ABI_VERSION,
+           mcv_abi_version(), sizeof(mcv_warp));
+    CHECK(mcv_abi_version() == MCV_ABI_VERSION);
+    mcv_warp init = MCV_WARP_INIT;
+    CHECK(init.struct_size == sizeof(mcv_warp));
+    CHECK(init.name == NULL && init.sample == NULL && init.sample_stream_f == NULL);
+    mcv_config *c = config(1000);
+    mcv_support *s = hemisphere();
+    mcv_warp w = cosine_warp();
+    mcv_outcome *o = (mcv_outcome *)&w;
+    char needle[160];
+    /* A program built against an older header (a smaller struct) is refused, both sizes named. */
+    w.struct_size = sizeof(mcv_warp) - sizeof(void *);
+    snprintf(needle, sizeof needle,
+             "warp->struct_size = %zu, but this library's mcv_warp is %zu bytes",
+             w.struct_size, sizeof(mcv_warp));
+    expect_error(mcv_test_warp(c, s, &w, &o), MCV_ERR_INVALID, needle, "smaller struct");
+    CHECK(o == NULL);
+    w.struct_size = 0;
+    expect_error(mcv_test_warp(c, s, &w, &o), MCV_ERR_INVALID,
+                 "warp->struct_size = 0 (0: never set)", "struct_size unset");
+    w.struct_size = sizeof(mcv_warp);
+    o = run(c, s, &w);
+    CHECK(accepted(o) == 1);
+    mcv_outcome_free(o);
+    mcv_support_free(s);
     mcv_config_free(c);
 }
 
@@ -524,6 +647,8 @@ int main(void) {
     test_float_variants();
     test_one_thread();
     test_stream_and_line();
+    test_checks_and_tolerances();
+    test_abi();
     if (failures) {
         fprintf(stderr, "%d check(s) failed\n", failures);
         return 1;
