@@ -16,17 +16,20 @@
 //!
 //! A callback that fails (returns `Err`) ends the test with its message as the reason.
 
+use crate::rng;
+use crate::stats::chi2::batch::Row;
 use crate::stats::chi2::{
     BatchMapSource, BatchResult, BatchStreamSource, Config, IntegralCache, Outcome, Source, abort,
     case_key, guarded, run_cached, test_grid,
 };
 use crate::stats::domain::{
-    CellIntegrals, DensityFault, Domain, DomainError, DomainPoint, Grid, SLOW, cell_integrals,
+    CellIntegrals, DensityFault, Domain, DomainError, Grid, SLOW, cell_integrals,
 };
 use crate::support::{PointKind, Support};
 use glam::{DVec2, DVec3};
 use std::collections::HashMap;
-use std::sync::{Mutex, PoisonError, RwLock};
+use std::hash::{BuildHasherDefault, Hash, Hasher};
+use std::sync::{Mutex, PoisonError};
 
 /// A batch callback over rows: reads `input` (whole rows), fills all of `output`.
 pub type RowFn<'a> = dyn Fn(&[f64], &mut [f64]) -> BatchResult + Sync + 'a;
@@ -82,73 +85,57 @@ pub fn test_foreign(
     }
 }
 
-/// A point type read from and written to rows of doubles.
-trait Row: DomainPoint {
-    const DIM: usize;
-    fn read(r: &[f64]) -> Self;
-    fn write(self, r: &mut [f64]);
-    /// The bit patterns of the coordinates (exact memo key).
-    fn key(self) -> [u64; 3];
-}
+/// A memo key: the bit patterns of a point's coordinates, hashed by [`KeyHasher`].
+#[derive(Clone, Copy, PartialEq, Eq)]
+struct Key([u64; 3]);
 
-impl Row for f64 {
-    const DIM: usize = 1;
-    fn read(r: &[f64]) -> f64 {
-        r[0]
-    }
-    fn write(self, r: &mut [f64]) {
-        r[0] = self;
-    }
-    fn key(self) -> [u64; 3] {
-        [self.to_bits(), 0, 0]
+impl Hash for Key {
+    fn hash<H: Hasher>(&self, h: &mut H) {
+        let [x, y, z] = self.0;
+        h.write_u64(rng::mix64(x ^ rng::mix64(y ^ rng::mix64(z))));
     }
 }
 
-impl Row for DVec2 {
-    const DIM: usize = 2;
-    fn read(r: &[f64]) -> DVec2 {
-        DVec2::new(r[0], r[1])
+/// The hasher of [`Key`]s, which mix their bits themselves (SipHash, the default, costs more
+/// than the rest of a lookup, and the keys are no attacker's).
+#[derive(Default)]
+struct KeyHasher(u64);
+
+impl Hasher for KeyHasher {
+    fn write(&mut self, bytes: &[u8]) {
+        for b in bytes {
+            self.0 = rng::mix64(self.0 ^ *b as u64);
+        }
     }
-    fn write(self, r: &mut [f64]) {
-        r[..2].copy_from_slice(&[self.x, self.y]);
+    fn write_u64(&mut self, x: u64) {
+        self.0 = x;
     }
-    fn key(self) -> [u64; 3] {
-        [self.x.to_bits(), self.y.to_bits(), 0]
+    fn finish(&self) -> u64 {
+        self.0
     }
 }
 
-impl Row for DVec3 {
-    const DIM: usize = 3;
-    fn read(r: &[f64]) -> DVec3 {
-        DVec3::new(r[0], r[1], r[2])
-    }
-    fn write(self, r: &mut [f64]) {
-        r[..3].copy_from_slice(&[self.x, self.y, self.z]);
-    }
-    fn key(self) -> [u64; 3] {
-        [self.x.to_bits(), self.y.to_bits(), self.z.to_bits()]
-    }
-}
-
-/// Values of a batch callback at points already evaluated, keyed by the points' bits.
+/// Values of a batch callback at points already evaluated, keyed by the points' bits. It is
+/// filled between the phases that read it, never while one runs, so reads take no lock (an
+/// `RwLock` read is an atomic write to one shared cache line, which the cubature's worker
+/// threads bounced between them on every lookup).
 struct Memo<V> {
-    map: RwLock<HashMap<[u64; 3], V>>,
+    map: HashMap<Key, V, BuildHasherDefault<KeyHasher>>,
 }
 
 impl<V: Copy> Memo<V> {
     fn new() -> Self {
         Memo {
-            map: RwLock::new(HashMap::new()),
+            map: HashMap::default(),
         }
     }
     fn get<P: Row>(&self, p: P) -> Option<V> {
-        let map = self.map.read().unwrap_or_else(PoisonError::into_inner);
-        map.get(&p.key()).copied()
+        self.map.get(&Key(p.key())).copied()
     }
-    fn insert_all<P: Row>(&self, points: &[P], values: impl IntoIterator<Item = V>) {
-        let mut map = self.map.write().unwrap_or_else(PoisonError::into_inner);
+    fn insert_all<P: Row>(&mut self, points: &[P], values: impl IntoIterator<Item = V>) {
+        self.map.reserve(points.len());
         for (p, v) in points.iter().zip(values) {
-            map.insert(p.key(), v);
+            self.map.insert(Key(p.key()), v);
         }
     }
 }
@@ -186,14 +173,9 @@ fn typed<P: Row>(
     let batch = w.batch.max(1);
     match w.sample {
         ForeignSampler::Map(f) => {
-            let src = BatchMapSource::new(key, batch as u64, |u: &[DVec2], out: &mut Vec<P>| {
-                let input: Vec<f64> = u.iter().flat_map(|v| [v.x, v.y]).collect();
-                let mut rows = vec![0.0; u.len() * P::DIM];
-                f(&input, &mut rows)?;
-                out.extend(rows.chunks(P::DIM).map(P::read));
-                Ok(())
-            });
-            with_source(w, &grid, &src, cfg, cache)
+            // The rows go to the callback and from it to the histogram as they are.
+            let src = BatchMapSource::new(key, batch as u64, f);
+            with_source::<P, _>(w, &grid, &src, cfg, cache)
         }
         ForeignSampler::Stream(f) => {
             let src = BatchStreamSource::new(key, |state: u128, n: usize, out: &mut Vec<P>| {
@@ -217,15 +199,16 @@ fn with_source<P: Row, S: Source<P>>(
 ) -> Result<Outcome, DomainError> {
     let local = IntegralCache::default();
     let cache = cache.unwrap_or(&local);
-    let pdf_memo = Memo::<f64>::new();
-    let inv_memo = Memo::<DVec2>::new();
+    let mut pdf_memo = Memo::<f64>::new();
+    let mut inv_memo = Memo::<DVec2>::new();
     let batch = w.batch.max(1);
     guarded(&w.name, grid, cfg, || {
-        prefetch_first(w, grid, src, cfg, &pdf_memo, &inv_memo);
+        prefetch_first(w, grid, src, cfg, &mut pdf_memo, &mut inv_memo);
         // The cell integrals go into the cache, where the test below finds them.
         cache.get_or_compute(&w.name, grid, || {
-            integrals_by_level::<P>(grid, &w.support, w.pdf, batch, &pdf_memo)
+            integrals_by_level::<P>(grid, &w.support, w.pdf, batch, &mut pdf_memo)
         })?;
+        let (pdf_memo, inv_memo) = (&pdf_memo, &inv_memo);
         let pdf = |p: P| {
             pdf_memo
                 .get(p)
@@ -262,8 +245,8 @@ fn prefetch_first<P: Row, S: Source<P>>(
     grid: &Grid,
     src: &S,
     cfg: &Config,
-    pdf_memo: &Memo<f64>,
-    inv_memo: &Memo<DVec2>,
+    pdf_memo: &mut Memo<f64>,
+    inv_memo: &mut Memo<DVec2>,
 ) {
     // The density at the first samples serves both their positivity and the Jacobian checks.
     let n_pdf = cfg.pdf_checks.max(cfg.jacobian_checks);
@@ -298,23 +281,31 @@ fn integrals_by_level<P: Row>(
     support: &Support,
     pdf: &RowFn,
     batch: usize,
-    memo: &Memo<f64>,
+    memo: &mut Memo<f64>,
 ) -> Result<Result<CellIntegrals, DensityFault>, DomainError> {
     const MAX_ROUNDS: usize = 256;
     for _ in 0..MAX_ROUNDS {
-        let missing: Mutex<Vec<P>> = Mutex::new(Vec::new());
+        // One list of misses per worker thread (and one for any other thread), so that threads
+        // missing at once do not queue on one lock.
+        let lists = rayon::current_num_threads() + 1;
+        let missing: Vec<Mutex<Vec<P>>> = (0..lists).map(|_| Mutex::new(Vec::new())).collect();
+        let memo_now = &*memo;
         // The grid carries the precision's cubature tolerance (see `test_grid`).
         let result = cell_integrals(grid, support, |c| {
             let p = P::from_param(c);
-            memo.get(p).unwrap_or_else(|| {
-                missing
+            memo_now.get(p).unwrap_or_else(|| {
+                let slot = rayon::current_thread_index().map_or(0, |i| i + 1) % lists;
+                missing[slot]
                     .lock()
                     .unwrap_or_else(PoisonError::into_inner)
                     .push(p);
                 0.0
             })
         })?;
-        let mut missing = missing.into_inner().unwrap_or_else(PoisonError::into_inner);
+        let mut missing: Vec<P> = missing
+            .into_iter()
+            .flat_map(|m| m.into_inner().unwrap_or_else(PoisonError::into_inner))
+            .collect();
         if missing.is_empty() {
             return Ok(result);
         }

@@ -3,10 +3,14 @@
 Side by side, in one run, the same warp (the cosine-weighted hemisphere) at 10^6 and 10^7
 samples, each harness used the way its users use it:
 
-- mcverify from Python: a numpy port (examples/numpy_warps.py, np.sin/np.cos as a numpy user
-  writes it) through ``mcverify.chi2_test`` with its pdf, inverse and the hemisphere support;
-  the expected-count cache is cleared before every run, so each run integrates as a first run
-  does;
+- mcverify from Python: numpy ports (examples/numpy_warps.py, np.sin/np.cos) through
+  ``mcverify.chi2_test`` with its pdf, inverse and the hemisphere support: the plain port (a
+  temporary per operation) and the in-place one (``out=``, what a numpy user who cares about speed
+  writes; the same bits), each as a first run (the expected-count cache cleared before every run,
+  so each run integrates) and as a cached run (the same pdf object again: no cubature), at the
+  default batch (2^20 rows per call) and at 2^16 rows per call;
+- the numpy warp alone over the same N uniforms, in the same batches, on one thread and on two
+  Python threads (numpy releases the GIL inside its loops): the floor under the Python test;
 - the Rust test of the registered Rust warp, two ways: the CLI as a whole process
   (``mcverify chi2 --warp cosine_hemisphere --no-planted --no-plots``: start-up, test, JSON
   written) and in-process through the native module's private ``_rust_warp_test``;
@@ -28,6 +32,7 @@ import statistics
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 
 import numpy as np
@@ -36,10 +41,23 @@ import mcverify
 
 HERE = pathlib.Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent / "examples"))
-from numpy_warps import cosine_hemisphere_inverse, cosine_hemisphere_libm, cosine_hemisphere_pdf  # noqa: E402
+from numpy_warps import (  # noqa: E402
+    cosine_hemisphere_inplace,
+    cosine_hemisphere_inverse,
+    cosine_hemisphere_libm,
+    cosine_hemisphere_pdf,
+)
 
 ROOT = HERE.parents[2]
 CLI = ROOT / "target" / "x86_64-unknown-linux-gnu" / "release" / "mcverify"
+
+
+PLAIN = "chi2_test, plain numpy warp, first run"
+FIRST = "chi2_test, in-place numpy warp, first run"
+CACHED = "chi2_test, in-place numpy warp, cached run"
+SMALL = "chi2_test, in-place warp, cached, batch=2^16"
+RUST = "Rust test in-process (_rust_warp_test)"
+MITSUBA = "Mitsuba 3 ChiSquareTest (llvm_ad_rgb)"
 
 
 def median_time(f, runs):
@@ -51,12 +69,30 @@ def median_time(f, runs):
     return statistics.median(times), out
 
 
-def python_numpy(n):
-    mcverify.clear_cache()
-    r = mcverify.chi2_test(cosine_hemisphere_libm, cosine_hemisphere_pdf, domain="sphere",
+def python_numpy(n, warp, first_run=True, batch=2**20):
+    if first_run:
+        mcverify.clear_cache()
+    r = mcverify.chi2_test(warp, cosine_hemisphere_pdf, domain="sphere",
                            support=mcverify.Support.hemisphere(), inverse=cosine_hemisphere_inverse,
-                           samples=n, seed=0, name="cosine_hemisphere")
-    return f"accepted={r.accepted} p={r.p_value:.3f}"
+                           samples=n, seed=0, name="cosine_hemisphere", batch=batch)
+    return f"accepted={r.accepted} p={r.p_value:.3f} chi2={r.statistic:.3f}"
+
+
+def warp_alone(n, warp, batch, threads):
+    """The warp over n uniforms in batches, on `threads` Python threads (batches dealt round robin)."""
+    u = np.random.default_rng(0).random((min(n, batch), 2))
+    calls = -(-n // batch)
+
+    def work(k):
+        for _ in range(k, calls, threads):
+            warp(u)
+
+    pool = [threading.Thread(target=work, args=(k,)) for k in range(threads)]
+    for t in pool:
+        t.start()
+    for t in pool:
+        t.join()
+    return f"{calls} calls of {len(u)} rows"
 
 
 def rust_in_process(n):
@@ -112,33 +148,45 @@ def main():
         os.chdir(scratch)
         try:
             for n in args.sizes:
-                entries = [("mcverify.chi2_test (numpy warp)", lambda: python_numpy(n)),
-                           ("Rust test in-process (_rust_warp_test)", lambda: rust_in_process(n))]
+                # Warm the cache for the cached runs (same pdf object, support and grid).
+                python_numpy(n, cosine_hemisphere_inplace)
+                entries = [
+                    (PLAIN, lambda: python_numpy(n, cosine_hemisphere_libm)),
+                    (FIRST, lambda: python_numpy(n, cosine_hemisphere_inplace)),
+                    (CACHED, lambda: python_numpy(n, cosine_hemisphere_inplace, False)),
+                    (SMALL, lambda: python_numpy(n, cosine_hemisphere_inplace, False, 2**16)),
+                    ("  in-place warp alone, 2^20 rows/call, 1 thread",
+                     lambda: warp_alone(n, cosine_hemisphere_inplace, 2**20, 1)),
+                    ("  in-place warp alone, 2^20 rows/call, 2 threads",
+                     lambda: warp_alone(n, cosine_hemisphere_inplace, 2**20, 2)),
+                    ("  in-place warp alone, 2^16 rows/call, 2 threads",
+                     lambda: warp_alone(n, cosine_hemisphere_inplace, 2**16, 2)),
+                    (RUST, lambda: rust_in_process(n)),
+                ]
                 if CLI.exists():
                     entries.append(("Rust CLI whole process (mcverify chi2)",
                                     lambda: rust_cli(n, pathlib.Path(scratch) / "cli")))
                 if mitsuba is not None:
-                    entries.append(("Mitsuba 3 ChiSquareTest (llvm_ad_rgb)", lambda: mitsuba(n)))
+                    entries.append((MITSUBA, lambda: mitsuba(n)))
                 for label, f in entries:
                     t, what = median_time(f, args.runs)
                     rows.append((n, label, t, what))
-                    print(f"N = {n:>9}  {label:<42} {t:8.3f} s  {what}", flush=True)
+                    print(f"N = {n:>9}  {label:<52} {t:8.3f} s  {what}", flush=True)
         finally:
             os.chdir(cwd)
     print()
-    print(f"median of {args.runs} runs, {os.cpu_count()} cores")
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    print(f"median of {args.runs} runs, {os.cpu_count()} cores, load average {load:.2f} at the end")
     for n in args.sizes:
         base = {label: t for m, label, t, _ in rows if m == n}
-        py = base["mcverify.chi2_test (numpy warp)"]
-        rust = base["Rust test in-process (_rust_warp_test)"]
-        line = f"N = {n}: python/rust = {py / rust:.2f}x"
-        cli = base.get("Rust CLI whole process (mcverify chi2)")
-        if cli:
-            line += f", python/rust CLI = {py / cli:.2f}x"
-        mit = base.get("Mitsuba 3 ChiSquareTest (llvm_ad_rgb)")
-        if mit:
-            line += f", mitsuba/python = {mit / py:.2f}x"
-        print(line)
+        rust = base[RUST]
+        mit = base.get(MITSUBA)
+        for label in (PLAIN, FIRST, CACHED, SMALL):
+            py = base[label]
+            line = f"N = {n}: {label.strip()}: python/rust = {py / rust:.2f}x"
+            if mit:
+                line += f", mitsuba/python = {mit / py:.2f}x"
+            print(line)
 
 
 if __name__ == "__main__":

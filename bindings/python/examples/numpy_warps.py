@@ -5,8 +5,10 @@ then Malley's lift), used by the tests and the benchmark.
 including the fdlibm sine/cosine kernel the Rust code uses (``mcverify::math::sin_cos_quarter``),
 so it returns the same bits as the Rust warp for the same uniforms. ``cosine_hemisphere_libm``
 is the same map written as a numpy user would, with ``np.sin``/``np.cos``; it may differ from the
-Rust warp by an ulp. ``cosine_hemisphere_f32`` computes everything in float32, as Mitsuba's
-vectorised variants and pbrt-v4 do.
+Rust warp by an ulp. ``cosine_hemisphere_inplace`` is that map as a numpy user who cares about
+speed writes it (in-place operators and ``out=``, a handful of buffers instead of a temporary per
+operation); it returns the bits ``cosine_hemisphere_libm`` returns. ``cosine_hemisphere_f32``
+computes everything in float32, as Mitsuba's vectorised variants and pbrt-v4 do.
 """
 
 import numpy as np
@@ -61,6 +63,35 @@ def cosine_hemisphere(u):
 def cosine_hemisphere_libm(u):
     """The same map with numpy's own sin and cos."""
     return _lift(*_concentric(u, lambda t: (np.sin(t), np.cos(t))))
+
+
+def cosine_hemisphere_inplace(u):
+    """``cosine_hemisphere_libm`` with few temporaries: the same operations in the same order,
+    so the same bits."""
+    n = len(u)
+    out = np.empty((n, 3))
+    a = np.multiply(u[:, 0], 2.0)
+    a -= 1.0
+    b = np.multiply(u[:, 1], 2.0)
+    b -= 1.0
+    first = np.abs(a) > np.abs(b)
+    r = np.where(first, a, b)
+    q = np.where(first, b, a)
+    # r == 0 only where a == b == 0, where q is 0 already.
+    np.divide(q, r, out=q, where=r != 0.0)
+    q *= FRAC_PI_4
+    s = np.sin(q)
+    c = np.cos(q, out=q)
+    x, y, z = out[:, 0], out[:, 1], out[:, 2]
+    np.multiply(r, np.where(first, c, s), out=x)
+    np.multiply(r, np.where(first, s, c), out=y)
+    np.multiply(x, x, out=s)
+    np.multiply(y, y, out=c)
+    s += c
+    np.subtract(1.0, s, out=s)
+    np.maximum(s, 0.0, out=s)
+    np.sqrt(s, out=z)
+    return out
 
 
 def cosine_hemisphere_pdf(w):

@@ -210,8 +210,11 @@ impl Callback<'_> {
                 self.budget, self.name
             ));
         }
+        // The input is copied before attaching, so the other worker's call need not wait for
+        // the copy; numpy then owns the vector without copying it again.
+        let input = input.to_vec();
         Python::attach(|py| {
-            let arr = numpy::PyArray1::from_slice(py, input);
+            let arr = numpy::PyArray1::from_vec(py, input);
             let arg = match self.in_cols {
                 Some(c) => {
                     use numpy::PyArrayMethods;

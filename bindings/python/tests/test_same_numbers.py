@@ -7,6 +7,7 @@ import numpy as np
 import mcverify
 from numpy_warps import (
     cosine_hemisphere,
+    cosine_hemisphere_inplace,
     cosine_hemisphere_inverse,
     cosine_hemisphere_libm,
     cosine_hemisphere_pdf,
@@ -50,3 +51,11 @@ def test_libm_port_differs_in_few_counts_if_any():
     print(f"cells whose count differs: {int((diff > 0).sum())}, samples moved: {int(diff.sum()) // 2}")
     assert diff.sum() <= 10
     assert abs(py.statistic - rust.statistic) < 1e-3 * rust.statistic + 1
+
+
+def test_inplace_port_is_the_libm_port():
+    # The benchmark's warp (in-place operators, out=) computes what the plain numpy port does,
+    # bit for bit, hence the same test.
+    u = np.random.default_rng(5).random((100_000, 2))
+    u[:4] = [[0.5, 0.5], [0.0, 0.0], [0.5, 0.25], [0.75, 0.5]]  # centre, corner, both axes
+    assert np.array_equal(cosine_hemisphere_inplace(u), cosine_hemisphere_libm(u))

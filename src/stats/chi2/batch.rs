@@ -12,7 +12,8 @@ use super::source::StreamSource;
 use super::source::{Bad, CHUNK, MapSource, Source, count, first_by_units};
 use crate::rng;
 use crate::stats::domain::{DomainPoint, Grid};
-use glam::DVec2;
+use glam::{DVec2, DVec3};
+use std::sync::{Mutex, PoisonError};
 
 /// Why the code under test stopped a test (a callback returned an error): the outcome is
 /// rejected with this text as its reason. Raised by [`abort`].
@@ -30,15 +31,90 @@ pub fn abort(reason: String) -> ! {
 /// why not.
 pub type BatchResult = Result<(), String>;
 
-/// A map of uniform points evaluated in batches of `batch` inputs: `map(u, out)` pushes one point
-/// per input of `u`.
+/// A point type read from and written to rows of doubles: `DIM` coordinates per row (line 1,
+/// plane 2, sphere 3), the layout batch callbacks exchange with the harness.
+pub trait Row: DomainPoint {
+    /// Coordinates per row.
+    const DIM: usize;
+    /// The point of the row `r` (at least `DIM` values).
+    fn read(r: &[f64]) -> Self;
+    /// Write the point into the row `r` (at least `DIM` values).
+    fn write(self, r: &mut [f64]);
+    /// The bit patterns of the coordinates (an exact memo key).
+    fn key(self) -> [u64; 3];
+}
+
+impl Row for f64 {
+    const DIM: usize = 1;
+    #[inline(always)]
+    fn read(r: &[f64]) -> f64 {
+        r[0]
+    }
+    fn write(self, r: &mut [f64]) {
+        r[0] = self;
+    }
+    fn key(self) -> [u64; 3] {
+        [self.to_bits(), 0, 0]
+    }
+}
+
+impl Row for DVec2 {
+    const DIM: usize = 2;
+    #[inline(always)]
+    fn read(r: &[f64]) -> DVec2 {
+        DVec2::new(r[0], r[1])
+    }
+    fn write(self, r: &mut [f64]) {
+        r[..2].copy_from_slice(&[self.x, self.y]);
+    }
+    fn key(self) -> [u64; 3] {
+        [self.x.to_bits(), self.y.to_bits(), 0]
+    }
+}
+
+impl Row for DVec3 {
+    const DIM: usize = 3;
+    #[inline(always)]
+    fn read(r: &[f64]) -> DVec3 {
+        DVec3::new(r[0], r[1], r[2])
+    }
+    fn write(self, r: &mut [f64]) {
+        r[..3].copy_from_slice(&[self.x, self.y, self.z]);
+    }
+    fn key(self) -> [u64; 3] {
+        [self.x.to_bits(), self.y.to_bits(), self.z.to_bits()]
+    }
+}
+
+/// Samples binned per step of the two-phase loop (cells first, then counts), as
+/// [`MapSource`]'s fill does.
+const BATCH: usize = 256;
+
+/// The row buffers of one call of a batched map: its input (rows of 2 uniforms) and output
+/// (rows of `dim` coordinates).
+#[derive(Default)]
+struct Buffers {
+    input: Vec<f64>,
+    output: Vec<f64>,
+}
+
+/// A map of uniform points evaluated in batches of `batch` inputs: `map(u, out)` reads `n` rows
+/// of 2 uniforms from `u` (row-major) and fills `out`, `n` rows of the point type's
+/// [`Row::DIM`] coordinates, zero on entry.
+///
+/// The rows go to the callback and the histogram as they are: no per-point vectors are built.
+/// The buffers are reused from call to call (kept in `spare`, one set per call in flight): a
+/// batch of 2^20 rows is 16 MB in and up to 24 MB out, and fresh buffers of that size are fresh
+/// pages each time, which the kernel maps and zeroes (the larger part of the harness's own time
+/// in a Python test at 10^7 samples, measured with perf).
 pub struct BatchMapSource<F> {
     inputs: MapSource<()>,
     batch: u64,
     map: F,
+    spare: Mutex<Vec<Buffers>>,
 }
 
-impl<F> BatchMapSource<F> {
+impl<F: Fn(&[f64], &mut [f64]) -> BatchResult> BatchMapSource<F> {
     /// The batched map `map`, fed by the stream with key `key`, `batch` samples per call (at
     /// least 1).
     pub fn new(key: u64, batch: u64, map: F) -> Self {
@@ -46,53 +122,67 @@ impl<F> BatchMapSource<F> {
             inputs: MapSource::new(key, ()),
             batch: batch.max(1),
             map,
+            spare: Mutex::new(Vec::new()),
         }
     }
 
-    /// Samples `first .. first + n` as a batch.
-    fn points<P>(&self, first: u64, n: usize) -> Vec<P>
-    where
-        F: Fn(&[DVec2], &mut Vec<P>) -> BatchResult,
-    {
-        let u: Vec<DVec2> = (0..n as u64)
-            .map(|i| self.inputs.input(first + i))
-            .collect();
-        self.eval(&u)
+    fn take(&self) -> Buffers {
+        let mut spare = self.spare.lock().unwrap_or_else(PoisonError::into_inner);
+        spare.pop().unwrap_or_default()
     }
 
-    /// The map at `u`, in batches of at most `batch` inputs.
-    fn eval<P>(&self, u: &[DVec2]) -> Vec<P>
-    where
-        F: Fn(&[DVec2], &mut Vec<P>) -> BatchResult,
-    {
-        let mut all = Vec::with_capacity(u.len());
-        for u in u.chunks(self.batch as usize) {
-            all.extend(self.call(u));
+    fn give(&self, b: Buffers) {
+        let mut spare = self.spare.lock().unwrap_or_else(PoisonError::into_inner);
+        spare.push(b);
+    }
+
+    /// One call of the map on the rows in `b.input`, into `b.output`; a failure aborts the test.
+    fn call<P: Row>(&self, b: &mut Buffers) {
+        let n = b.input.len() / 2;
+        b.output.clear();
+        b.output.resize(n * P::DIM, 0.0);
+        if let Err(why) = (self.map)(&b.input, &mut b.output) {
+            abort(why);
         }
-        all
     }
 
-    /// One call of the map on `u`.
-    fn call<P>(&self, u: &[DVec2]) -> Vec<P>
-    where
-        F: Fn(&[DVec2], &mut Vec<P>) -> BatchResult,
-    {
-        let mut out = Vec::with_capacity(u.len());
-        let r = (self.map)(u, &mut out);
-        checked(r, out, u.len(), "a batch of", "inputs")
+    /// The inputs of samples `first .. first + n`, as rows, into `b.input`.
+    fn inputs_of(&self, b: &mut Buffers, first: u64, n: usize) {
+        b.input.clear();
+        b.input.extend((first..first + n as u64).flat_map(|i| {
+            let u = self.inputs.input(i);
+            [u.x, u.y]
+        }));
+    }
+
+    /// Samples `first .. first + n` (`n` at most `batch`) as points.
+    fn points<P: Row>(&self, first: u64, n: usize) -> Vec<P> {
+        let mut b = self.take();
+        self.inputs_of(&mut b, first, n);
+        self.call::<P>(&mut b);
+        let points = b.output.chunks_exact(P::DIM).map(P::read).collect();
+        self.give(b);
+        points
     }
 }
 
-impl<P: DomainPoint, F: Fn(&[DVec2], &mut Vec<P>) -> BatchResult + Sync> Source<P>
-    for BatchMapSource<F>
-{
+impl<P: Row, F: Fn(&[f64], &mut [f64]) -> BatchResult + Sync> Source<P> for BatchMapSource<F> {
     fn unit(&self) -> u64 {
         self.batch
     }
 
+    /// Inlined into the binning's per-target copies, so the two-phase loop is compiled for the
+    /// wider vector units too.
+    #[inline(always)]
     fn fill(&self, unit: u64, n: usize, grid: &Grid, hist: &mut [u32]) -> Bad<P> {
         let base = unit * self.batch;
-        count_all(self.points(base, n), base, grid, hist)
+        let mut b = self.take();
+        self.inputs_of(&mut b, base, n);
+        self.call::<P>(&mut b);
+        let rows = &b.output;
+        let bad = count_all(n, |i| P::read(&rows[i * P::DIM..]), base, grid, hist);
+        self.give(b);
+        bad
     }
 
     fn first(&self, n: u64) -> Vec<P> {
@@ -104,7 +194,16 @@ impl<P: DomainPoint, F: Fn(&[DVec2], &mut Vec<P>) -> BatchResult + Sync> Source<
     }
 
     fn map_at(&self, u: &[DVec2]) -> Option<Vec<P>> {
-        Some(self.eval(u))
+        let mut b = self.take();
+        let mut all = Vec::with_capacity(u.len());
+        for u in u.chunks(self.batch as usize) {
+            b.input.clear();
+            b.input.extend(u.iter().flat_map(|v| [v.x, v.y]));
+            self.call::<P>(&mut b);
+            all.extend(b.output.chunks_exact(P::DIM).map(P::read));
+        }
+        self.give(b);
+        Some(all)
     }
 }
 
@@ -130,7 +229,16 @@ impl<F> BatchStreamSource<F> {
         let state = rng::stream_from_key(rng::derive(self.key, chunk)).state();
         let mut out = Vec::with_capacity(n);
         let r = (self.sample)(state, n, &mut out);
-        checked(r, out, n, "a chunk of", "samples")
+        if let Err(why) = r {
+            abort(why);
+        }
+        if out.len() != n {
+            abort(format!(
+                "the sampler returned {} points for a chunk of {n} samples",
+                out.len()
+            ));
+        }
+        out
     }
 }
 
@@ -141,8 +249,10 @@ impl<P: DomainPoint, F: Fn(u128, usize, &mut Vec<P>) -> BatchResult + Sync> Sour
         CHUNK
     }
 
+    #[inline(always)]
     fn fill(&self, chunk: u64, n: usize, grid: &Grid, hist: &mut [u32]) -> Bad<P> {
-        count_all(self.chunk(chunk, n), chunk * CHUNK, grid, hist)
+        let points = self.chunk(chunk, n);
+        count_all(n, |i| points[i], chunk * CHUNK, grid, hist)
     }
 
     fn first(&self, n: u64) -> Vec<P> {
@@ -154,33 +264,31 @@ impl<P: DomainPoint, F: Fn(u128, usize, &mut Vec<P>) -> BatchResult + Sync> Sour
     }
 }
 
-/// A callback's points, or the end of the test: its own error, or a count other than the `n`
-/// asked for (`what` and `unit` word the reason).
-fn checked<P>(r: BatchResult, out: Vec<P>, n: usize, what: &str, unit: &str) -> Vec<P> {
-    if let Err(why) = r {
-        abort(why);
-    }
-    if out.len() != n {
-        abort(format!(
-            "the sampler returned {} points for {what} {n} {unit}",
-            out.len()
-        ));
-    }
-    out
-}
-
-/// Bin `points`, samples `base ..`, into `hist`; the first invalid one.
-fn count_all<P: DomainPoint>(points: Vec<P>, base: u64, grid: &Grid, hist: &mut [u32]) -> Bad<P> {
+/// Bin the `n` points `point(0 .. n)`, samples `base ..`, into `hist`; the first invalid one.
+/// Two phases per step of [`BATCH`] points, as in [`MapSource`]'s fill: the fast cells in a
+/// branch-free loop (which vectorises), then the counts, the rare points the fast path cannot
+/// place read again and placed exactly. The counts are those of a point-by-point loop.
+#[inline(always)]
+fn count_all<P: DomainPoint>(
+    n: usize,
+    point: impl Fn(usize) -> P,
+    base: u64,
+    grid: &Grid,
+    hist: &mut [u32],
+) -> Bad<P> {
     let mut bad = None;
-    for (i, p) in points.into_iter().enumerate() {
-        count(
-            p.bin_fast(grid),
-            base + i as u64,
-            || p,
-            grid,
-            hist,
-            &mut bad,
-        );
+    let mut bins = [0u32; BATCH];
+    let mut done = 0;
+    while done < n {
+        let m = BATCH.min(n - done);
+        for (i, b) in bins[..m].iter_mut().enumerate() {
+            *b = point(done + i).bin_fast(grid);
+        }
+        for (i, &b) in bins[..m].iter().enumerate() {
+            let k = done + i;
+            count(b, base + k as u64, || point(k), grid, hist, &mut bad);
+        }
+        done += m;
     }
     bad
 }
@@ -196,8 +304,8 @@ mod tests {
     fn batches_see_the_per_sample_streams() {
         let key = 12345;
         let one = MapSource::new(key, |u: DVec2| u);
-        let batched = BatchMapSource::new(key, 1000, |u: &[DVec2], out: &mut Vec<DVec2>| {
-            out.extend_from_slice(u);
+        let batched = BatchMapSource::new(key, 1000, |u: &[f64], out: &mut [f64]| {
+            out.copy_from_slice(u);
             Ok(())
         });
         let a: Vec<DVec2> = one.first(2500);
