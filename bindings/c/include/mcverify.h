@@ -241,9 +241,9 @@ typedef int (*mcv_stream_f_fn)(mcv_rng *rng, size_t n, float *out, void *user);
  *  - the inverse maps point rows back to rows of 2 uniforms (line: 1).
  *  Set exactly one sampler (sample, sample_f, sample_stream or sample_stream_f), exactly one
  *  density (pdf or pdf_f), and at most one inverse (inverse or inverse_f; not with a stream
- *  sampler). Variants may
- *  be mixed (e.g. sample_f with pdf). The float variants are meant for float code: set the
- *  config's precision to MCV_F32 with them. */
+ *  sampler). Variants may be mixed (e.g. sample_f with pdf). The float variants are meant for
+ *  float code: set the config's precision to MCV_F32 with them.
+ *  Any change of this layout comes with a new MCV_ABI_VERSION (and a new sizeof). */
 typedef struct mcv_warp {
     /** sizeof(mcv_warp) of the header the caller was compiled with (MCV_WARP_INIT sets it):
      *  mcv_test_warp refuses any other value, so a program built against another version of

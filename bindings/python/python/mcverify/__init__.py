@@ -379,7 +379,11 @@ def chi2_test(
         Significance level: a correct sampler is rejected with probability ``alpha``.
     batch : int
         Rows per ``sample`` call in the map form (default 2^20; each call's overhead is then
-        amortised over a million points). The stream form is called once per chunk of 2^16.
+        amortised over a million points). Up to one call per core runs at once (numpy
+        releases the GIL inside its loops). A numpy warp that makes many temporaries often runs
+        faster with fewer rows (``batch=2**16``: its temporaries then stay in the CPU's cache;
+        see the README's speed table); the results do not depend on it. The stream form is
+        called once per chunk of 2^16.
     precision : {"f64", "f32"}
         The precision your code computes in. ``"f32"`` sets floors under the tolerances
         (unit length 1e-5, inverse round trip 1e-3, integral 1e-5) so that correct
