@@ -1,6 +1,6 @@
 //! Sources whose code under test works on batches (callbacks from Python or C): a batched map of
-//! uniform points and a batched stream consumer, and [`Abort`], how a failing callback ends a test
-//! with its own reason.
+//! uniform points and a batched stream consumer, the row layout they exchange points in
+//! ([`Row`]), and [`Abort`], how a failing callback ends a test with its own reason.
 //!
 //! A batched map sees exactly the uniform inputs [`MapSource`] gives sample `i` (they depend on
 //! `i` alone), and a batched stream consumer chunk `c`'s stream keyed as [`StreamSource`] keys it,
