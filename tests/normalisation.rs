@@ -87,7 +87,11 @@ fn a_scaled_cosine_pdf_is_rejected_for_its_integral() {
                 ..cfg(seed, Precision::F64)
             };
             let out = test_warp(&w, &c).unwrap();
-            assert!(!out.accepted, "{scale} {inverse} seed {seed}: {}", out.reason);
+            assert!(
+                !out.accepted,
+                "{scale} {inverse} seed {seed}: {}",
+                out.reason
+            );
             assert!(
                 names_the_integral(&out.reason),
                 "{scale} {inverse} seed {seed}: {}",
@@ -185,4 +189,73 @@ fn every_registered_warp_passes_its_integral_check() {
             assert_eq!(out.unconverged_cells, 0, "{}", case.name);
         }
     }
+}
+
+/// A correct 1D warp whose density steps from 0.5 to 1.25 at x = 1/3, a discontinuity its
+/// support does not declare: the cell holding it stops at the cubature's depth limit.
+struct UndeclaredStep;
+
+impl Warp for UndeclaredStep {
+    type Point = f64;
+    fn name(&self) -> String {
+        "undeclared_step".into()
+    }
+    fn sample(&self, u: DVec2) -> f64 {
+        // The inverse of the CDF, which reaches 1/6 at the step.
+        if u.x < 1.0 / 6.0 {
+            2.0 * u.x
+        } else {
+            1.0 / 3.0 + (u.x - 1.0 / 6.0) / 1.25
+        }
+    }
+    fn pdf(&self, x: f64) -> f64 {
+        if !(0.0..=1.0).contains(&x) {
+            0.0
+        } else if x < 1.0 / 3.0 {
+            0.5
+        } else {
+            1.25
+        }
+    }
+}
+
+#[test]
+fn unconverged_cells_are_named_where_they_matter() {
+    use mcverify::stats::domain::{Domain, DomainPoint, Grid, cell_integrals};
+    // Two cells: the step's cell errs by `e`, which is a tenth of its count's noise at
+    // n = 0.01 v / e^2 samples (deterministic: no p-value is asserted here).
+    let res = [2, 1];
+    let grid = Grid::new(Domain::Line { min: 0.0, max: 1.0 }, res).unwrap();
+    let c = cell_integrals(&grid, &Support::Whole, |p| {
+        UndeclaredStep.pdf(f64::from_param(p))
+    })
+    .unwrap()
+    .unwrap();
+    let (v, e) = (c.values[0], c.errors[0]);
+    let matters = 0.01 * v / (e * e);
+    assert!(
+        matters < 2e7,
+        "the step's cell matters only at {matters:e} samples"
+    );
+    let at = |samples: u64| {
+        let cfg = Config {
+            samples,
+            resolution: Some(res),
+            ..Config::default()
+        };
+        test_warp(&UndeclaredStep, &cfg).unwrap()
+    };
+    let few = at((matters / 100.0) as u64);
+    assert_eq!(few.unconverged_cells, 0, "{}", few.reason);
+    assert!(!few.reason.contains("0.1 sqrt(count)"), "{}", few.reason);
+    let many = at((4.0 * matters) as u64);
+    assert_eq!(many.unconverged_cells, 1, "{}", many.reason);
+    assert!(
+        many.reason
+            .contains("1 cells' expected counts may err by more than 0.1 sqrt(count)"),
+        "{}",
+        many.reason
+    );
+    // Its integral is still checked, to the cubature's bound.
+    assert!(!names_the_integral(&many.reason), "{}", many.reason);
 }

@@ -72,10 +72,26 @@ fn line(f: &mut impl FnMut(f64) -> f64, a: f64, b: f64, eight: bool) -> f64 {
 
 thread_local! {
     static UNCONVERGED: std::cell::Cell<u64> = const { std::cell::Cell::new(0) };
+    static ERROR: std::cell::Cell<f64> = const { std::cell::Cell::new(0.0) };
 }
 
 fn note_unconverged() {
     UNCONVERGED.with(|c| c.set(c.get() + 1));
+}
+
+/// Add a kept leaf's error estimate `|fine - coarse|` (infinite when it is not a number).
+fn note_error(err: f64) {
+    let e = if err.is_nan() { f64::INFINITY } else { err };
+    ERROR.with(|c| c.set(c.get() + e));
+}
+
+/// Sum over the rectangles (or intervals) whose values were kept on this thread since the last
+/// call, which resets it, of their error estimates `|G8 - G4|`: the difference of the two rules,
+/// which bounds the 4-point rule's error and, for integrands smooth enough that the 8-point rule
+/// is the more accurate, the kept 8-point value's. Callers read it per result, as with
+/// [`take_unconverged`], to bound a sum of integrals by the sum of these estimates.
+pub fn take_error() -> f64 {
+    ERROR.with(|c| c.replace(0.0))
 }
 
 /// Number of sub-rectangles (or sub-intervals) on this thread that hit the depth limit without
@@ -128,10 +144,12 @@ fn rect_rec(
     let fine = tensor(f, a, b, true);
     let err = (fine - coarse).abs();
     if err <= abs.max(tol.rel * fine.abs()) || !err.is_finite() {
+        note_error(err);
         return fine;
     }
     if depth >= tol.max_depth {
         note_unconverged();
+        note_error(err);
         return fine;
     }
     let m = 0.5 * (a + b);
@@ -176,10 +194,12 @@ fn line_rec(
     let fine = line(f, a, b, true);
     let err = (fine - coarse).abs();
     if err <= abs.max(tol.rel * fine.abs()) || !err.is_finite() {
+        note_error(err);
         return fine;
     }
     if depth >= tol.max_depth {
         note_unconverged();
+        note_error(err);
         return fine;
     }
     let m = 0.5 * (a + b);

@@ -1,38 +1,39 @@
-//! The expected counts' source: cell integrals of the claimed density, memoised per test name,
-//! domain and resolution across the seeds of a study.
+//! The expected counts' source: cell integrals of the claimed density, memoised per test name and
+//! grid (domain, resolution, cubature tolerance, number of samples) across the seeds of a study.
 
-use crate::stats::domain::{CellIntegrals, DensityFault, Domain, DomainError, Grid};
+use crate::stats::domain::{CellIntegrals, DensityFault, DomainError, Grid};
 
-/// Memo of cell integrals per (domain, resolution): the expected counts of a test do not depend on
-/// the seed, so studies that repeat a test over many seeds integrate once.
+/// Memo of cell integrals per grid: the expected counts of a test do not depend on the seed, so
+/// studies that repeat a test over many seeds integrate once. The whole grid is the key, as its
+/// cubature tolerance and its number of samples (which sets how far cells are refined, see
+/// [`Grid::with_samples`]) change the integrals: a study over several sample counts integrates
+/// once per count.
 #[derive(Debug, Default)]
 pub struct IntegralCache {
     map: std::sync::Mutex<Vec<CacheEntry>>,
 }
 
-/// (test name, domain, resolution) and its integrals.
-type CacheEntry = (String, Domain, [u32; 2], Integrals);
+/// (test name, grid) and its integrals.
+type CacheEntry = (String, Grid, Integrals);
 
 /// Shared cell integrals, or the density's fault.
 pub type Integrals = std::sync::Arc<Result<CellIntegrals, DensityFault>>;
 
 impl IntegralCache {
-    /// Keyed by the test's name (which names the density and its parameters), domain and
-    /// resolution.
+    /// Keyed by the test's name (which names the density and its parameters) and the grid.
     pub fn get_or_compute(
         &self,
         name: &str,
         grid: &Grid,
         f: impl FnOnce() -> Result<Result<CellIntegrals, DensityFault>, DomainError>,
     ) -> Result<Integrals, DomainError> {
-        let res = [grid.nx, grid.ny];
         let hit = self
             .map
             .lock()
             .expect("cache lock")
             .iter()
-            .find(|(n, d, r, _)| n == name && *d == grid.domain && *r == res)
-            .map(|e| e.3.clone());
+            .find(|(n, g, _)| n == name && g == grid)
+            .map(|e| e.2.clone());
         if let Some(hit) = hit {
             return Ok(hit);
         }
@@ -40,7 +41,7 @@ impl IntegralCache {
         self.map
             .lock()
             .expect("cache lock")
-            .push((name.to_string(), grid.domain, res, v.clone()));
+            .push((name.to_string(), grid.clone(), v.clone()));
         Ok(v)
     }
 }

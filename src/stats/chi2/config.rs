@@ -25,7 +25,12 @@ pub struct Config {
     pub jacobian_checks: u64,
     /// Largest allowed `|u - inverse(sample(u))|` (max norm).
     pub inverse_tolerance: f64,
-    /// Largest allowed `|integral of pdf - 1|`.
+    /// The bias budget of the normalisation check: the largest `|integral of pdf - 1|` allowed
+    /// whatever the cubature's error bound and the precision's floor (the check's tolerance is
+    /// the largest of the three, see [`Config::effective_integral_tolerance`]). A density off by
+    /// a factor `1 - eps` biases every estimator that divides by it by `eps`, while Pearson's
+    /// statistic sees such a uniform scale only through about `N eps^2`: the check, not the
+    /// statistic, must catch it. Default 1e-6.
     pub integral_tolerance: f64,
     /// How many of the first points to keep for scatter plots.
     pub keep_points: usize,
@@ -42,10 +47,12 @@ pub struct Config {
 /// Floors for `f32` (machine epsilon 2^-23 = 1.2e-7): a normalised f32 direction's `|len^2 - 1|`
 /// is a few ulps, so 1e-5 leaves a margin of ~50; an inverse round trip loses up to ~sqrt(eps) =
 /// 3.5e-4 near a pole, where maps take square roots of `1 - z` (d sqrt(x) = dx / (2 sqrt(x))), so
-/// 1e-3; a density summed over the cells in f32 arithmetic errs by ~1e-6, so 1e-5. The cell
-/// integrals' cubature (relative tolerance 1e-10) gets the floor 1e-5 too: an f32 density's values
-/// are noisy at ~1e-7 relative, which no cubature can integrate to 1e-10, and an expected count
-/// off by 1e-5 relative is far inside its Poisson noise for any N up to the limit. `f64` adds no
+/// 1e-3; a density summed over the cells in f32 arithmetic errs by ~1e-6, so the integral's
+/// floor is 1e-5 (above the f64 bias budget of 1e-6). The cell integrals' cubature (relative
+/// tolerance 1e-10) gets the floor 1e-5 too: an f32 density's values are noisy at ~1e-7 relative,
+/// which no cubature can integrate to 1e-10. An expected count `E` off by 1e-5 relative is inside
+/// a tenth of its Poisson noise only while `E <= 1e8`; cells beyond are refined further, to the
+/// tolerance their count needs (see [`crate::stats::domain::count_tolerance`]). `f64` adds no
 /// floor (its roundings are far below the defaults).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -101,7 +108,7 @@ impl Default for Config {
             inverse_checks: 4096,
             jacobian_checks: 2048,
             inverse_tolerance: 1e-6,
-            integral_tolerance: 1e-3,
+            integral_tolerance: 1e-6,
             keep_points: 2000,
             precision: Precision::F64,
         }
@@ -134,9 +141,26 @@ impl Config {
         self.inverse_tolerance.max(self.precision.floors().1)
     }
 
-    /// Largest allowed `|integral - 1|`: `integral_tolerance` or the precision's floor.
-    pub fn effective_integral_tolerance(&self) -> f64 {
-        self.integral_tolerance.max(self.precision.floors().2)
+    /// Largest allowed `|integral - 1|` when the cubature bounds the computed integral's error by
+    /// `cubature_error` (see [`crate::stats::domain::CellIntegrals::error_bound`]): the largest of
+    /// the bias budget `integral_tolerance`, the precision's floor ([`Config::integral_floor`])
+    /// and that bound. A deviation within the bound may be the cubature's own; one within the
+    /// floor, the rounding of correct code; anything beyond both and beyond the budget is the
+    /// density's. (A bound that is not finite excuses nothing: it is ignored.)
+    pub fn effective_integral_tolerance(&self, cubature_error: f64) -> f64 {
+        let bound = if cubature_error.is_finite() {
+            cubature_error
+        } else {
+            0.0
+        };
+        self.integral_tolerance
+            .max(self.integral_floor())
+            .max(bound)
+    }
+
+    /// The precision's floor under the integral tolerance (0 for f64, 1e-5 for f32).
+    pub fn integral_floor(&self) -> f64 {
+        self.precision.floors().2
     }
 
     /// Relative tolerance of the cell integrals' cubature: the default (1e-10) or the precision's

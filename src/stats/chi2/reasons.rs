@@ -5,11 +5,12 @@ use super::Outcome;
 use super::checks::Checks;
 use super::config::Config;
 use super::jacobian::JacobianFinding;
-use crate::stats::domain::{DensityFault, DomainPoint, Invalid};
+use crate::stats::domain::{CellIntegrals, DensityFault, DomainPoint, Grid, Invalid};
 
-/// The first failed check's message; later failures are not reported.
+/// The first failed check's message (later failures are not reported), and a caveat that
+/// qualifies whatever the verdict is.
 #[derive(Default)]
-pub(super) struct Reason(Option<String>);
+pub(super) struct Reason(Option<String>, Option<String>);
 
 impl Reason {
     /// Keep `msg` unless an earlier check already failed.
@@ -17,6 +18,11 @@ impl Reason {
         if self.0.is_none() {
             self.0 = Some(msg);
         }
+    }
+
+    /// Add `msg` to the verdict, in parentheses, whether the test accepts or rejects.
+    pub(super) fn caveat(&mut self, msg: String) {
+        self.1 = Some(msg);
     }
 
     /// The message noted first (empty if none).
@@ -95,8 +101,50 @@ pub(super) fn density_fault<P: DomainPoint>(&DensityFault { at, value }: &Densit
     )
 }
 
+/// The density's total integral is off 1 beyond the tolerance: by how much, and which of the
+/// tolerance's three parts (the bias budget, the precision's floor, the cubature's error bound
+/// `bound`) set it.
+pub(super) fn integral(total: f64, bound: f64, cfg: &Config) -> String {
+    let tol = cfg.effective_integral_tolerance(bound);
+    let why = if tol == cfg.integral_tolerance {
+        "the bias budget `integral_tolerance`"
+    } else if tol == cfg.integral_floor() {
+        "the f32 precision's floor"
+    } else {
+        "the cubature's error bound"
+    };
+    format!(
+        "the pdf integrates to {total:.9} over the domain, not 1: off by {:.3e}, beyond the tolerance {tol:.1e} ({why}; the cubature bounds its own error by {bound:.1e})",
+        total - 1.0
+    )
+}
+
+/// Cells whose expected count may err by more than a tenth of its Poisson noise (see
+/// [`crate::stats::domain::count_tolerance`]): how many, the worst one, and what to do.
+pub(super) fn unconverged(cells: &CellIntegrals, grid: &Grid, samples: u64) -> String {
+    let n = samples as f64;
+    // The worst cell: the largest error in units of its count's noise.
+    let (mut worst, mut ratio) = (0, f64::NEG_INFINITY);
+    for (i, (&v, &e)) in cells.values.iter().zip(&cells.errors).enumerate() {
+        let r = n * e / (n * v).max(1.0).sqrt();
+        if r > ratio {
+            (worst, ratio) = (i, r);
+        }
+    }
+    let (v, e) = (cells.values[worst], cells.errors[worst]);
+    format!(
+        "{} cells' expected counts may err by more than 0.1 sqrt(count) even after refinement, worst cell ({}, {}): {:.3e} +- {:.2e} where sqrt = {:.2e}; the statistic may be off by their error: describe the density's support and kinks with `Warp::support`",
+        cells.unconverged,
+        worst as u32 % grid.nx,
+        worst as u32 / grid.nx,
+        n * v,
+        n * e,
+        (n * v).sqrt()
+    )
+}
+
 /// Set the outcome's verdict: rejected with the first failure, or accepted with its p-value; and
-/// say when some cells' expected counts may be off.
+/// the caveat, if any (cells whose expected counts may be off by more than the test tolerates).
 pub(super) fn verdict(mut fail: Reason, out: &mut Outcome, cfg: &Config) {
     match fail.0.take() {
         Some(msg) => out.reason = msg,
@@ -106,10 +154,7 @@ pub(super) fn verdict(mut fail: Reason, out: &mut Outcome, cfg: &Config) {
             out.reason = format!("p = {p:.3e} >= alpha = {:.3e}", cfg.alpha);
         }
     }
-    if out.unconverged_cells > 0 {
-        out.reason.push_str(&format!(
-            " ({} cells' expected counts did not reach the cubature tolerance: describe the density's support and kinks with `Warp::support`)",
-            out.unconverged_cells
-        ));
+    if let Some(c) = fail.1.take() {
+        out.reason.push_str(&format!(" ({c})"));
     }
 }

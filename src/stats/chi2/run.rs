@@ -76,15 +76,17 @@ where
     })
 }
 
-/// The grid a test of `cfg` on `domain` bins into (its resolution, or the domain's default, and
-/// the precision's unit-length and cubature tolerances).
+/// The grid a test of `cfg` on `domain` bins into (its resolution, or the domain's default, the
+/// precision's unit-length and cubature tolerances, and the number of samples its expected counts
+/// serve).
 pub fn test_grid(domain: Domain, cfg: &Config) -> Result<Grid, DomainError> {
     let res = cfg
         .resolution
         .unwrap_or_else(|| default_resolution(&domain));
     Ok(Grid::new(domain, res)?
         .with_unit_tolerance(cfg.unit_tolerance())
-        .with_cubature_tolerance(cfg.cubature_tolerance()))
+        .with_cubature_tolerance(cfg.cubature_tolerance())
+        .with_samples(cfg.samples))
 }
 
 /// Run `body` (a test on `grid`) so that a panic of the code under test, or an [`Abort`], on any
@@ -178,10 +180,10 @@ where
 
     // 3. Expected counts.
     let integrals = integrals?;
-    let values = match integrals.as_ref() {
+    let cells = match integrals.as_ref() {
         Ok(v) => {
             out.unconverged_cells = v.unconverged;
-            &v.values
+            v
         }
         Err(fault) => {
             fail.note(reasons::density_fault::<P>(fault));
@@ -189,7 +191,7 @@ where
             return Ok(out);
         }
     };
-    let (expected, stray) = expected_counts(values, &observed, &grid, cfg, &mut out, &mut fail);
+    let (expected, stray) = expected_counts(cells, &observed, &grid, cfg, &mut out, &mut fail);
     pearson_test(observed, expected, stray, &grid, cfg, &mut out, &mut fail);
     reasons::verdict(fail, &mut out, cfg);
     Ok(out)
@@ -248,21 +250,24 @@ where
 }
 
 /// The expected counts `N x integral` per cell, and the samples that fell where the density
-/// integrates to 0; notes a total integral off 1 and such stray samples.
+/// integrates to 0; notes a total integral off 1 (beyond
+/// [`Config::effective_integral_tolerance`] of the cubature's error bound), such stray samples,
+/// and, as a caveat to any verdict, cells whose expected count may err by more than a tenth of
+/// its Poisson noise.
 fn expected_counts(
-    values: &[f64],
+    cells: &crate::stats::domain::CellIntegrals,
     observed: &[u64],
     grid: &Grid,
     cfg: &Config,
     out: &mut Outcome,
     fail: &mut Reason,
 ) -> (Vec<f64>, u64) {
+    let values = &cells.values;
     let total: f64 = values.iter().sum();
     out.pdf_integral = Some(total);
-    if (total - 1.0).abs() > cfg.effective_integral_tolerance() {
-        fail.note(format!(
-            "the pdf integrates to {total:.6} over the domain, not 1"
-        ));
+    let bound = cells.error_bound();
+    if !((total - 1.0).abs() <= cfg.effective_integral_tolerance(bound)) {
+        fail.note(reasons::integral(total, bound, cfg));
     }
     let n = cfg.samples as f64;
     let expected: Vec<f64> = values.iter().map(|v| v * n).collect();
@@ -280,6 +285,9 @@ fn expected_counts(
             i as u32 % grid.nx,
             i as u32 / grid.nx
         ));
+    }
+    if cells.unconverged > 0 {
+        fail.caveat(reasons::unconverged(cells, grid, cfg.samples));
     }
     (expected, stray)
 }

@@ -19,7 +19,7 @@ mod integrals;
 mod plane;
 mod sphere;
 
-pub use integrals::{CellIntegrals, DensityFault, cell_integrals};
+pub use integrals::{CellIntegrals, DensityFault, cell_integrals, count_tolerance};
 
 use crate::math::{TAU, atan2_approx_f32, sin_cos};
 use crate::stats::quadrature::Tolerance;
@@ -116,6 +116,9 @@ pub struct Grid {
     unit_tol: f64,
     /// Relative tolerance of the cell integrals' adaptive cubature.
     cubature_rel: f64,
+    /// Number of samples the cell integrals serve as expected counts (0: none, only the
+    /// relative tolerance applies); see [`count_tolerance`].
+    samples: u64,
 }
 
 /// Why a sample could not be binned.
@@ -167,6 +170,7 @@ impl Grid {
             phi_eps,
             unit_tol: UNIT_TOLERANCE,
             cubature_rel: Tolerance::default().rel,
+            samples: 0,
         })
     }
 
@@ -188,6 +192,19 @@ impl Grid {
     /// Relative tolerance of the cell integrals' cubature.
     pub fn cubature_tolerance(&self) -> f64 {
         self.cubature_rel
+    }
+
+    /// The same grid for a test of `n` samples: each cell's integral `v` is then refined until
+    /// its error bound is at most [`count_tolerance`]`(v, n)`, so that its expected count `n v`
+    /// errs by at most a tenth of that count's Poisson noise (see [`cell_integrals`]).
+    pub fn with_samples(mut self, n: u64) -> Grid {
+        self.samples = n;
+        self
+    }
+
+    /// Number of samples the cell integrals serve (0: none).
+    pub fn samples(&self) -> u64 {
+        self.samples
     }
 
     /// Number of cells.
