@@ -191,6 +191,26 @@ fn every_registered_warp_passes_its_integral_check() {
     }
 }
 
+#[test]
+fn the_cubature_bound_covers_every_registered_integral() {
+    // With no bias budget the tolerance is the cubature's own error bound: each correct case's
+    // computed integral lies within it of 1, so the bound is honest about the cubature's error
+    // (and the budget, 1e-6, sits far above both).
+    for case in correct_cases() {
+        let c = Config {
+            integral_tolerance: 0.0,
+            ..cfg(0, Precision::F64)
+        };
+        let out = case.run(&c).unwrap();
+        assert!(
+            !names_the_integral(&out.reason),
+            "{}: {}",
+            case.name,
+            out.reason
+        );
+    }
+}
+
 /// A correct 1D warp whose density steps from 0.5 to 1.25 at x = 1/3, a discontinuity its
 /// support does not declare: the cell holding it stops at the cubature's depth limit.
 struct UndeclaredStep;

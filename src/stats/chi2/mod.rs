@@ -8,8 +8,10 @@
 //!    if a map with an inverse breaks `pdf(T(u)) |det DT(u)| = 1` (the `jacobian` check);
 //! 3. expected count per cell = N x the integral of the density over the cell
 //!    ([`super::domain::cell_integrals`], exact at support boundaries); fail if the density returns
-//!    NaN/negative values, integrates to something other than 1, or if samples land in cells where it
-//!    integrates to 0;
+//!    NaN/negative values, integrates to something other than 1 (beyond the largest of the bias
+//!    budget 1e-6, the precision's floor and the cubature's own error bound), or if samples land in
+//!    cells where it integrates to 0; cells are refined until each expected count errs by at most a
+//!    tenth of its Poisson noise, and the reason says when some cannot be;
 //! 4. pool cells with expected count < 5 (ascending order, as Mitsuba does), compute
 //!    `X^2 = sum (O - E)^2 / E` with `dof = cells - 1`, and the p-value `P(chi^2_dof >= X^2)` with
 //!    statrs' survival function (accurate far into the tail, unlike `1 - cdf`);
@@ -98,8 +100,9 @@ pub struct Outcome {
     /// map with an inverse (see `jacobian`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_jacobian_error: Option<f64>,
-    /// Cells whose expected count's cubature hit its depth limit before its tolerance (0 when the
-    /// support is described completely; otherwise those cells may be slightly off).
+    /// Cells whose expected count may err by more than a tenth of its Poisson noise even after
+    /// the cubature's refinement (0 when the support is described completely; otherwise the
+    /// reason says so and names the worst cell; see `stats::domain::count_tolerance`).
     pub unconverged_cells: u32,
     /// Counts, for plots.
     #[serde(skip)]

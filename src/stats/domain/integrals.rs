@@ -105,7 +105,7 @@ where
     };
     let n = grid.samples();
     // One row per work item: rows differ widely in cost (those outside the support are free).
-    let rows: Vec<(Vec<(f64, f64)>, Option<DensityFault>, u32)> = (0..grid.ny as usize)
+    let rows: Vec<Row> = (0..grid.ny as usize)
         .into_par_iter()
         .with_max_len(1)
         .map(|iy| {
@@ -162,6 +162,10 @@ where
         unconverged,
     }))
 }
+
+/// One row of cells: (value, error bound) per cell, the density's first fault, and how many
+/// cells missed their tolerance.
+type Row = (Vec<(f64, f64)>, Option<DensityFault>, u32);
 
 /// One cell's integral at `tol`, its error bound, and whether the cubature hit its depth limit
 /// (read from the quadrature's per-thread tallies, which this resets first).

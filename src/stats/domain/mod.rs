@@ -10,7 +10,10 @@
 //! Cell probabilities are computed by cutting each cell along every boundary of every smooth piece
 //! of the support ([`Support`]) — exactly: polygons are clipped, disks handled in polar coordinates,
 //! spherical polygons by solving where their great circles cross the cell — then integrating only
-//! smooth functions with adaptive Gauss-Legendre cubature ([`super::quadrature`]).
+//! smooth functions with adaptive Gauss-Legendre cubature ([`super::quadrature`]). Each cell's
+//! value comes with an error bound (the rules' differences on the rectangles kept), so the total's
+//! accuracy is known, and a grid that serves `N` samples refines each cell until its expected
+//! count errs by at most a tenth of its Poisson noise ([`count_tolerance`]).
 //!
 //! This file holds the domain, the grid and binning; [`integrals`] the cell probabilities, with
 //! the exact cuts of planar pieces in `plane` and of spherical pieces in `sphere`.
