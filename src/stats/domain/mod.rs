@@ -10,7 +10,10 @@
 //! Cell probabilities are computed by cutting each cell along every boundary of every smooth piece
 //! of the support ([`Support`]) — exactly: polygons are clipped, disks handled in polar coordinates,
 //! spherical polygons by solving where their great circles cross the cell — then integrating only
-//! smooth functions with adaptive Gauss-Legendre cubature ([`super::quadrature`]).
+//! smooth functions with adaptive Gauss-Legendre cubature ([`super::quadrature`]). Each cell's
+//! value comes with an error bound (the rules' differences on the rectangles kept), so the total's
+//! accuracy is known, and a grid that serves `N` samples refines each cell until its expected
+//! count errs by at most a tenth of its Poisson noise ([`count_tolerance`]).
 //!
 //! This file holds the domain, the grid and binning; [`integrals`] the cell probabilities, with
 //! the exact cuts of planar pieces in `plane` and of spherical pieces in `sphere`.
@@ -19,7 +22,7 @@ mod integrals;
 mod plane;
 mod sphere;
 
-pub use integrals::{CellIntegrals, DensityFault, cell_integrals};
+pub use integrals::{CellIntegrals, DensityFault, cell_integrals, count_tolerance};
 
 use crate::math::{TAU, atan2_approx_f32, sin_cos};
 use crate::stats::quadrature::Tolerance;
@@ -116,6 +119,9 @@ pub struct Grid {
     unit_tol: f64,
     /// Relative tolerance of the cell integrals' adaptive cubature.
     cubature_rel: f64,
+    /// Number of samples the cell integrals serve as expected counts (0: none, only the
+    /// relative tolerance applies); see [`count_tolerance`].
+    samples: u64,
 }
 
 /// Why a sample could not be binned.
@@ -167,6 +173,7 @@ impl Grid {
             phi_eps,
             unit_tol: UNIT_TOLERANCE,
             cubature_rel: Tolerance::default().rel,
+            samples: 0,
         })
     }
 
@@ -188,6 +195,19 @@ impl Grid {
     /// Relative tolerance of the cell integrals' cubature.
     pub fn cubature_tolerance(&self) -> f64 {
         self.cubature_rel
+    }
+
+    /// The same grid for a test of `n` samples: each cell's integral `v` is then refined until
+    /// its error bound is at most [`count_tolerance`]`(v, n)`, so that its expected count `n v`
+    /// errs by at most a tenth of that count's Poisson noise (see [`cell_integrals`]).
+    pub fn with_samples(mut self, n: u64) -> Grid {
+        self.samples = n;
+        self
+    }
+
+    /// Number of samples the cell integrals serve (0: none).
+    pub fn samples(&self) -> u64 {
+        self.samples
     }
 
     /// Number of cells.

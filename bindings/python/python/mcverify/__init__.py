@@ -239,7 +239,8 @@ class Chi2Result:
     max_inverse_error : float or None
         Largest inverse round-trip error seen (when an inverse was given).
     unconverged_cells : int
-        Cells whose cubature hit its depth limit (0 when the support is described completely).
+        Cells whose expected count may still err by more than 0.1 sqrt(count) after refinement
+        (0 when the support is described completely); the reason then says so.
     observed, expected : numpy.ndarray or None
         Observed (uint64) and expected (float64) counts, shape ``(ny, nx)``: rows are ``y`` (``z``
         on the sphere), columns ``x`` (``phi``). None when the test stopped before binning.
