@@ -128,8 +128,9 @@ int mcv_config_set_batch(mcv_config *cfg, size_t batch);
 /** Threads that may call the callbacks: 0 (default) rayon's global pool, n in 1..=1024 a pool of
  *  n threads started for each test; 1 = the callbacks never run concurrently. */
 int mcv_config_set_threads(mcv_config *cfg, uint32_t threads);
-/** Largest allowed |integral of pdf - 1| over the domain (default 1e-3; a number >= 0). Under
- *  MCV_F32 the larger of this and the precision's floor (1e-5) applies. */
+/** The bias budget: largest allowed |integral of pdf - 1| over the domain (default 1e-6; a
+ *  number >= 0). The test applies the largest of this, the precision's floor (1e-5 under
+ *  MCV_F32) and the cubature's own error bound for the total. */
 int mcv_config_set_integral_tolerance(mcv_config *cfg, double tolerance);
 /** Largest allowed inverse round-trip error |u - inverse(sample(u))|, max norm (default 1e-6; a
  *  number >= 0). Under MCV_F32 the larger of this and the precision's floor (1e-3) applies. */
