@@ -90,6 +90,11 @@ impl<A: Warp, B: Warp<Point = A::Point>> Warp for Mismatch<A, B> {
     fn pdf(&self, p: A::Point) -> f64 {
         self.claimed.pdf(p)
     }
+    /// The sampled warp's inverse: the map is its map, so the inverse is right and the map is
+    /// one-to-one (which lets the pointwise Jacobian check judge the wrong density).
+    fn inverse(&self, p: A::Point) -> Option<DVec2> {
+        self.sampled.inverse(p)
+    }
     fn support(&self) -> Support {
         self.claimed.support()
     }

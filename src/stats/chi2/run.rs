@@ -303,10 +303,14 @@ where
                 },
                 || {
                     let (first, checks, points) = check_first(src, grid, pdf, inverse, cfg);
-                    // Only a map with an inverse is known to be one-to-one.
+                    // Only a map with an inverse is known to be one-to-one; a Rust warp's
+                    // inverse closure always exists, so it must also answer at the first sample
+                    // (a warp without one says None everywhere, and may be many-to-one).
                     let jacobian = match inverse {
-                        Some(_) => check_jacobian(src, grid, &first, pdf, cfg),
-                        None => JacobianFinding::default(),
+                        Some(inv) if first.first().is_some_and(|&p| inv(p).is_some()) => {
+                            check_jacobian(src, grid, &first, pdf, cfg)
+                        }
+                        _ => JacobianFinding::default(),
                     };
                     (first, checks, jacobian, points)
                 },
