@@ -64,6 +64,73 @@ fn planted_bugs_are_rejected_at_100_seeds() {
     assert!(misses.is_empty(), "{misses:#?}");
 }
 
+/// Each planted bug is rejected for the reason its defect implies, by the check that should see
+/// it (not only `accepted == false`): a wrong density of a one-to-one map with an inverse by the
+/// pointwise Jacobian check, a density that integrates to the wrong total by the integral check,
+/// a shape error of a map without an inverse by the statistic, and the invalid samples, negative
+/// densities and broken inverses by their pre-checks. Deterministic checks at fixed seeds 0..4
+/// (the statistic's rejections are at p = 0 to machine precision), so no false-alarm rate.
+#[test]
+fn every_planted_bug_is_rejected_for_its_own_reason() {
+    const JACOBIAN: &str = "|det DT(u)| =";
+    const INTEGRAL: &str = "integrates to";
+    const STATISTIC: &str = "the samples do not follow the claimed pdf";
+    let expected: &[(&str, &str)] = &[
+        ("planted_naive_disk_claimed_uniform", JACOBIAN),
+        ("planted_distribution2d_wrong_marginal", JACOBIAN),
+        ("planted_bilinear_transposed_weights", JACOBIAN),
+        ("planted_cosine_claimed_uniform", JACOBIAN),
+        ("planted_spherical_triangle_with_area_pdf", JACOBIAN),
+        ("planted_ggx_alpha_1pct", JACOBIAN),
+        ("planted_vmf_kappa_2pct", JACOBIAN),
+        ("planted_pdf_times_two", INTEGRAL),
+        ("planted_beckmann_missing_cos", INTEGRAL),
+        ("planted_light_missing_conversion", INTEGRAL),
+        ("planted_pdf_below_horizon", INTEGRAL),
+        ("planted_exponential_untruncated_pdf", INTEGRAL),
+        ("planted_triangle_missing_sqrt", STATISTIC),
+        ("planted_hemisphere_missing_sin", STATISTIC),
+        ("planted_cone_area_density", STATISTIC),
+        ("planted_disk_nan_at_center", "is not finite"),
+        ("planted_negative_pdf", "the pdf is -"),
+        ("planted_unnormalised_direction", "is not a unit vector"),
+        (
+            "planted_cosine_wrong_inverse",
+            "the inverse misses its round trip",
+        ),
+    ];
+    let alpha = sidak(0.01, catalog::suite().len());
+    let planted = catalog::planted_cases();
+    assert_eq!(
+        planted.len(),
+        expected.len(),
+        "every planted bug has an expected reason"
+    );
+    let mut wrong = Vec::new();
+    for case in &planted {
+        let (_, why) = expected
+            .iter()
+            .find(|(id, _)| *id == case.id)
+            .unwrap_or_else(|| panic!("{}: no expected reason in this table", case.id));
+        for seed in 0..4 {
+            let cfg = Config {
+                seed,
+                alpha,
+                keep_points: 0,
+                ..Config::default()
+            };
+            let o = case.run(&cfg).unwrap();
+            if o.accepted || !o.reason.contains(why) {
+                wrong.push(format!(
+                    "{} at seed {seed}: expected '{why}', got: {}",
+                    case.id, o.reason
+                ));
+            }
+        }
+    }
+    assert!(wrong.is_empty(), "{wrong:#?}");
+}
+
 /// Correct warps with discontinuous densities are not rejected at 10^8 samples: the cell integrals
 /// are exact where a support boundary cuts a cell. Level 1 % family-wise over these cases.
 #[test]
