@@ -258,9 +258,10 @@ fn array_variables_pick_the_shard() {
 #[test]
 fn an_interrupted_shard_leaves_no_partial() {
     let dir = scratch("interrupted");
-    // Long enough to be interrupted mid-run: the whole catalog at 10^8 samples.
-    let spec = write_spec(&dir, "kind = \"chi2\"\nsamples = 100000000\n");
+    let spec = write_spec(&dir, SPECS[1].1);
     let parts = dir.join("parts");
+    // The partial's write is held open (the output layer's test delay), so the signal lands
+    // while the temporary file exists: the case atomicity is for.
     let mut child = Command::new(env!("CARGO_BIN_EXE_mcverify"))
         .args([
             "run",
@@ -270,18 +271,33 @@ fn an_interrupted_shard_leaves_no_partial() {
             "--out",
             parts.to_str().unwrap(),
         ])
+        .env("MCVERIFY_TEST_WRITE_DELAY_MS", "20000")
         .stderr(std::process::Stdio::null())
         .spawn()
         .unwrap();
-    std::thread::sleep(std::time::Duration::from_millis(800));
+    let listing = || -> Vec<String> {
+        std::fs::read_dir(&parts)
+            .map(|r| {
+                r.filter_map(|e| e.ok())
+                    .map(|e| e.file_name().to_string_lossy().to_string())
+                    .collect()
+            })
+            .unwrap_or_default()
+    };
+    let t0 = std::time::Instant::now();
+    while listing().is_empty() && t0.elapsed().as_secs() < 60 {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let writing = listing();
+    assert!(
+        writing.len() == 1 && !writing[0].starts_with("partial-"),
+        "a temporary file while the partial is written: {writing:?}"
+    );
     // SIGTERM, as Slurm sends on a time limit or scancel.
     let _ = Command::new("kill")
         .args(["-TERM", &child.id().to_string()])
         .status();
     let status = child.wait().unwrap();
     assert!(!status.success());
-    let left: Vec<_> = std::fs::read_dir(&parts)
-        .map(|r| r.filter_map(|e| e.ok()).map(|e| e.file_name()).collect())
-        .unwrap_or_default();
-    assert!(left.is_empty(), "left behind: {left:?}");
+    assert!(listing().is_empty(), "left behind: {:?}", listing());
 }

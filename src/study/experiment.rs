@@ -129,10 +129,32 @@ pub fn execute<K: Kind>(
     };
     let result = K::run(spec, &mut env)?;
     let t_run = t0.elapsed().as_secs_f64();
+    finish::<K>(
+        out,
+        spec,
+        result,
+        opts,
+        (started, t0),
+        ("run", t_run),
+        env.facts,
+    )
+}
+
+/// After a run (or a merge): write its files, then `run.json` with the phase's time (`phase`:
+/// its name and seconds) and the run's facts, and judge it.
+pub(crate) fn finish<K: Kind>(
+    out: &Path,
+    spec: &K::Spec,
+    result: K::Result,
+    opts: WriteOptions,
+    (started, t0): (SystemTime, Instant),
+    phase: (&str, f64),
+    facts: BTreeMap<String, f64>,
+) -> Result<Executed<K::Result>, Error> {
     K::write(out, spec, &result, opts)?;
     let mut info = output::RunInfo::collect(started, t0.elapsed().as_secs_f64());
-    info.timings.insert("run".into(), t_run);
-    info.timings.extend(env.facts);
+    info.timings.insert(phase.0.into(), phase.1);
+    info.timings.extend(facts);
     output::write_json(&out.join("run.json"), &info)?;
     let verdict = K::verdict(spec, &result);
     Ok(Executed { result, verdict })

@@ -9,7 +9,7 @@ use super::cache::IntegralCache;
 use super::config::Config;
 use super::run::{panic_message, run_cached, run_given, test_grid};
 use super::source::Source;
-use crate::stats::domain::{Domain, DomainError, DomainPoint};
+use crate::stats::domain::{Domain, DomainError, DomainPoint, Grid};
 use crate::support::Support;
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
@@ -26,6 +26,29 @@ pub enum Failure {
     Panic(String),
     /// An [`Abort`]'s reason.
     Abort(String),
+}
+
+impl Failure {
+    /// The failure an unwinding payload carries: an [`Abort`]'s reason, or a panic's message.
+    pub(super) fn from_payload(payload: &(dyn std::any::Any + Send)) -> Failure {
+        match payload.downcast_ref::<Abort>() {
+            Some(Abort(why)) => Failure::Abort(why.clone()),
+            None => Failure::Panic(panic_message(payload)),
+        }
+    }
+
+    /// The rejected outcome of a test on `grid` that ended in this failure.
+    pub(super) fn outcome(&self, name: &str, grid: &Grid, cfg: &Config) -> Outcome {
+        let res = [grid.nx, grid.ny];
+        match self {
+            Failure::Abort(why) => {
+                let mut out = Outcome::blank(name.to_string(), grid.domain, res, cfg);
+                out.reason = why.clone();
+                out
+            }
+            Failure::Panic(msg) => Outcome::panicked(name.to_string(), grid.domain, res, cfg, msg),
+        }
+    }
 }
 
 /// The observed counts of a range of samples.
@@ -143,10 +166,7 @@ fn count<P: DomainPoint, S: Source<P>>(
             failure: None,
         },
         Err(payload) => Counts {
-            failure: Some(match payload.downcast_ref::<Abort>() {
-                Some(Abort(why)) => Failure::Abort(why.clone()),
-                None => Failure::Panic(panic_message(payload.as_ref())),
-            }),
+            failure: Some(Failure::from_payload(payload.as_ref())),
             ..Counts::default()
         },
     })

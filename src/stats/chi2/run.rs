@@ -2,7 +2,6 @@
 //! integrals and the first samples' checks side by side), then judge its findings in order; the
 //! outcome's reason is the first failed check (see [`super::reasons`]).
 
-use super::batch::Abort;
 use super::binning::{histogram, histogram_units};
 use super::cache::{IntegralCache, Integrals};
 use super::checks::{Checks, check_first};
@@ -70,21 +69,7 @@ where
     D: Fn(P) -> f64 + Sync,
     I: Fn(P) -> Option<DVec2> + Sync,
 {
-    cfg.validate()?;
-    let grid = test_grid(domain, cfg)?;
-    guarded(name, &grid, cfg, || {
-        run_checked(
-            name,
-            grid.clone(),
-            support,
-            src,
-            pdf,
-            inverse,
-            cfg,
-            cache,
-            None,
-        )
-    })
+    run_with(name, domain, support, src, pdf, inverse, cfg, cache, None)
 }
 
 /// [`run_cached`] on counts given by the shards of a test instead of its own histogram (see
@@ -107,42 +92,66 @@ where
     D: Fn(P) -> f64 + Sync,
     I: Fn(P) -> Option<DVec2> + Sync,
 {
+    run_with(
+        name,
+        domain,
+        support,
+        src,
+        pdf,
+        inverse,
+        cfg,
+        cache,
+        Some(counts),
+    )
+}
+
+/// The test on its own histogram (`given` = None) or on the shards' counts.
+#[allow(clippy::too_many_arguments)]
+fn run_with<P, S, D, I>(
+    name: &str,
+    domain: Domain,
+    support: &Support,
+    src: &S,
+    pdf: D,
+    inverse: Option<I>,
+    cfg: &Config,
+    cache: Option<&IntegralCache>,
+    given: Option<&Counts>,
+) -> Result<Outcome, DomainError>
+where
+    P: DomainPoint,
+    S: Source<P>,
+    D: Fn(P) -> f64 + Sync,
+    I: Fn(P) -> Option<DVec2> + Sync,
+{
     cfg.validate()?;
     let grid = test_grid(domain, cfg)?;
-    let res = [grid.nx, grid.ny];
-    match &counts.failure {
-        // What `guarded` makes of the same failure in a one-piece test.
-        Some(Failure::Abort(why)) => {
-            let mut out = Outcome::blank(name.to_string(), grid.domain, res, cfg);
-            out.reason = why.clone();
-            Ok(out)
+    if let Some(c) = given {
+        // The shards' failure decides, as it would have decided the one-piece test.
+        if let Some(f) = &c.failure {
+            return Ok(f.outcome(name, &grid, cfg));
         }
-        Some(Failure::Panic(msg)) => Ok(Outcome::panicked(
-            name.to_string(),
-            grid.domain,
-            res,
-            cfg,
-            msg,
-        )),
-        None if counts.counts.len() != grid.cells() => Err(DomainError::Config(format!(
-            "the shards' counts have {} cells, the test's grid {}",
-            counts.counts.len(),
-            grid.cells()
-        ))),
-        None => guarded(name, &grid, cfg, || {
-            run_checked(
-                name,
-                grid.clone(),
-                support,
-                src,
-                pdf,
-                inverse,
-                cfg,
-                cache,
-                Some(counts),
-            )
-        }),
+        if c.counts.len() != grid.cells() {
+            return Err(DomainError::Config(format!(
+                "the shards' counts have {} cells, the test's grid {}",
+                c.counts.len(),
+                grid.cells()
+            )));
+        }
     }
+    guarded(name, &grid, cfg, || {
+        run_checked(
+            name,
+            grid.clone(),
+            support,
+            src,
+            pdf,
+            inverse,
+            cfg,
+            cache,
+            given,
+        )
+    })
 }
 
 /// The grid a test of `cfg` on `domain` bins into (its resolution, or the domain's default, the
@@ -167,20 +176,8 @@ pub fn guarded(
     cfg: &Config,
     body: impl FnOnce() -> Result<Outcome, DomainError>,
 ) -> Result<Outcome, DomainError> {
-    let res = [grid.nx, grid.ny];
     std::panic::catch_unwind(std::panic::AssertUnwindSafe(body)).unwrap_or_else(|payload| {
-        if let Some(Abort(why)) = payload.downcast_ref::<Abort>() {
-            let mut out = Outcome::blank(name.to_string(), grid.domain, res, cfg);
-            out.reason = why.clone();
-            return Ok(out);
-        }
-        Ok(Outcome::panicked(
-            name.to_string(),
-            grid.domain,
-            res,
-            cfg,
-            &panic_message(payload.as_ref()),
-        ))
+        Ok(Failure::from_payload(payload.as_ref()).outcome(name, grid, cfg))
     })
 }
 

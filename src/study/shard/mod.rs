@@ -15,7 +15,7 @@
 //! the unit range, and the build fingerprint) and the kind's data. It is written atomically, so an
 //! interrupted shard leaves no partial behind.
 
-use super::experiment::{Env, Error, Executed, Kind, WriteOptions};
+use super::experiment::{Env, Error, Executed, Kind, WriteOptions, finish};
 use crate::output::{self, OutputError};
 use serde::{Deserialize, Serialize, de::DeserializeOwned};
 use std::collections::BTreeMap;
@@ -113,11 +113,14 @@ struct PartialOut<'a, S: Serialize, P: Serialize> {
 }
 
 #[derive(Deserialize)]
-struct PartialIn {
+struct PartialIn<D> {
     header: Header,
     spec: serde_json::Value,
-    data: serde_json::Value,
+    data: D,
 }
+
+/// A partial read for its header and spec: the data is scanned but not kept.
+type PartialHead = PartialIn<serde::de::IgnoredAny>;
 
 /// The spec's JSON and its hash: the merge compares hashes and rebuilds the spec from the JSON.
 fn spec_json<S: Serialize>(spec: &S) -> (serde_json::Value, String) {
@@ -288,14 +291,14 @@ fn corrupt(p: &Path, why: impl std::fmt::Display) -> Error {
     )))
 }
 
-fn read_partial(p: &Path) -> Result<PartialIn, Error> {
+fn read_partial<D: DeserializeOwned>(p: &Path) -> Result<PartialIn<D>, Error> {
     let text = std::fs::read_to_string(p).map_err(|e| {
         Error::Output(OutputError::Io {
             path: p.to_path_buf(),
             source: e,
         })
     })?;
-    let part: PartialIn = serde_json::from_str(&text).map_err(|e| corrupt(p, e))?;
+    let part: PartialIn<D> = serde_json::from_str(&text).map_err(|e| corrupt(p, e))?;
     if part.header.format != FORMAT {
         return Err(corrupt(p, format!("format `{}`", part.header.format)));
     }
@@ -303,7 +306,7 @@ fn read_partial(p: &Path) -> Result<PartialIn, Error> {
 }
 
 fn read_header(p: &Path) -> Result<Header, Error> {
-    let part = read_partial(p)?;
+    let part: PartialHead = read_partial(p)?;
     // The header's hash must be the spec's own: a hand-edited spec is a different run.
     let text = serde_json::to_string(&part.spec).expect("JSON values always print");
     if format!("{:016x}", crate::rng::hash_str(&text)) != part.header.spec_hash {
@@ -314,7 +317,7 @@ fn read_header(p: &Path) -> Result<Header, Error> {
 
 /// The spec kind `K` recorded in a partial (the merge needs no spec file).
 pub fn spec_of<K: Kind>(path: &Path) -> Result<K::Spec, Error> {
-    let part = read_partial(path)?;
+    let part: PartialHead = read_partial(path)?;
     let spec: K::Spec = serde_json::from_value(part.spec).map_err(|e| corrupt(path, e))?;
     // The spec must survive its JSON round trip, or the merged run would not be the one run.
     if spec_json(&spec).1 != part.header.spec_hash {
@@ -341,22 +344,22 @@ pub fn merge<K: Sharded>(
         facts: BTreeMap::new(),
         progress,
     };
-    let mut read = Vec::new();
     let mut parts = ordered.iter().map(|(_, p)| -> Result<K::Partial, Error> {
-        let part = read_partial(p)?;
-        read.push(p.display().to_string());
-        serde_json::from_value(part.data).map_err(|e| corrupt(p, e))
+        let part: PartialIn<K::Partial> = read_partial(p)?;
+        Ok(part.data)
     });
     let result = K::assemble(&spec, &mut parts, &mut env)?;
     drop(parts);
-    let t_run = t0.elapsed().as_secs_f64();
-    K::write(out, &spec, &result, opts)?;
-    let mut info = output::RunInfo::collect(started, t0.elapsed().as_secs_f64());
-    info.timings.insert("merge".into(), t_run);
-    info.timings.extend(env.facts);
-    output::write_json(&out.join("run.json"), &info)?;
-    let verdict = K::verdict(&spec, &result);
-    Ok(Executed { result, verdict })
+    let t_merge = t0.elapsed().as_secs_f64();
+    finish::<K>(
+        out,
+        &spec,
+        result,
+        opts,
+        (started, t0),
+        ("merge", t_merge),
+        env.facts,
+    )
 }
 
 /// Run every unit of `spec` through [`Sharded::run_units`] and [`Sharded::assemble`]: what a
