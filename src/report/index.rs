@@ -263,13 +263,13 @@ fn render_table(result: &Value) -> String {
         return String::new();
     };
     let mut h = String::from(
-        "<table><tr><th>strategy</th><th>sampler</th><th>RMSE at the largest spp</th><th>fitted slope</th></tr>\n",
+        "<table><tr><th>strategy</th><th>sampler</th><th>RMSE at the largest spp</th><th>fitted slope</th><th>MSE / independent's</th></tr>\n",
     );
     for c in curves {
         let last = c["points"].as_array().and_then(|p| p.last());
         let _ = writeln!(
             h,
-            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{:.3} &plusmn; {:.3}</td></tr>",
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{:.3} &plusmn; {:.3}</td><td>{}</td></tr>",
             html::esc(c["strategy"].as_str().unwrap_or("")),
             html::esc(c["sampler"].as_str().unwrap_or("")),
             last.map_or("n/a".into(), |p| format!(
@@ -279,6 +279,9 @@ fn render_table(result: &Value) -> String {
             )),
             c["slope"].as_f64().unwrap_or(f64::NAN),
             c["slope_se"].as_f64().unwrap_or(f64::NAN),
+            c["mse_ratio"]
+                .as_f64()
+                .map_or("&mdash;".into(), |q| format!("{q:.3}")),
         );
     }
     h.push_str("</table>\n");

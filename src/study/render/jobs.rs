@@ -1,8 +1,9 @@
 //! The images a render study renders, in one fixed order, and where they come from: rendered on
 //! demand (one process) or merged from the block ranges of shards.
 //!
-//! Order: the reference; then for every strategy s and sampler k, the ladder images at
-//! spp = 1, 2, ..., `max_spp` and the grid image; then the Mitsuba comparison image. A study's
+//! Order: the reference's renders; then for every strategy s and sampler k, for every replicate r the
+//! ladder images at spp = 1, 2, ..., `max_spp`, then the grid image; then the Mitsuba comparison
+//! image. A study's
 //! work units are the blocks of [`crate::render::integrator::blocks::SAMPLE_BLOCK`] samples per
 //! pixel of these images, in this order.
 
@@ -18,10 +19,14 @@ use std::ops::Range;
 /// What an image is for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(super) enum Role {
-    /// The converged reference.
-    Reference,
-    /// Curve `curve`'s image at `spp`.
-    Ladder { curve: usize, spp: u32 },
+    /// One of the renders the converged reference averages.
+    Reference { replicate: u32 },
+    /// Replicate `replicate` of curve `curve`'s image at `spp`.
+    Ladder {
+        curve: usize,
+        spp: u32,
+        replicate: u32,
+    },
     /// Curve `curve`'s grid image.
     Grid { curve: usize },
     /// The image compared with Mitsuba 3's (rendered at the `[mitsuba]` table's film size).
@@ -45,49 +50,59 @@ impl Job {
     }
 }
 
-/// Every image of `spec`, in order. Image (s, k, n) of the ladder uses seed
-/// `rng::key(seed, "render", s << 48 | k << 32 | n)`, its grid image n = `u32::MAX`; the
-/// reference `rng::key(seed, "render-reference", 0)`; the Mitsuba image
+/// Every image of `spec`, in order. Replicate r of image (s, k, n) of the ladder uses seed
+/// `rng::key(seed, "render", r << 52 | s << 48 | k << 32 | n)` (s, k < 16 and r < 4096 keep the
+/// fields apart; replicate 0 is the key of a study with one replicate), its grid image r = 0,
+/// n = `u32::MAX`; the reference's render r `rng::key(seed, "render-reference", r)`; the Mitsuba
+/// image
 /// `rng::key(seed, "render-mitsuba", 0)`.
 pub(super) fn jobs(spec: &Spec) -> Result<Vec<Job>, StudyError> {
     let reference = spec
         .integrator_for(spec.reference_strategy())
         .map_err(StudyError::Spec)?;
-    let mut out = vec![Job {
-        role: Role::Reference,
-        integrator: reference,
-        sampler: SamplerName::INDEPENDENT,
-        spp: spec.reference_spp(),
-        seed: rng::key(spec.seed, "render-reference", 0),
-    }];
+    let mut out: Vec<Job> = (0..spec.reference_replicates)
+        .map(|r| Job {
+            role: Role::Reference { replicate: r },
+            integrator: reference,
+            sampler: spec.reference_sampler,
+            spp: spec.reference_render_spp(),
+            seed: rng::key(spec.seed, "render-reference", r as u64),
+        })
+        .collect();
     let integrators = spec
         .integrators()
         .map_err(|e| StudyError::Spec(e.to_string()))?;
     for (si, it) in integrators.iter().enumerate() {
         for (ki, sampler) in spec.samplers.iter().enumerate() {
             let curve = si * spec.samplers.len() + ki;
-            let seed = |n: u32| {
+            let seed = |r: u32, n: u32| {
                 rng::key(
                     spec.seed,
                     "render",
-                    ((si as u64) << 48) | ((ki as u64) << 32) | n as u64,
+                    ((r as u64) << 52) | ((si as u64) << 48) | ((ki as u64) << 32) | n as u64,
                 )
             };
-            for n in (0..=spec.max_spp.trailing_zeros()).map(|k| 1u32 << k) {
-                out.push(Job {
-                    role: Role::Ladder { curve, spp: n },
-                    integrator: *it,
-                    sampler: *sampler,
-                    spp: n,
-                    seed: seed(n),
-                });
+            for r in 0..spec.replicates {
+                for n in (0..=spec.max_spp.trailing_zeros()).map(|k| 1u32 << k) {
+                    out.push(Job {
+                        role: Role::Ladder {
+                            curve,
+                            spp: n,
+                            replicate: r,
+                        },
+                        integrator: *it,
+                        sampler: *sampler,
+                        spp: n,
+                        seed: seed(r, n),
+                    });
+                }
             }
             out.push(Job {
                 role: Role::Grid { curve },
                 integrator: *it,
                 sampler: *sampler,
                 spp: spec.grid_spp,
-                seed: seed(u32::MAX),
+                seed: seed(0, u32::MAX),
             });
         }
     }

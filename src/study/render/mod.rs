@@ -1,22 +1,29 @@
 //! The render experiment: how fast each (strategy, sampler) pair converges on a scene.
 //!
-//! For every strategy x sampler, images at `spp = 1, 2, 4, ..., max_spp` are compared with a
-//! high-spp reference: RMSE and relative MSE per spp, a least-squares slope of log RMSE against
-//! log spp (-1/2 for independent sampling, PBRT 4th ed. §2.1.4; steeper for good stratification
-//! where the integrand allows), and an image grid at `grid_spp` like the lecture's "100 samples
-//! per pixel, hemisphere vs light source sampling" (slide 54).
+//! For every strategy x sampler, images at `spp = 1, 2, 4, ..., max_spp` (each rendered
+//! `replicates` times with independent seeds, their MSEs averaged) are compared with a high-spp
+//! reference: RMSE and relative MSE per spp, a least-squares slope of log RMSE against log spp
+//! (-1/2 for independent sampling, PBRT 4th ed. §2.1.4; steeper for good stratification where
+//! the integrand allows), the MSE at the largest spp as a ratio of the independent sampler's,
+//! and an image grid at `grid_spp` (rows: strategies; columns: samplers) like the lecture's
+//! "100 samples per pixel, hemisphere vs light source sampling" (slide 54).
 //!
 //! The reference's own noise: the squared error of an estimate `a` against a noisy reference `b`
-//! has expectation `MSE(a) + Var(b)`. The reference records its per-pixel variance (sample
-//! variance / spp) and [`crate::render::film::error_stats`] subtracts it, so the curves are
-//! unbiased; its spp also defaults to 8x the largest studied spp, so the subtraction is a small
-//! correction (1/8 of the MSE at `max_spp`).
+//! has expectation `MSE(a) + Var(b)`. The reference records its per-pixel variance and
+//! [`crate::render::film::error_stats`] subtracts it, so the curves are unbiased. The subtraction
+//! must stay a small correction, or it becomes the error: a good sampler's MSE at `max_spp` can
+//! be a thousandth of the independent sampler's, far below the noise of an independent reference
+//! at 8x the spp (the variance-corrected RMSE then clamps to 0). So the reference is rendered by
+//! default with Owen-scrambled Sobol as `reference_replicates` (4) independent renders, whose
+//! spread gives an unbiased variance of their mean; its spp defaults to 8x the largest studied
+//! spp and a study of strongly converging samplers sets it higher.
 //!
 //! The reference is cached in the report directory under a hash of everything it depends on (the
 //! parsed scene, estimator, spp, seed, crate version) and reused while that hash is unchanged.
 //!
-//! Random streams: image (strategy s, sampler k, spp n) uses seed `rng::key(seed, "render",
-//! (s, k, n))`; the reference uses `rng::key(seed, "render-reference", 0)`.
+//! Random streams: replicate r of image (strategy s, sampler k, spp n) uses seed
+//! `rng::key(seed, "render", (r, s, k, n))`; the reference's render r uses
+//! `rng::key(seed, "render-reference", r)`.
 //!
 //! Sharding: the study's work units are the blocks of 16 samples per pixel of its images (the
 //! reference, every ladder and grid image, the Mitsuba comparison image; see `jobs`), so a shard
@@ -41,7 +48,7 @@ mod spec;
 
 pub use outcome::{Curve, Images, MitsubaCheck, Outcome, Point};
 pub use run::{RunFacts, run};
-pub use spec::{MAX_LADDER_SPP, MAX_LIST, MitsubaSpec, Spec};
+pub use spec::{MAX_LADDER_SPP, MAX_LIST, MAX_REPLICATES, MitsubaSpec, Spec};
 
 use crate::render::RenderError;
 use std::path::Path;
@@ -93,8 +100,11 @@ impl super::Kind for Render {
             .iter()
             .filter_map(|c| {
                 let last = c.points.last()?;
+                let ratio = c
+                    .mse_ratio
+                    .map_or(String::new(), |q| format!(" MSE x{q:.3} of independent's"));
                 Some(format!(
-                    "{}/{} RMSE {:.4} @{} slope {:.3}±{:.3}",
+                    "{}/{} RMSE {:.4} @{} slope {:.3}±{:.3}{ratio}",
                     c.strategy, c.sampler, last.rmse, last.spp, c.slope, c.slope_se
                 ))
             })
@@ -227,10 +237,21 @@ mod tests {
             ("colour = 1\n", "colour"),
             ("max_spp = 1000\n", "max_spp"),
             ("samplers = [\"magic\"]\n", "samplers"),
+            ("replicates = 0\n", "replicates"),
+            ("replicates = 65\n", "replicates"),
+            ("reference_replicates = 1\n", "reference_replicates"),
+            ("reference_spp = 10\n", "reference_replicates"),
         ] {
             let e = spec(&format!("{base}{extra}")).unwrap_err();
             assert!(e.contains(needle), "{e}");
         }
+        // One independent reference render is fine: its own sample variance is right.
+        assert!(
+            spec(&format!(
+                "{base}reference_replicates = 1\nreference_sampler = \"independent\"\n"
+            ))
+            .is_ok()
+        );
         assert!(
             spec(&base.replace("[\"mis\"]", "[\"magic\"]"))
                 .unwrap_err()

@@ -32,6 +32,9 @@ pub struct Curve {
     pub slope: f64,
     /// Standard error of the slope (from the fit residuals).
     pub slope_se: f64,
+    /// MSE at the largest spp relative to the independent sampler's with the same strategy
+    /// (`None` for the independent sampler itself, or when the study has none).
+    pub mse_ratio: Option<f64>,
     /// Grid image file (relative to the report directory).
     pub grid_image: String,
 }

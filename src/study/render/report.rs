@@ -21,7 +21,12 @@ pub fn write(dir: &Path, spec: &Spec, r: &Outcome, opts: WriteOptions) -> Result
         .zip(&r.images.grid)
         .map(|(c, img)| (format!("{} / {}", c.strategy, c.sampler), img))
         .collect();
-    write_grid(&dir.join(&r.grid), &grid, spec.grid_spp)?;
+    write_grid(
+        &dir.join(&r.grid),
+        &grid,
+        spec.samplers.len(),
+        spec.grid_spp,
+    )?;
     if opts.plots {
         write_plots(dir, &r.curves, &r.images.scene_name)?;
     }
@@ -105,24 +110,35 @@ fn write_plots(dir: &Path, curves: &[Curve], name: &str) -> Result<(), StudyErro
     Ok(())
 }
 
-/// Images side by side with a caption strip above each (drawn with plotters' embedded font).
-fn write_grid(path: &Path, images: &[(String, &Image)], spp: u32) -> Result<(), StudyError> {
+/// Images in a table with a caption strip above each (drawn with plotters' embedded font):
+/// `cols` per row, so a study's strategies are the rows and its samplers the columns (the
+/// lecture's side-by-side comparison at one spp).
+fn write_grid(
+    path: &Path,
+    images: &[(String, &Image)],
+    cols: usize,
+    spp: u32,
+) -> Result<(), StudyError> {
     use plotters::prelude::*;
     let Some((_, first)) = images.first() else {
         return Ok(());
     };
     let (iw, ih) = (first.width.max(240), first.height.max(240));
     let cap = 40u32;
-    let (w, h) = (iw * images.len() as u32, ih + cap);
+    let cols = cols.clamp(1, images.len());
+    let rows = images.len().div_ceil(cols);
+    let (w, h) = (iw * cols as u32, (ih + cap) * rows as u32);
     let mut buf = vec![255u8; (w * h * 3) as usize];
+    let origin = |k: usize| ((k % cols) as u32 * iw, (k / cols) as u32 * (ih + cap));
     for (k, (_, img)) in images.iter().enumerate() {
         // Nearest-neighbour upscale of small images so captions fit.
         let rgb = img.to_srgb8();
+        let (x0, y0) = origin(k);
         for y in 0..ih {
             for x in 0..iw {
                 let (sx, sy) = (x * img.width / iw, y * img.height / ih);
                 let s = ((sy * img.width + sx) * 3) as usize;
-                let d = (((y + cap) * w + k as u32 * iw + x) * 3) as usize;
+                let d = (((y0 + y + cap) * w + x0 + x) * 3) as usize;
                 buf[d..d + 3].copy_from_slice(&rgb[s..s + 3]);
             }
         }
@@ -137,11 +153,16 @@ fn write_grid(path: &Path, images: &[(String, &Image)], spp: u32) -> Result<(), 
         for (k, (label, _)) in images.iter().enumerate() {
             let style = TextStyle::from(("sans-serif", 14).into_font()).color(&BLACK);
             let (strategy, sampler) = label.split_once(" / ").unwrap_or((label, ""));
-            let x = k as i32 * iw as i32 + 6;
-            root.draw(&Text::new(strategy.to_string(), (x, 4), style.clone()))
+            let (x0, y0) = origin(k);
+            let (x, y) = (x0 as i32 + 6, y0 as i32);
+            root.draw(&Text::new(strategy.to_string(), (x, y + 4), style.clone()))
                 .map_err(err)?;
-            root.draw(&Text::new(format!("{sampler}, {spp} spp"), (x, 21), style))
-                .map_err(err)?;
+            root.draw(&Text::new(
+                format!("{sampler}, {spp} spp"),
+                (x, y + 21),
+                style,
+            ))
+            .map_err(err)?;
         }
         root.present()
             .map_err(|e| crate::output::OutputError::Plot {

@@ -65,9 +65,13 @@ pub(super) fn run_from(
     for (si, it) in integrators.iter().enumerate() {
         for (ki, sampler) in spec.samplers.iter().enumerate() {
             let curve = si * spec.samplers.len() + ki;
-            let (c, img) = ladder::curve(spec, &target, it, *sampler, &mut |spp| {
-                let want = match spp {
-                    Some(spp) => Role::Ladder { curve, spp },
+            let (c, img) = ladder::curve(spec, &target, it, *sampler, &mut |at| {
+                let want = match at {
+                    Some((spp, replicate)) => Role::Ladder {
+                        curve,
+                        spp,
+                        replicate,
+                    },
                     None => Role::Grid { curve },
                 };
                 let i = jobs
@@ -80,6 +84,7 @@ pub(super) fn run_from(
             grid.push(img);
         }
     }
+    ladder::set_mse_ratios(&mut curves, spec.samplers.len());
     facts
         .timings
         .insert("ladder".into(), t2.elapsed().as_secs_f64());
@@ -120,15 +125,18 @@ pub(super) fn run_from(
     Ok((outcome, facts))
 }
 
-/// The reference (cached under the hash of the parsed scene, estimator, spp, seed, summation
-/// order and crate version), its estimator label and the hash.
+/// The reference (cached under the hash of the parsed scene, estimator, sampler, spp,
+/// replicates, seed, summation order and crate version), its estimator label and the hash.
 fn reference_of(
     jobs: &[Job],
     cache_dir: &Path,
     source: &mut Source,
 ) -> Result<(Reference, String, String), StudyError> {
+    let count = jobs
+        .iter()
+        .take_while(|j| matches!(j.role, Role::Reference { .. }))
+        .count();
     let job = &jobs[0];
-    debug_assert_eq!(job.role, Role::Reference);
     let desc = source.worlds.desc()?;
     let hash = reference::hash_hex(&[
         format!("{desc:?}"),
@@ -140,11 +148,14 @@ fn reference_of(
             crate::render::integrator::blocks::SAMPLE_BLOCK
         ),
         env!("CARGO_PKG_VERSION").into(),
+        format!("sampler-{}-replicates-{count}", job.sampler.as_str()),
     ]);
     let size = (desc.film.width, desc.film.height);
     let r = reference::cached_or_render(cache_dir, &hash, size, || {
-        let out = source.image(jobs, 0)?;
-        Ok((out.image, out.variance))
+        let renders = (0..count)
+            .map(|i| source.image(jobs, i))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(reference::combine(&renders))
     })?;
     Ok((r, job.integrator.label(), hash))
 }

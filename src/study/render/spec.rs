@@ -12,6 +12,8 @@ use std::path::PathBuf;
 pub const MAX_LADDER_SPP: u32 = 1 << 16;
 /// Most strategies and samplers.
 pub const MAX_LIST: usize = 16;
+/// Most independent renders per ladder image.
+pub const MAX_REPLICATES: u32 = 64;
 
 fn default_samplers() -> Vec<SamplerName> {
     vec![SamplerName::INDEPENDENT]
@@ -26,6 +28,15 @@ fn default_res() -> u32 {
     48
 }
 fn default_fit_from() -> u32 {
+    4
+}
+fn default_replicates() -> u32 {
+    1
+}
+fn default_reference_sampler() -> SamplerName {
+    "sobol-owen".parse().expect("a sampler name")
+}
+fn default_reference_replicates() -> u32 {
     4
 }
 
@@ -46,6 +57,10 @@ pub struct Spec {
     /// Samplers to compare.
     #[serde(default = "default_samplers")]
     pub samplers: Vec<SamplerName>,
+    /// Independent renders of every ladder image; each point's MSE is their mean, so the curves
+    /// are smooth enough to compare samplers whose errors differ by tens of percent.
+    #[serde(default = "default_replicates")]
+    pub replicates: u32,
     /// Film width and height (fills the scene's `$res`).
     #[serde(default = "default_res")]
     pub res: u32,
@@ -64,6 +79,17 @@ pub struct Spec {
     /// Reference strategy (default: the first of `strategies`).
     #[serde(default)]
     pub reference_strategy: Option<StrategyName>,
+    /// The reference's sampler (default `sobol-owen`: the error of the samplers a study compares
+    /// can fall far below an independent reference's noise at any affordable spp, and then the
+    /// subtraction of that noise is itself the error).
+    #[serde(default = "default_reference_sampler")]
+    pub reference_sampler: SamplerName,
+    /// Independent renders the reference averages (`reference_spp / reference_replicates` spp
+    /// each; default 4). The reference's variance is their spread: `s^2 / R` per pixel, unbiased
+    /// for any randomised sampler because the renders are independent. With 1 the render's own
+    /// sample variance over spp is used, which is right only for the independent sampler.
+    #[serde(default = "default_reference_replicates")]
+    pub reference_replicates: u32,
     /// AO distance (default unbounded).
     #[serde(default)]
     pub alpha: Option<f64>,
@@ -110,6 +136,7 @@ impl Spec {
         if self.grid_spp == 0 || self.reference_spp == Some(0) {
             return Err("fields 'grid_spp' and 'reference_spp' must be positive".into());
         }
+        self.check_reference()?;
         self.check_film(self.res, self.res)
     }
 
@@ -136,6 +163,12 @@ impl Spec {
             return Err(format!(
                 "field 'max_spp': {} is above the limit {MAX_LADDER_SPP}",
                 self.max_spp
+            ));
+        }
+        if self.replicates == 0 || self.replicates > MAX_REPLICATES {
+            return Err(format!(
+                "field 'replicates': {} out of range 1..={MAX_REPLICATES}",
+                self.replicates
             ));
         }
         if self.res == 0 || self.res > 4096 {
@@ -201,6 +234,35 @@ impl Spec {
             .min(crate::render::MAX_SPP.saturating_add(1));
         crate::render::check_image_size(width, height, spp)
             .map_err(|e| format!("fields 'res', 'max_spp', 'grid_spp', 'reference_spp': {e}"))
+    }
+
+    /// The reference's replicates: a count that divides its spp, and more than one unless its
+    /// sampler is independent.
+    fn check_reference(&self) -> Result<(), String> {
+        let r = self.reference_replicates;
+        if r == 0 || r > MAX_REPLICATES {
+            return Err(format!(
+                "field 'reference_replicates': {r} out of range 1..={MAX_REPLICATES}"
+            ));
+        }
+        if !self.reference_spp().is_multiple_of(r) {
+            return Err(format!(
+                "fields 'reference_spp' and 'reference_replicates': {} spp do not split into {r} equal renders",
+                self.reference_spp()
+            ));
+        }
+        if r == 1 && self.reference_sampler != SamplerName::INDEPENDENT {
+            return Err(format!(
+                "field 'reference_replicates': 1 estimates the reference's variance from its own samples, which is right only for the independent sampler, not '{}'; use at least 2",
+                self.reference_sampler.as_str()
+            ));
+        }
+        Ok(())
+    }
+
+    /// The spp of each of the reference's renders.
+    pub(super) fn reference_render_spp(&self) -> u32 {
+        self.reference_spp() / self.reference_replicates.max(1)
     }
 
     /// The reference's spp: `reference_spp`, else 8 x `max_spp`.
