@@ -105,7 +105,30 @@ pub enum SphericalPiece {
         /// Inward great-circle normals (need not be unit length).
         normals: Vec<DVec3>,
     },
+    /// A lat-long grid: the band `z_edges[0] <= z <= z_edges[last]` cut at every z edge into rows
+    /// and into `phi_cells` equal azimuth sectors `[2 pi i / phi_cells, 2 pi (i + 1) / phi_cells]`,
+    /// the density smooth on each row x sector (e.g. an environment map's texels, constant in phi
+    /// within a texel, whose row edges are `z = cos(pi j / H)`). A histogram cell meets the rows and
+    /// sectors found by binary search and index arithmetic, each meeting a rectangle in (phi, z),
+    /// so the cost per cell is the number of texels it overlaps, not the number of texels.
+    /// Build it with [`SphericalPiece::lat_long`], which checks the fields.
+    LatLong {
+        /// Row boundaries in z, strictly ascending, inside [-1, 1] (at least two).
+        z_edges: Vec<f64>,
+        /// Equal azimuth sectors (1..=[`LAT_LONG_MAX_CELLS`]).
+        phi_cells: u32,
+    },
 }
+
+/// Most rows or azimuth sectors of a [`SphericalPiece::LatLong`] (2^16): each histogram cell is
+/// cut along every row and sector edge it meets, so the cost grows with them.
+pub const LAT_LONG_MAX_CELLS: u32 = 1 << 16;
+
+/// A support piece whose fields are out of range: the message names the field and the limit
+/// (the bindings prefix it with their function's name, [`Support::validate`] with the piece's).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct SupportError(pub String);
 
 /// The support of a density, as pieces on which it is smooth.
 #[derive(Debug, Clone, PartialEq)]
@@ -226,11 +249,94 @@ impl PlanarPiece {
 }
 
 impl SphericalPiece {
+    /// A checked [`SphericalPiece::LatLong`]: `z_edges` finite, strictly ascending, inside
+    /// [-1, 1], with 2..=2^16 + 1 entries; `phi_cells` in 1..=2^16.
+    pub fn lat_long(z_edges: Vec<f64>, phi_cells: u32) -> Result<SphericalPiece, SupportError> {
+        let piece = SphericalPiece::LatLong { z_edges, phi_cells };
+        piece.validate()?;
+        Ok(piece)
+    }
+
+    /// Check the piece's fields (only [`SphericalPiece::LatLong`] has any to check here; the
+    /// bindings check bands and polygons with their own messages).
+    pub fn validate(&self) -> Result<(), SupportError> {
+        let SphericalPiece::LatLong { z_edges, phi_cells } = self else {
+            return Ok(());
+        };
+        let bad = |msg: String| Err(SupportError(msg));
+        lat_long_edge_count(z_edges.len())?;
+        if let Some(k) = z_edges.iter().position(|z| !(-1.0..=1.0).contains(z)) {
+            return bad(format!(
+                "z_edges[{k}] = {} must be finite and inside [-1, 1] (z is the cosine of the polar angle)",
+                z_edges[k]
+            ));
+        }
+        if let Some(k) = z_edges.windows(2).position(|e| !(e[0] < e[1])) {
+            return bad(format!(
+                "z_edges[{}] = {} must be above z_edges[{k}] = {} (the edges must strictly ascend)",
+                k + 1,
+                z_edges[k + 1],
+                z_edges[k]
+            ));
+        }
+        if !(1..=LAT_LONG_MAX_CELLS).contains(phi_cells) {
+            return bad(format!(
+                "phi_cells = {phi_cells} must be in 1..=2^16 = {LAT_LONG_MAX_CELLS}"
+            ));
+        }
+        Ok(())
+    }
+
     /// Closed containment test for a unit direction.
     pub fn contains(&self, w: DVec3) -> bool {
         match self {
             SphericalPiece::Band { z0, z1 } => w.z >= *z0 && w.z <= *z1,
             SphericalPiece::Polygon { normals } => normals.iter().all(|n| n.dot(w) >= 0.0),
+            SphericalPiece::LatLong { z_edges, .. } => match (z_edges.first(), z_edges.last()) {
+                (Some(z0), Some(z1)) => w.z >= *z0 && w.z <= *z1,
+                _ => false,
+            },
         }
+    }
+
+    /// The z-range `(lowest, highest)` the piece can reach (a polygon's is not computed: the
+    /// whole [-1, 1]).
+    pub fn z_bounds(&self) -> (f64, f64) {
+        match self {
+            SphericalPiece::Band { z0, z1 } => (*z0, *z1),
+            SphericalPiece::Polygon { .. } => (-1.0, 1.0),
+            SphericalPiece::LatLong { z_edges, .. } => match (z_edges.first(), z_edges.last()) {
+                (Some(z0), Some(z1)) => (*z0, *z1),
+                _ => (1.0, -1.0),
+            },
+        }
+    }
+}
+
+/// `Err` unless `n` is a valid number of [`SphericalPiece::LatLong`] edges (2..=2^16 + 1), in
+/// [`SphericalPiece::validate`]'s words (for callers that must check a length before reading).
+pub fn lat_long_edge_count(n: usize) -> Result<(), SupportError> {
+    let max = LAT_LONG_MAX_CELLS as usize + 1;
+    if (2..=max).contains(&n) {
+        Ok(())
+    } else {
+        Err(SupportError(format!(
+            "z_edges has {n} values: need 2..={max} (1..=2^16 rows)"
+        )))
+    }
+}
+
+impl Support {
+    /// Check every piece's fields (see [`SphericalPiece::validate`]); the first bad piece's
+    /// error, prefixed with the piece's kind and index (`lat_long piece 0: z_edges[1] = ...`).
+    pub fn validate(&self) -> Result<(), SupportError> {
+        let Support::Sphere(pieces) = self else {
+            return Ok(());
+        };
+        for (i, p) in pieces.iter().enumerate() {
+            p.validate()
+                .map_err(|e| SupportError(format!("lat_long piece {i}: {}", e.0)))?;
+        }
+        Ok(())
     }
 }

@@ -1,4 +1,5 @@
-//! The environment-map sampler: the procedural map passes the chi-square harness at fixed seeds,
+//! The environment-map sampler: the procedural map and a user's map misaligned with the grid pass
+//! the chi-square harness at the default grid and fixed seeds,
 //! its pdf integrates to 1 and its inverse round-trips, bad maps are errors naming the texel, a
 //! user's EXR map is read into the same sampler, and each planted env-map bug is rejected by
 //! `test_warp` for the reason its defect implies.
@@ -7,33 +8,69 @@ use glam::{DVec2, DVec3};
 use mcverify::stats::chi2::{Config, sidak, test_warp};
 use mcverify::warp::{EnvMap, EnvMapError, Warp, planted};
 
-/// Three seeds x two resolutions of the correct map, each at alpha = Sidak(1 %, 6): the family of
-/// six tests false-alarms with probability exactly 1 - (1 - alpha)^6 = 1 %; seeds fixed up front.
-/// Both resolutions have a multiple of W = 64 phi cells, so every texel column is a cell edge: the
-/// support's bands cut the rows, and nothing cuts a column inside a cell (at 101 phi cells the
-/// cubature misses those jumps and the integral is off by ~1.5e-3: see `EnvMap`'s docs).
+/// The correct procedural map at the DEFAULT grid (101 x 50 cells: 101 is not a multiple of the
+/// map's 64 columns, so most cells hold a column jump, which the lat-long support piece cuts),
+/// three seeds x N = 10^6 and 10^7, each at alpha = Sidak(1 %, 6): the family of six tests
+/// false-alarms with probability exactly 1 - (1 - alpha)^6 = 1 %; seeds and sizes fixed up front.
+/// Before the columns were declared, this map's integral came out 1.0015 here (a rejection).
 #[test]
-fn the_procedural_map_passes() {
+fn the_procedural_map_passes_at_the_default_grid() {
     let m = EnvMap::procedural();
     let alpha = sidak(0.01, 6);
-    for res in [[64, 50], [128, 64]] {
+    for samples in [1_000_000, 10_000_000] {
         for seed in [1, 2, 3] {
             let o = test_warp(
                 &m,
                 &Config {
                     seed,
                     alpha,
-                    resolution: Some(res),
+                    samples,
                     keep_points: 0,
                     ..Config::default()
                 },
             )
             .unwrap();
-            assert!(o.accepted, "{res:?} seed {seed}: {}", o.reason);
+            assert!(o.accepted, "N = {samples} seed {seed}: {}", o.reason);
             let i = o.pdf_integral.unwrap();
             assert!((i - 1.0).abs() < 1e-9, "integral {i}");
             assert!(o.max_inverse_error.unwrap() < 1e-6);
         }
+    }
+}
+
+/// A user's map whose texel columns divide neither the default grid's 101 phi cells nor its 50
+/// z cells (37 x 19 texels of an uneven, bright-spotted luminance), at the default grid and N,
+/// seeds 1..=3 at alpha = Sidak(1 %, 3) (family false-alarm rate 1 %, seeds fixed up front).
+#[test]
+fn a_user_map_misaligned_with_the_grid_passes() {
+    let (w, h) = (37, 19);
+    let lum: Vec<f64> = (0..w * h)
+        .map(|k| {
+            let (x, y) = (k % w, k / w);
+            let spot = if (x, y) == (11, 4) || (x, y) == (30, 13) {
+                300.0
+            } else {
+                0.0
+            };
+            0.05 + ((7 * x + 3 * y + x * y) % 13) as f64 + spot
+        })
+        .collect();
+    let m = EnvMap::from_luminance("user", w, h, &lum).unwrap();
+    let alpha = sidak(0.01, 3);
+    for seed in [1, 2, 3] {
+        let o = test_warp(
+            &m,
+            &Config {
+                seed,
+                alpha,
+                keep_points: 0,
+                ..Config::default()
+            },
+        )
+        .unwrap();
+        assert!(o.accepted, "seed {seed}: {}", o.reason);
+        let i = o.pdf_integral.unwrap();
+        assert!((i - 1.0).abs() < 1e-9, "integral {i}");
     }
 }
 
@@ -59,11 +96,17 @@ fn pdf_matches_the_table_and_the_inverse_round_trips() {
         let back = m.inverse(m.sample(u)).unwrap();
         assert!((back - u).abs().max_element() < 1e-9, "{u} -> {back}");
     }
-    // The support is one band per row, tiling [-1, 1] with shared edges.
-    let mcverify::warp::Support::Sphere(bands) = m.support() else {
+    // The support is one lat-long piece: the rows' edges ascending from -1 to 1, W sectors.
+    let mcverify::warp::Support::Sphere(pieces) = m.support() else {
         panic!("spherical support")
     };
-    assert_eq!(bands.len(), h);
+    let [mcverify::warp::SphericalPiece::LatLong { z_edges, phi_cells }] = &pieces[..] else {
+        panic!("one lat-long piece: {pieces:?}")
+    };
+    assert_eq!((z_edges.len(), *phi_cells as usize), (h + 1, w));
+    assert_eq!((z_edges[0], z_edges[h]), (-1.0, 1.0));
+    assert!(z_edges.iter().rev().eq(z.iter()));
+    assert!(m.support().validate().is_ok());
 }
 
 #[test]
@@ -110,11 +153,11 @@ fn an_exr_map_is_read_into_the_same_sampler() {
         let t = m.texel(k % w, k / w);
         assert!((t - l).abs() <= 1e-6 * l, "{k}: {t} vs {l}");
     }
+    // At the default grid (alpha 1 %, seed 1 fixed up front).
     let o = test_warp(
         &m,
         &Config {
             seed: 1,
-            resolution: Some([32, 20]),
             keep_points: 0,
             ..Config::default()
         },
@@ -138,8 +181,8 @@ fn an_exr_map_is_read_into_the_same_sampler() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
-/// Each planted env-map bug, through `test_warp` at seeds 0..4 and the default N: rejected, and
-/// for the reason its defect implies (see `planted::envmap_bugs` for why each check sees it).
+/// Each planted env-map bug, through `test_warp` at seeds 0..4, the default N and the default
+/// grid (the gate's): rejected, and for the reason its defect implies (see `planted::envmap_bugs` for why each check sees it).
 #[test]
 fn planted_envmap_bugs_are_rejected_for_their_reason() {
     const JACOBIAN: &str = "|det DT(u)| =";
@@ -160,7 +203,6 @@ fn planted_envmap_bugs_are_rejected_for_their_reason() {
                 bug,
                 &Config {
                     seed,
-                    resolution: Some([32, 25]),
                     keep_points: 0,
                     ..Config::default()
                 },

@@ -97,7 +97,9 @@ pub fn union_of_bands(a: &Support, b: &Support) -> Support {
         for p in pieces {
             match p {
                 SphericalPiece::Band { z0, z1 } => bands.push((*z0, *z1)),
-                SphericalPiece::Polygon { .. } => return fallback(),
+                SphericalPiece::Polygon { .. } | SphericalPiece::LatLong { .. } => {
+                    return fallback();
+                }
             }
         }
     }

@@ -1,6 +1,6 @@
 //! Environment-map importance sampling as a [`Warp`]: a lat-long image of texels sampled by the
 //! piecewise-constant 2D inversion and mapped to the sphere, with its pdf, inverse and exact
-//! support (one z-band per texel row); a procedural HDR map and a reader for a user's EXR map.
+//! support (a lat-long grid piece: texel rows x columns); a procedural HDR map and a reader for a user's EXR map.
 
 use super::{PiecewiseConstant2D, SphericalPiece, Support, Warp};
 use crate::math::{PI, TAU, sin_cos, spherical_phi};
@@ -82,14 +82,14 @@ pub fn luminance(rgb: DVec3) -> f64 {
 /// proportional to `1 / sin theta` in theta within a row (integrable at the poles: the
 /// `sin theta` of the measure cancels it).
 ///
-/// **Support.** One [`SphericalPiece::Band`] per texel row (`cos theta_{j+1} <= z <= cos theta_j`,
-/// the rows' shared edges computed once so adjacent bands meet exactly): the density is smooth in
-/// z inside each band, and the polar rows end at z = +-1 where the harness's pole substitution
-/// makes `1 / sin theta` smooth. Its jumps in phi at texel columns are cut exactly only by a
-/// histogram whose phi cells are a multiple of W (the catalog uses `W` cells): **test it at such a
-/// resolution**. There is no band-sector piece to declare them with, and inside a cell the
-/// cubature's two rules agree on either side of a jump and miss it (at 101 x 50 cells the
-/// procedural map's integral comes out 1.0015 with a bound of 2e-12, a false rejection).
+/// **Support.** One [`SphericalPiece::LatLong`]: the whole sphere cut at every row edge
+/// (`z = cos theta_j`, computed once so adjacent rows meet exactly) and into `W` azimuth sectors
+/// (the texel columns), so every texel is a rectangle in (phi, z) that each histogram cell is cut
+/// along. Inside a texel the density is constant in phi and smooth in z, and the polar rows end at
+/// z = +-1, where the harness's pole substitution makes `1 / sin theta` smooth. So a map is
+/// tested at any histogram, the default included: before the columns were declared (one band
+/// per row), a cell holding a column jump was integrated across it, and at 101 x 50 cells the
+/// procedural map's integral came out 1.0015 with a bound of 2e-12, a false rejection.
 ///
 /// **Inverse.** `omega -> (x, y) = (phi / 2 pi, theta / pi)`, then the inverse of the 2D
 /// inversion (the marginal's CDF at y, the row's conditional CDF at x).
@@ -342,12 +342,12 @@ impl Warp for EnvMap {
         Some(self.dist.invert(Self::direction_to_square(w)))
     }
     fn support(&self) -> Support {
-        Support::Sphere(
-            self.z_edges
-                .windows(2)
-                .map(|e| SphericalPiece::Band { z0: e[1], z1: e[0] })
-                .collect(),
-        )
+        // The piece's edges ascend; the map's descend from the top row.
+        let z_edges = self.z_edges.iter().rev().copied().collect();
+        Support::Sphere(vec![SphericalPiece::LatLong {
+            z_edges,
+            phi_cells: self.width as u32,
+        }])
     }
 }
 

@@ -198,6 +198,14 @@ int mcv_support_add_sphere(mcv_support *s);
  *  great-circle normals normals[0..3n) (x, y, z triples, not zero, any length; copied): 3 for
  *  a spherical triangle, 2 for a lune. */
 int mcv_support_add_spherical_polygon(mcv_support *s, const double *normals, size_t n);
+/** Sphere: a lat-long grid, the band z_edges[0] <= z <= z_edges[n-1] cut at every z edge into
+ *  rows and into phi_cells equal azimuth sectors [2 pi i / phi_cells, 2 pi (i+1) / phi_cells],
+ *  the density smooth on each row x sector. For an environment map of W x H texels (row j
+ *  covering theta in [pi j / H, pi (j+1) / H]): z_edges[k] = cos(pi (H - k) / H), k = 0..=H
+ *  (ascending), phi_cells = W; every histogram cell is then cut along the texels it overlaps, so
+ *  any resolution is exact. z_edges: n = 2..=65537 doubles, finite, strictly ascending, inside
+ *  [-1, 1] (copied); phi_cells: 1..=65536. */
+int mcv_support_add_lat_long(mcv_support *s, const double *z_edges, size_t n, uint32_t phi_cells);
 
 /* ---- The warp and its random stream ------------------------------------------------------- */
 

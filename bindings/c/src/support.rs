@@ -6,7 +6,9 @@
 use crate::{Error, deref, deref_mut, free_box, guard, write_out};
 use glam::{DVec2, DVec3};
 use mcverify_core::stats::domain::{Domain, DomainError, Grid};
-use mcverify_core::support::{PlanarPiece, PointKind, SphericalPiece, Support};
+use mcverify_core::support::{
+    PlanarPiece, PointKind, SphericalPiece, Support, lat_long_edge_count,
+};
 use std::ffi::c_int;
 
 /// Points on an interval of the real line (densities per unit length).
@@ -433,6 +435,39 @@ pub unsafe extern "C" fn mcv_support_add_spherical_polygon(
             return Err(Error::invalid(FUNC, format!("normal {i} is zero")));
         }
         let piece = SphericalPiece::Polygon { normals };
+        s.add(FUNC, PointKind::Sphere, Piece::Sphere(piece))
+    };
+    // SAFETY: forwarded from the caller's contract.
+    unsafe { edit(s, FUNC, body) }
+}
+
+/// Sphere: the lat-long grid of the band `z_edges[0] <= z <= z_edges[n - 1]`, cut at every z
+/// edge into rows and into `phi_cells` equal azimuth sectors, the density smooth on each row x
+/// sector (an environment map's texels: `z_edges[j] = cos(pi (H - j) / H)`, `phi_cells = W`).
+/// `z_edges`: `n` = 2..=2^16 + 1 doubles, finite, strictly ascending, inside [-1, 1] (copied);
+/// `phi_cells`: 1..=2^16. The messages are the core's ([`SphericalPiece::validate`]).
+///
+/// # Safety
+/// `s` is NULL or a live support handle nothing else uses during the call; `z_edges` is NULL or
+/// valid for reading `n` doubles.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn mcv_support_add_lat_long(
+    s: *mut McvSupport,
+    z_edges: *const f64,
+    n: usize,
+    phi_cells: u32,
+) -> c_int {
+    const FUNC: &str = "mcv_support_add_lat_long";
+    let body = |s: &mut McvSupport| {
+        if z_edges.is_null() {
+            return Err(Error::null(FUNC, "z_edges"));
+        }
+        // The length first: nothing is read past what the core would accept.
+        lat_long_edge_count(n).map_err(|e| Error::invalid(FUNC, e))?;
+        // SAFETY: `z_edges` is not NULL and the caller guarantees `n` readable doubles (n is at
+        // most 2^16 + 1, checked just above).
+        let z = unsafe { std::slice::from_raw_parts(z_edges, n) }.to_vec();
+        let piece = SphericalPiece::lat_long(z, phi_cells).map_err(|e| Error::invalid(FUNC, e))?;
         s.add(FUNC, PointKind::Sphere, Piece::Sphere(piece))
     };
     // SAFETY: forwarded from the caller's contract.

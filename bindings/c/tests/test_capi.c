@@ -2,8 +2,9 @@
  * libmcverify.a and runs it): a correct warp accepted, wrong densities rejected with their
  * reasons, bad arguments reported with their messages, a failing callback named in the reason,
  * the float variants (also a float stream sampler), a stream sampler, a line warp, threads = 1
- * (no concurrent calls), the check-count and tolerance setters, and the ABI guard (a warp struct
- * of another size refused, naming both sizes).
+ * (no concurrent calls), a lat-long support (a density with azimuthal jumps inside cells
+ * accepted, bad pieces refused with the core's messages), the check-count and tolerance
+ * setters, and the ABI guard (a warp struct of another size refused, naming both sizes).
  * Exit status 0 when every check passes; each failure prints its line and the check. */
 
 #include "mcverify.h"
@@ -211,6 +212,38 @@ static int ramp_pdf(const double *p, size_t n, double *out, void *user) {
 static int sqrt_inverse(const double *p, size_t n, double *out, void *user) {
     (void)user;
     for (size_t i = 0; i < n; i++) out[i] = p[i] * p[i];
+    return 0;
+}
+
+/* Three azimuth sectors of weights 1 : 2 : 3, uniform in z over the sphere: a density that jumps
+ * at phi = 2 pi / 3 and 4 pi / 3, inside cells of the default 101-cell grid. u.x picks the
+ * sector (by its CDF 1/6, 1/2, 1) and, rescaled, the azimuth inside it; u.y the height. */
+static int sectors_sample(const double *u, size_t n, double *out, void *user) {
+    (void)user;
+    for (size_t i = 0; i < n; i++) {
+        double a = 6.0 * u[2 * i], t;
+        int k;
+        if (a < 1.0) { k = 0; t = a; } else if (a < 3.0) { k = 1; t = (a - 1.0) / 2.0; }
+        else { k = 2; t = (a - 3.0) / 3.0; }
+        double phi = 2.0 * PI * (k + t) / 3.0, z = 2.0 * u[2 * i + 1] - 1.0;
+        double r = sqrt(fmax(0.0, 1.0 - z * z));
+        out[3 * i] = r * cos(phi);
+        out[3 * i + 1] = r * sin(phi);
+        out[3 * i + 2] = z;
+    }
+    return 0;
+}
+
+/* pdf = w_k / (solid angle of a sector) = (k + 1) / 6 / (4 pi / 3). */
+static int sectors_pdf(const double *w, size_t n, double *out, void *user) {
+    (void)user;
+    for (size_t i = 0; i < n; i++) {
+        double phi = atan2(w[3 * i + 1], w[3 * i]);
+        if (phi < 0.0) phi += 2.0 * PI;
+        int k = (int)(phi / (2.0 * PI) * 3.0);
+        if (k > 2) k = 2;
+        out[i] = (k + 1) / 6.0 / (4.0 * PI / 3.0);
+    }
     return 0;
 }
 
@@ -440,6 +473,46 @@ static void test_bad_arguments(void) {
     mcv_outcome_free(NULL);
 }
 
+static void test_lat_long_support(void) {
+    puts("lat-long support:");
+    mcv_config *c = config(1000000);
+    mcv_warp w = MCV_WARP_INIT;
+    w.name = "c_three_sectors";
+    w.sample = sectors_sample;
+    w.pdf = sectors_pdf;
+    /* Declared as one row x three sectors, the jumps are cut exactly: accepted at the default grid
+     * (alpha 1 %, seed 0 fixed up front). */
+    mcv_support *s = NULL;
+    OK(mcv_support_new(MCV_SPHERE, &s));
+    const double edges[] = {-1.0, 1.0};
+    OK(mcv_support_add_lat_long(s, edges, 2, 3));
+    mcv_outcome *o = run(c, s, &w);
+    CHECK(accepted(o) == 1);
+    double integral = 0.0;
+    OK(mcv_outcome_pdf_integral(o, &integral));
+    CHECK(fabs(integral - 1.0) < 1e-9);
+    mcv_outcome_free(o);
+    /* Bad pieces: the core's messages, after the function's name. */
+    const double one[] = {0.0}, nan_edge[] = {0.0, NAN}, flat[] = {0.0, 0.5, 0.5};
+    expect_error(mcv_support_add_lat_long(s, NULL, 2, 3), MCV_ERR_NULL,
+                 "mcv_support_add_lat_long: z_edges is NULL", "NULL z_edges");
+    expect_error(mcv_support_add_lat_long(s, one, 1, 3), MCV_ERR_INVALID,
+                 "mcv_support_add_lat_long: z_edges has 1 values: need 2..=65537", "one edge");
+    expect_error(mcv_support_add_lat_long(s, nan_edge, 2, 3), MCV_ERR_INVALID,
+                 "z_edges[1] = NaN must be finite and inside [-1, 1]", "NaN edge");
+    expect_error(mcv_support_add_lat_long(s, flat, 3, 3), MCV_ERR_INVALID,
+                 "z_edges[2] = 0.5 must be above z_edges[1] = 0.5", "repeated edge");
+    expect_error(mcv_support_add_lat_long(s, edges, 2, 0), MCV_ERR_INVALID,
+                 "phi_cells = 0 must be in 1..=2^16", "no sectors");
+    mcv_support *plane = NULL;
+    OK(mcv_support_new(MCV_PLANE, &plane));
+    expect_error(mcv_support_add_lat_long(plane, edges, 2, 3), MCV_ERR_INVALID,
+                 "the support sphere does not fit a plane domain", "lat-long on a plane");
+    mcv_support_free(plane);
+    mcv_support_free(s);
+    mcv_config_free(c);
+}
+
 static void test_float_variants(void) {
     puts("float variants (precision f32):");
     mcv_config *c = config(1000000);
@@ -644,6 +717,7 @@ int main(void) {
     test_wrong_pdfs();
     test_failing_callback();
     test_bad_arguments();
+    test_lat_long_support();
     test_float_variants();
     test_one_thread();
     test_stream_and_line();

@@ -25,7 +25,8 @@ fn finite2(ctor: &str, field: &str, v: [f64; 2]) -> PyResult<DVec2> {
     }
 }
 
-/// One piece of a sphere support: `("band", z0, z1)` or `("polygon", normals)`.
+/// One piece of a sphere support: `("band", z0, z1)`, `("polygon", normals)` or
+/// `("lat_long", z_edges, phi_cells)` (checked by the core, whose message is kept).
 fn spherical(piece: &Bound<'_, PyAny>) -> PyResult<SphericalPiece> {
     let tag: String = piece.get_item(0)?.extract()?;
     match tag.as_str() {
@@ -56,6 +57,20 @@ fn spherical(piece: &Bound<'_, PyAny>) -> PyResult<SphericalPiece> {
                 ));
             }
             Ok(SphericalPiece::Polygon { normals })
+        }
+        "lat_long" => {
+            let (_, z_edges, phi_cells): (String, Vec<f64>, i64) = piece.extract()?;
+            // A count outside u32 is outside the core's range too: its fields are checked with
+            // a valid count, then the count is refused in the core's words.
+            let cells = u32::try_from(phi_cells).ok();
+            match SphericalPiece::lat_long(z_edges, cells.unwrap_or(1)) {
+                Err(e) => bad(format!("Support.lat_long: {e}")),
+                Ok(_) if cells.is_none() => bad(format!(
+                    "Support.lat_long: phi_cells = {phi_cells} must be in 1..=2^16 = {}",
+                    mcverify::support::LAT_LONG_MAX_CELLS
+                )),
+                Ok(p) => Ok(p),
+            }
         }
         other => bad(format!("unknown spherical support piece '{other}'")),
     }

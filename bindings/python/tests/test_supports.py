@@ -14,6 +14,7 @@ def test_every_piece_is_accepted():
         Support.sphere(), Support.hemisphere(), Support.cap(0.5), Support.band(-0.5, 0.25),
         Support.spherical_polygon([[1, 0, 0], [0, 1, 0], [0, 0, 1]]),
         Support.spherical_triangle([1, 0, 0], [0, 1, 0], [0, 0, 1]),
+        Support.lat_long(np.cos(np.pi * np.arange(9)[::-1] / 8), 16),
         Support.disk((0, 0), 1), Support.rect((0, 0), (1, 2)), Support.grid((0, 0), (1, 1), 4, 3),
         Support.polygon([[0, 0], [1, 0], [0, 1]]), Support.intervals([[0, 0.5], [0.5, 1]]),
         Support.whole(),
@@ -46,6 +47,13 @@ def test_unions_of_one_kind():
         (lambda: Support.spherical_polygon([[0, 0, 1]]), "at least 2 are needed"),
         (lambda: Support.spherical_polygon([[0, 0, 1], [0, 0, 0]]), "must be finite and non-zero"),
         (lambda: Support.disk((np.nan, 0), 1), "must have finite coordinates"),
+        # The core's messages, after the constructor's name (the C API gives the same words).
+        (lambda: Support.lat_long([0.0], 4), re.escape("Support.lat_long: z_edges has 1 values: need 2..=65537")),
+        (lambda: Support.lat_long([0.0, np.nan], 4), re.escape("Support.lat_long: z_edges[1] = NaN must be finite and inside [-1, 1]")),
+        (lambda: Support.lat_long([-1.5, 0.0], 4), re.escape("z_edges[0] = -1.5 must be finite")),
+        (lambda: Support.lat_long([0.0, 0.5, 0.5], 4), re.escape("z_edges[2] = 0.5 must be above z_edges[1] = 0.5")),
+        (lambda: Support.lat_long([0.0, 1.0], 0), re.escape("Support.lat_long: phi_cells = 0 must be in 1..=2^16 = 65536")),
+        (lambda: Support.lat_long([0.0, 1.0], -3), re.escape("Support.lat_long: phi_cells = -3 must be in 1..=2^16")),
     ],
 )
 def test_bad_pieces_raise_value_error(make, words):
@@ -75,3 +83,36 @@ def test_a_partial_support_integrates_exactly():
     r = mcverify.chi2_test(octant, lambda w: np.full(len(w), 2 / np.pi), domain="sphere",
                            support=Support.spherical_triangle([1, 0, 0], [0, 1, 0], [0, 0, 1]), samples=300_000)
     assert r.accepted, r.reason
+
+
+def test_a_lat_long_support_cuts_texel_columns_inside_cells():
+    # A piecewise-constant "environment map" of 7 x 5 texels, sampled by texel then uniformly in
+    # (phi, z) inside it, so its density per steradian is constant on each texel: tested at the
+    # default grid (101 x 50 cells, misaligned with the texels), seed 1 fixed up front, alpha 1 %.
+    w, h = 7, 5
+    z_edges = np.cos(np.pi * np.arange(h + 1)[::-1] / h)  # ascending
+    weight = 1.0 + (np.arange(w * h).reshape(h, w) * 7) % 5  # row k from z_edges[k]
+    area = (2 * np.pi / w) * np.diff(z_edges)[:, None] * np.ones((1, w))
+    prob = (weight * area) / (weight * area).sum()
+    cdf = np.cumsum(prob.ravel())
+
+    def sample(u):
+        t = np.minimum(np.searchsorted(cdf, u[:, 0] * cdf[-1], side="right"), w * h - 1)
+        k, i = t // w, t % w
+        lo = np.where(t > 0, cdf[t - 1], 0.0)
+        a = np.clip((u[:, 0] * cdf[-1] - lo) / prob.ravel()[t], 0, 1)
+        phi = 2 * np.pi * (i + a) / w
+        z = z_edges[k] + u[:, 1] * (z_edges[k + 1] - z_edges[k])
+        r = np.sqrt(np.maximum(0, 1 - z * z))
+        return np.stack([r * np.cos(phi), r * np.sin(phi), z], axis=1)
+
+    def pdf(d):
+        phi = np.mod(np.arctan2(d[:, 1], d[:, 0]), 2 * np.pi)
+        i = np.minimum((phi / (2 * np.pi) * w).astype(int), w - 1)
+        k = np.clip(np.searchsorted(z_edges, d[:, 2], side="right") - 1, 0, h - 1)
+        return prob[k, i] / area[k, i]
+
+    r = mcverify.chi2_test(sample, pdf, domain="sphere", support=Support.lat_long(z_edges, w), seed=1)
+    assert r.accepted, r.reason
+    assert abs(r.pdf_integral - 1) < 1e-9
+    assert r.unconverged_cells == 0

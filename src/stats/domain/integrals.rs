@@ -79,7 +79,8 @@ const REFINE_FLOOR: f64 = 1e-2;
 /// hit its depth limit is not integrated again (a tighter tolerance refines only the leaves that
 /// already met the old one); if its bound is too large it counts as unconverged.
 ///
-/// Errors: the support is of the wrong kind for the domain; or the density returned NaN, a
+/// Errors: the support is of the wrong kind for the domain, or a piece's fields are out of range
+/// ([`Support::validate`]); or the density returned NaN, a
 /// negative or an infinite value at some quadrature point (the first such cell's fault is returned).
 pub fn cell_integrals<F>(
     grid: &Grid,
@@ -99,6 +100,7 @@ where
             domain: domain.name(),
         });
     }
+    support.validate()?;
     let tol = Tolerance {
         rel: grid.cubature_tolerance(),
         ..Tolerance::default()

@@ -87,6 +87,9 @@ pub enum DomainError {
     /// A test setting is out of range (the message gives the limit).
     #[error("chi-square config: {0}")]
     Config(String),
+    /// A support piece's fields are out of range (the message names the field and the limit).
+    #[error("support: {0}")]
+    Support(#[from] crate::support::SupportError),
     /// The support does not describe this kind of domain.
     #[error("the support {support} does not fit a {domain} domain")]
     SupportMismatch {

@@ -1,4 +1,5 @@
-//! Spherical pieces of a support intersected with a cell in (phi, z) exactly: bands, and convex
+//! Spherical pieces of a support intersected with a cell in (phi, z) exactly: bands, lat-long
+//! grids (rows x azimuth sectors, found by binary search and index arithmetic), and convex
 //! spherical polygons cut where their great circles cross the cell.
 
 use crate::math::{TAU, sin_cos};
@@ -15,19 +16,84 @@ pub(super) fn spherical_piece(
     tol: Tolerance,
 ) -> f64 {
     match piece {
-        SphericalPiece::Band { z0, z1 } => {
-            let (lo, hi) = (a.y.max(*z0), b.y.min(*z1));
-            if hi <= lo {
-                return 0.0;
-            }
-            // A cell reaching both poles is split so that each half has one pole to substitute at.
-            if lo <= -1.0 && hi >= 1.0 {
-                return z_band(f, a.x, b.x, lo, 0.0, tol) + z_band(f, a.x, b.x, 0.0, hi, tol);
-            }
-            z_band(f, a.x, b.x, lo, hi, tol)
-        }
+        SphericalPiece::Band { z0, z1 } => band_rect(f, a.x, b.x, a.y.max(*z0), b.y.min(*z1), tol),
         SphericalPiece::Polygon { normals } => spherical_polygon_in_cell(f, normals, a, b, tol),
+        SphericalPiece::LatLong { z_edges, phi_cells } => {
+            lat_long_in_cell(f, z_edges, *phi_cells, a, b, tol)
+        }
     }
+}
+
+/// Integral over the rectangle phi in [p0, p1], z in [lo, hi] (empty if `hi <= lo`). A rectangle
+/// reaching both poles is split at z = 0 so that each half has one pole to substitute at.
+fn band_rect(
+    f: &mut impl FnMut(DVec2) -> f64,
+    p0: f64,
+    p1: f64,
+    lo: f64,
+    hi: f64,
+    tol: Tolerance,
+) -> f64 {
+    if hi <= lo || p1 <= p0 {
+        return 0.0;
+    }
+    if lo <= -1.0 && hi >= 1.0 {
+        return z_band(f, p0, p1, lo, 0.0, tol) + z_band(f, p0, p1, 0.0, hi, tol);
+    }
+    z_band(f, p0, p1, lo, hi, tol)
+}
+
+/// Integral over (lat-long grid) ∩ cell [a, b] in (phi, z): each row `[z_edges[k], z_edges[k+1]]`
+/// and sector `[2 pi i / n, 2 pi (i + 1) / n]` meeting the cell meets it in a rectangle, on which
+/// the density is smooth. The rows meeting the cell are found by binary search in `z_edges`, the
+/// sectors by dividing the cell's azimuths by the sector width (widened by one on each side
+/// against rounding: an extra sector's intersection is empty), so a cell costs the texels it
+/// overlaps. Edges are computed as `2 pi i / n`, the same expression for both neighbours, so
+/// adjacent sectors meet exactly.
+fn lat_long_in_cell(
+    f: &mut impl FnMut(DVec2) -> f64,
+    z_edges: &[f64],
+    phi_cells: u32,
+    a: DVec2,
+    b: DVec2,
+    tol: Tolerance,
+) -> f64 {
+    let (Some(&zmin), Some(&zmax)) = (z_edges.first(), z_edges.last()) else {
+        return 0.0;
+    };
+    let (lo, hi) = (a.y.max(zmin), b.y.min(zmax));
+    if hi <= lo || phi_cells == 0 {
+        return 0.0;
+    }
+    let n = phi_cells as f64;
+    let edge = |i: u32| {
+        if i >= phi_cells {
+            TAU
+        } else {
+            TAU * i as f64 / n
+        }
+    };
+    // Sector range: floor(a.x n / 2 pi) - 1 ..= floor(b.x n / 2 pi) + 1, clamped (the casts
+    // saturate, and a.x, b.x are in [0, 2 pi]).
+    let first = ((a.x / TAU * n).floor() as u32).saturating_sub(1);
+    let last = ((b.x / TAU * n).floor() as u32)
+        .saturating_add(1)
+        .min(phi_cells - 1);
+    // Rows k with z_edges[k] < hi and z_edges[k + 1] > lo.
+    let k0 = z_edges.partition_point(|&z| z <= lo).saturating_sub(1);
+    let k1 = z_edges.partition_point(|&z| z < hi).min(z_edges.len() - 1);
+    let mut sum = 0.0;
+    for k in k0..k1 {
+        let (r0, r1) = (z_edges[k].max(lo), z_edges[k + 1].min(hi));
+        if r1 <= r0 {
+            continue;
+        }
+        for i in first..=last {
+            let (p0, p1) = (edge(i).max(a.x), edge(i + 1).min(b.x));
+            sum += band_rect(f, p0, p1, r0, r1, tol);
+        }
+    }
+    sum
 }
 
 /// Integral over phi in [p0, p1], z in [lo, hi], through [`z_map`].
@@ -195,5 +261,113 @@ mod tests {
             * p.dot(q.cross(r))
                 .atan2(1.0 + p.dot(q) + q.dot(r) + r.dot(p));
         assert!((total(&g, &tri, |_| 1.0) - exact).abs() < 1e-11);
+    }
+
+    /// Row edges of a lat-long grid: `cos(pi j / h)` ascending, ends exactly -1 and 1 (as an
+    /// environment map's), or an uneven band inside the sphere.
+    fn lat_long_edges(h: usize) -> Vec<f64> {
+        let mut z: Vec<f64> = (0..=h)
+            .map(|j| -(std::f64::consts::PI * j as f64 / h as f64).cos())
+            .collect();
+        (z[0], z[h]) = (-1.0, 1.0);
+        z
+    }
+
+    /// A density constant on each row x sector (values 1..11 in a pattern with no symmetry),
+    /// and its exact integral: the sum of value x (2 pi / n)(z_{k+1} - z_k).
+    fn texel_density(z: &[f64], n: u32) -> (impl Fn(glam::DVec2) -> f64 + Sync + '_, f64) {
+        let value = |k: usize, i: usize| 1.0 + ((3 * k + 7 * i + k * i) % 11) as f64;
+        let f = move |c: glam::DVec2| {
+            if c.y < z[0] || c.y > z[z.len() - 1] {
+                return 0.0;
+            }
+            let k = z[1..z.len() - 1].partition_point(|&e| e <= c.y);
+            let i = ((c.x / TAU * n as f64) as usize).min(n as usize - 1);
+            value(k, i)
+        };
+        let mut exact = 0.0;
+        for k in 0..z.len() - 1 {
+            for i in 0..n as usize {
+                exact += value(k, i) * TAU / n as f64 * (z[k + 1] - z[k]);
+            }
+        }
+        (f, exact)
+    }
+
+    #[test]
+    fn a_lat_long_grid_has_the_solid_angle_of_its_band() {
+        let g = Grid::new(Domain::Sphere, [101, 50]).unwrap();
+        for z in [lat_long_edges(32), vec![-0.3, 0.1, 0.15, 0.7, 0.9]] {
+            let (z0, z1) = (z[0], z[z.len() - 1]);
+            let s = Support::Sphere(vec![SphericalPiece::lat_long(z, 64).unwrap()]);
+            let area = total(&g, &s, |_| 1.0);
+            // Relative: the ~20000 rectangles' roundings add up to ~1e-13 of the total.
+            assert!((area - TAU * (z1 - z0)).abs() < 1e-12 * area, "{area}");
+        }
+    }
+
+    /// Piecewise-constant densities on a 64 x 32 lat-long grid (and an uneven band with 13
+    /// sectors) integrate to their exact sums at histograms whose cells do not line up with the
+    /// texels. With one band per row instead (nothing cuts the columns), the same cubature misses
+    /// the jumps inside the cells by far more than 1e-12: the reason the piece exists.
+    #[test]
+    fn piecewise_constant_densities_integrate_exactly_at_misaligned_grids() {
+        for (z, n) in [
+            (lat_long_edges(32), 64),
+            (vec![-0.3, 0.1, 0.15, 0.7, 0.9], 13),
+        ] {
+            let (f, exact) = texel_density(&z, n);
+            let latlong = Support::Sphere(vec![SphericalPiece::lat_long(z.clone(), n).unwrap()]);
+            let bands = Support::Sphere(
+                z.windows(2)
+                    .map(|e| SphericalPiece::Band { z0: e[0], z1: e[1] })
+                    .collect(),
+            );
+            for res in [[101, 50], [37, 19]] {
+                let g = Grid::new(Domain::Sphere, res).unwrap();
+                let c = super::super::cell_integrals(&g, &latlong, &f)
+                    .unwrap()
+                    .unwrap();
+                let sum: f64 = c.values.iter().sum();
+                assert!(
+                    (sum - exact).abs() < 1e-12 * exact,
+                    "{res:?} n = {n}: {sum} vs {exact}"
+                );
+                assert_eq!(c.unconverged, 0);
+                let banded = total(&g, &bands, &f);
+                assert!(
+                    (banded - exact).abs() > 1e-9 * exact,
+                    "{res:?} n = {n}: bands alone {banded} vs {exact}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn bad_lat_long_grids_are_errors_naming_the_field() {
+        let err = |z: Vec<f64>, n: u32| SphericalPiece::lat_long(z, n).unwrap_err().to_string();
+        assert!(err(vec![0.0], 4).contains("z_edges has 1 values: need 2.."));
+        assert!(
+            err(vec![0.0, f64::NAN], 4)
+                .contains("z_edges[1] = NaN must be finite and inside [-1, 1]")
+        );
+        assert!(err(vec![-1.5, 0.0], 4).contains("z_edges[0] = -1.5"));
+        assert!(
+            err(vec![0.0, 0.5, 0.5], 4).contains("z_edges[2] = 0.5 must be above z_edges[1] = 0.5")
+        );
+        assert!(err(vec![0.0, 1.0], 0).contains("phi_cells = 0 must be in 1..=2^16"));
+        assert!(err(vec![0.0, 1.0], (1 << 16) + 1).contains("phi_cells = 65537"));
+        // The cell integrals refuse an unchecked piece with the same message.
+        let bad = Support::Sphere(vec![SphericalPiece::LatLong {
+            z_edges: vec![0.5, 0.0],
+            phi_cells: 4,
+        }]);
+        let g = Grid::new(Domain::Sphere, [8, 8]).unwrap();
+        let e = super::super::cell_integrals(&g, &bad, |_| 1.0).unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("support: lat_long piece 0: z_edges[1] = 0 must be above"),
+            "{e}"
+        );
     }
 }

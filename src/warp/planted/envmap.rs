@@ -92,8 +92,8 @@ impl Warp for EnvMapBug {
 /// - `planted_envmap_flipped_v` (Jacobian check): sky samples land on the ground, where the claimed
 ///   pdf is the ground's; `pdf |det DT|` is the ratio of mirrored rows.
 pub fn envmap_bugs() -> Vec<EnvMapBug> {
-    // A 32 x 16 map (tested at 32 x 25 cells): the checks that see these bugs need no fine
-    // histogram, and the gate's time is mostly the cell integrals, which scale with the cells.
+    // A 32 x 16 map, tested at the default grid like any user's map: the checks that see these
+    // bugs need no fine map, and the cell integrals' cost grows with the texels each cell meets.
     let correct = EnvMap::procedural_sized(32, 16);
     let (w, h) = correct.size();
     let lum = procedural_luminance(w, h);

@@ -83,7 +83,8 @@ class Support:
     ``ValueError`` naming the bad one.
 
     Sphere (directions, density per steradian): :meth:`sphere`, :meth:`hemisphere`,
-    :meth:`cap`, :meth:`band`, :meth:`spherical_polygon`, :meth:`spherical_triangle`.
+    :meth:`cap`, :meth:`band`, :meth:`spherical_polygon`, :meth:`spherical_triangle`,
+    :meth:`lat_long` (an environment map's texels).
     Plane (density per unit area): :meth:`rect`, :meth:`grid`, :meth:`polygon`, :meth:`disk`.
     Line (density per unit length): :meth:`intervals`.
     """
@@ -138,6 +139,21 @@ class Support:
         a, b, c = (np.asarray(v, dtype=float) for v in (a, b, c))
         sign = 1.0 if float(np.dot(np.cross(a, b), c)) >= 0.0 else -1.0
         return cls.spherical_polygon([sign * np.cross(a, b), sign * np.cross(b, c), sign * np.cross(c, a)])
+
+    @classmethod
+    def lat_long(cls, z_edges: Iterable[float], phi_cells: int) -> "Support":
+        """A lat-long grid: the band ``z_edges[0] <= z <= z_edges[-1]`` cut at every z edge into
+        rows and into ``phi_cells`` equal azimuth sectors ``[2 pi i / n, 2 pi (i + 1) / n]``, the
+        density smooth on each row x sector.
+
+        For an environment map of ``W x H`` texels (row ``j`` covering ``theta`` in
+        ``[pi j / H, pi (j + 1) / H]``) the edges are ``cos(pi j / H)`` in ascending order and
+        ``phi_cells = W``: every histogram cell is then cut along the texels it overlaps, so the
+        map is tested exactly at any resolution. ``z_edges``: strictly ascending, finite, inside
+        ``[-1, 1]``, 2 to 2^16 + 1 values; ``phi_cells``: 1 to 2^16.
+        """
+        zs = [float(z) for z in np.asarray(z_edges, dtype=float).reshape(-1)]
+        return cls("sphere", [("lat_long", zs, _int(phi_cells, "phi_cells"))])
 
     # -- plane ----------------------------------------------------------------------------
     @classmethod

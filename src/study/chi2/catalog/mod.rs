@@ -137,14 +137,9 @@ impl planted::Visitor for PlantedCases {
     ) {
         // The lobe-parameter bugs are tested exactly like their correct twins.
         let lobe = id.starts_with("planted_ggx") || id.starts_with("planted_vmf");
-        // So are the environment-map bugs, at their map's resolution.
-        let res = if lobe {
-            LOBE
-        } else if id.starts_with("planted_envmap") {
-            ENVMAP_PLANTED
-        } else {
-            None
-        };
+        // The environment-map bugs get the default grid, as every user's map does (their
+        // support cuts each cell along the texels).
+        let res = if lobe { LOBE } else { None };
         self.0.push(planted_case(w, id, defect, res));
     }
 }
@@ -155,12 +150,6 @@ impl planted::Visitor for PlantedCases {
 /// 1 % error in a roughness (measured: `experiments/chi2-power.toml`).
 pub const LOBE: Option<[u32; 2]> = Some([4, 64]);
 
-/// Resolution for the procedural environment map (64 x 32 texels): 64 phi cells, so that every
-/// texel column is a cell edge (the support's bands cut the rows; no piece cuts a column).
-pub const ENVMAP: Option<[u32; 2]> = Some([64, 50]);
-
-/// Resolution for the planted environment-map bugs (a 32 x 16 map): 32 phi cells, one per column.
-pub const ENVMAP_PLANTED: Option<[u32; 2]> = Some([32, 25]);
 /// Resolution for narrow isotropic lobes (most mass within z > 0.95): finer z cells.
 pub const NARROW_LOBE: Option<[u32; 2]> = Some([4, 512]);
 

@@ -1,7 +1,7 @@
 //! The spherical warps of the catalog (sphere and hemisphere maps, cone, lobes, lights, the environment map), in suite
 //! order, with the geometry their parameter settings use.
 
-use super::{ENVMAP, Group, LOBE, NARROW_LOBE, warp_case};
+use super::{Group, LOBE, NARROW_LOBE, warp_case};
 use crate::warp;
 use glam::DVec3;
 
@@ -167,6 +167,6 @@ pub(super) const GROUPS: &[Group] = &[
         ]
     }),
     ("envmap", || {
-        vec![warp_case("envmap", warp::EnvMap::procedural(), ENVMAP)]
+        vec![warp_case("envmap", warp::EnvMap::procedural(), None)]
     }),
 ];
