@@ -44,7 +44,7 @@ pub use lhs::Lhs;
 pub use naive::Naive;
 pub use pmj02::Pmj02;
 pub use points::{PointSet, points};
-pub use sobol::{SOBOL_DIMS, Sobol, SobolRandomize, sobol_u32};
+pub use sobol::{SOBOL_DIMS, Sobol, SobolRandomize, sobol_generator_columns, sobol_u32};
 pub use stratified::Stratified;
 
 /// The most nearly square factorisation `nx * ny = n` with `nx <= ny` (for stratified-type

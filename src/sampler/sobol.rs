@@ -92,6 +92,13 @@ pub fn sobol_u32(dim: usize, i: u32) -> u32 {
     xor_directions(&directions().v[dim], i)
 }
 
+/// The generator matrix `C` of Sobol dimension `dim < 1024` as its 32 columns (read-only, for net
+/// analysis): column `k` is the direction number `v_k`, whose bit `31 - r` is entry `(r, k)` (row `r`
+/// gives digit `2^-(r+1)`), so the plain point `i` is `C i` over GF(2). `None` past 1023.
+pub fn sobol_generator_columns(dim: usize) -> Option<[u32; 32]> {
+    directions().v.get(dim).copied()
+}
+
 #[inline(always)]
 fn xor_directions(v: &[u32; 32], mut i: u32) -> u32 {
     let mut x = 0u32;
