@@ -2,6 +2,7 @@
 //! point sets and geometric descriptions ([`crate::support::Support`]).
 
 pub mod chi2;
+pub mod digital_nets;
 pub mod discrepancy;
 pub mod domain;
 pub mod fit;
