@@ -1,11 +1,17 @@
-//! The study's gates: every guaranteed stratification property holds, and the high Halton pair's
-//! artefact is measured and removed by digit permutation.
+//! The study's gates: every guaranteed stratification property holds, the high Halton pair's
+//! artefact is measured and removed by digit permutation, and Sobol's t-values counted from its
+//! points equal those from its generator matrices.
 
 use super::result::{Gate, Lecture, StratRow};
 use super::spec::LectureSpec;
 
 /// The gates, in the order `result.json` lists them.
-pub(super) fn gates(lec: &LectureSpec, strat: &[StratRow], lecture: &Lecture) -> Vec<Gate> {
+pub(super) fn gates(
+    lec: &LectureSpec,
+    strat: &[StratRow],
+    lecture: &Lecture,
+    net_disagreements: &[String],
+) -> Vec<Gate> {
     let broken: Vec<String> = strat
         .iter()
         .filter(|r| r.guaranteed && !r.result.pass)
@@ -43,5 +49,15 @@ pub(super) fn gates(lec: &LectureSpec, strat: &[StratRow], lecture: &Lecture) ->
             lecture.halton_high_pair[2].cd
         ),
     };
-    vec![stratification, artefact]
+    let nets = Gate {
+        name: "Sobol t-values: counting = generator matrices".into(),
+        pass: net_disagreements.is_empty(),
+        detail: if net_disagreements.is_empty() {
+            "every counted t-value of Sobol's sets and projections equals its matrices' t-value"
+                .into()
+        } else {
+            net_disagreements.join("; ")
+        },
+    };
+    vec![stratification, artefact, nets]
 }

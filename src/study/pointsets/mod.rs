@@ -1,5 +1,6 @@
 //! The point-set study (`kind = "pointsets"`): discrepancy table, stratification proofs, spectra,
-//! discrepancy convergence, worst 2D projections, and the lecture's figures, for every sampler;
+//! discrepancy convergence, net quality (t-values, exact star discrepancy), worst 2D projections,
+//! and the lecture's figures, for every sampler;
 //! and [`analyze`], the same measures applied to a point set from outside.
 //!
 //! [`run`] is pure (no printing, no files): spec in, [`PointsetsResult`] out, bit-identical for any
@@ -8,7 +9,8 @@
 //! kind's ([`crate::study::load_kind`] for `mcverify pointsets`).
 //!
 //! Files, one job each: [`spec`] (fields, defaults, validation), `run` (the order of the parts),
-//! `table` (discrepancies and spectra), `strata` (stratification proofs), `convergence`,
+//! `table` (discrepancies and spectra), `strata` (stratification proofs), `convergence`, `nets`
+//! (t-values by counting and from Sobol's matrices, exact star discrepancy),
 //! `projections`, `lecture`, `gates`, [`result`] (the result structs), `report` and `summary`
 //! (the writer and its Markdown), `analyze`.
 //!
@@ -28,6 +30,7 @@ mod analyze;
 mod convergence;
 mod gates;
 mod lecture;
+mod nets;
 mod projections;
 mod report;
 pub mod result;
@@ -43,13 +46,13 @@ pub use analyze::{
 };
 pub use report::{scatter_panels, spectrum_image, write_report};
 pub use result::{
-    ConvergenceRow, Gate, Lecture, LecturePanel, MeanSd, PointsetsResult, ProjectionResult,
+    ConvergenceRow, Gate, Lecture, LecturePanel, MeanSd, NetRow, PointsetsResult, ProjectionResult,
     SamplerResult, StratRow,
 };
 pub use run::run;
 pub use spec::{
-    ConvergenceSpec, LectureSpec, MAX_LIST, MAX_POINTS, MAX_REPLICATES, PointsetsSpec,
-    ProjectionSpec, StratificationSpec,
+    ConvergenceSpec, LectureSpec, MAX_LIST, MAX_NET_M, MAX_POINTS, MAX_REPLICATES, MAX_STAR_N,
+    NetsSpec, PointsetsSpec, ProjectionSpec, StratificationSpec,
 };
 pub use summary::summary_markdown;
 

@@ -1,5 +1,5 @@
 //! The worst 2D projection of a d-dimensional set: every pair's discrepancy, the worst and the
-//! median.
+//! median, and for `n = 2^m` the pair with the largest t-value (for Sobol also from its matrices).
 
 use super::result::ProjectionResult;
 use super::run::{build, to_pairs};
@@ -21,6 +21,7 @@ pub(super) fn projection_result(
         .ok_or_else(|| SpecError::field("projections.dims", pspec.dims, "at least 2"))?;
     let mut values: Vec<f64> = pairs.iter().map(|p| p.value).collect();
     values.sort_by(f64::total_cmp);
+    let (t_worst, t_worst_matrices) = super::nets::projection_nets(kind, &ps)?;
     Ok(ProjectionResult {
         sampler: kind.id(),
         dims: ps.dims,
@@ -29,5 +30,7 @@ pub(super) fn projection_result(
         median: values[values.len() / 2],
         worst_points: to_pairs(&ps.project2(worst.a, worst.b), ps.n),
         pairs,
+        t_worst,
+        t_worst_matrices,
     })
 }

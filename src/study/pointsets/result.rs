@@ -2,6 +2,7 @@
 //! and spectra the plots need, which are not written to JSON.
 
 use crate::sampler::SamplerSpec;
+use crate::stats::nets::PairT;
 use crate::stats::projection::PairDiscrepancy;
 use crate::stats::spectrum::Spectrum;
 use crate::stats::stratification::BoxCheck;
@@ -80,9 +81,30 @@ pub struct ProjectionResult {
     pub median: f64,
     /// Every pair in lexicographic order.
     pub pairs: Vec<PairDiscrepancy>,
+    /// For `n = 2^m`: the pair with the largest t-value as a `(t, m, 2)`-net, by counting.
+    pub t_worst: Option<PairT>,
+    /// For Sobol: the same from the generator matrices (must equal `t_worst`'s t).
+    pub t_worst_matrices: Option<PairT>,
     /// Points of the worst projection (for its scatter; not written to JSON).
     #[serde(skip)]
     pub worst_points: Vec<(f64, f64)>,
+}
+
+/// Net quality of one sampler's 2D sets (dims 0-1) at `n = 2^m`.
+#[derive(Debug, Clone, Serialize)]
+pub struct NetRow {
+    /// Sampler id.
+    pub sampler: String,
+    /// `m`.
+    pub m: u32,
+    /// Points, `2^m`.
+    pub n: u64,
+    /// The t-value as a `(t, m, 2)`-net in base 2 by counting, per replicate (0 is optimal).
+    pub t: Vec<u32>,
+    /// For Sobol: the t-value from the generator matrices (scrambling keeps it).
+    pub t_matrices: Option<u32>,
+    /// The exact star discrepancy `D*_n` over replicates (for `n <= nets.star_max_n`).
+    pub star_discrepancy: Option<MeanSd>,
 }
 
 /// One panel of a lecture figure.
@@ -134,6 +156,8 @@ pub struct PointsetsResult {
     pub stratification: Vec<StratRow>,
     /// Discrepancy against n.
     pub convergence: Vec<ConvergenceRow>,
+    /// Net quality (t-values, exact star discrepancy) at powers of two.
+    pub nets: Vec<NetRow>,
     /// Worst projections.
     pub projections: Vec<ProjectionResult>,
     /// Lecture figures.

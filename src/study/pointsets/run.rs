@@ -1,10 +1,11 @@
 //! The pure run of the point-set study: the parts in their order (discrepancy table and spectra,
-//! stratification proofs, discrepancy convergence, worst projections, lecture figures, gates), and
+//! stratification proofs, discrepancy convergence, net quality, worst projections, lecture
+//! figures, gates), and
 //! the small helpers they share.
 
 use super::result::{MeanSd, PointsetsResult};
 use super::spec::PointsetsSpec;
-use super::{convergence, gates, lecture, projections, strata, table};
+use super::{convergence, gates, lecture, nets, projections, strata, table};
 use crate::sampler::{PointSet, SamplerKind, points};
 use crate::study::{Error, SpecError};
 
@@ -27,17 +28,27 @@ pub fn run(spec: &PointsetsSpec) -> Result<PointsetsResult, Error> {
         .iter()
         .map(|kind| convergence::convergence_row(kind, spec))
         .collect::<Result<Vec<_>, _>>()?;
+    let mut net_rows = Vec::new();
+    for kind in &kinds {
+        net_rows.extend(nets::net_rows(kind, spec)?);
+    }
     let projections = spec
         .projection_kinds()?
         .iter()
         .map(|kind| projections::projection_result(kind, spec))
         .collect::<Result<Vec<_>, _>>()?;
     let lecture = lecture::lecture(spec)?;
-    let gates = gates::gates(&spec.lecture, &stratification, &lecture);
+    let gates = gates::gates(
+        &spec.lecture,
+        &stratification,
+        &lecture,
+        &nets::disagreements(&net_rows, &projections),
+    );
     Ok(PointsetsResult {
         samplers,
         stratification,
         convergence,
+        nets: net_rows,
         projections,
         lecture,
         gates,

@@ -37,6 +37,10 @@ pub const MAX_REPLICATES: u32 = 1024;
 pub const MAX_POINTS: u64 = 1 << 16;
 /// Most entries of each list in the spec.
 pub const MAX_LIST: usize = 64;
+/// Largest `m` of `nets.ms` (sets of `2^m <= MAX_POINTS` points).
+pub const MAX_NET_M: u32 = 16;
+/// Largest `nets.star_max_n`: the exact 2D star discrepancy is an O(n^2) sweep.
+pub const MAX_STAR_N: u64 = 1 << 14;
 
 /// The study spec (`experiments/pointsets.toml`). Every field has a default; unknown fields are
 /// errors that name the field.
@@ -74,6 +78,9 @@ pub struct PointsetsSpec {
     /// Stratification proofs.
     #[serde(default)]
     pub stratification: StratificationSpec,
+    /// Net quality: t-values and exact star discrepancy at powers of two.
+    #[serde(default)]
+    pub nets: NetsSpec,
     /// The lecture's figures.
     #[serde(default)]
     pub lecture: LectureSpec,
@@ -179,6 +186,40 @@ impl Default for StratificationSpec {
     }
 }
 
+/// Net quality settings: for each `m`, the t-value of dims 0-1 of `2^m` points by counting (and
+/// for Sobol from its generator matrices), and the exact star discrepancy up to `star_max_n`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NetsSpec {
+    /// Exponents `m` (`n = 2^m`; even `m` gives squares, which stratified samplers need).
+    #[serde(default = "default_net_ms")]
+    pub ms: Vec<u32>,
+    /// The exact star discrepancy for `n` up to this (an O(n^2) sweep per set).
+    #[serde(default = "default_star_max_n")]
+    pub star_max_n: u64,
+    /// Replicates per sampler and `m`.
+    #[serde(default = "default_net_reps")]
+    pub replicates: u32,
+}
+fn default_net_ms() -> Vec<u32> {
+    vec![2, 4, 6, 8, 10, 12]
+}
+fn default_star_max_n() -> u64 {
+    1024
+}
+fn default_net_reps() -> u32 {
+    2
+}
+impl Default for NetsSpec {
+    fn default() -> Self {
+        NetsSpec {
+            ms: default_net_ms(),
+            star_max_n: default_star_max_n(),
+            replicates: default_net_reps(),
+        }
+    }
+}
+
 /// The lecture's figures.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -216,13 +257,15 @@ impl PointsetsSpec {
     /// Check the values serde cannot, before anything is allocated (each message names the field
     /// and the limit): replicate counts in 1..=1024, point counts at most 2^16 (the discrepancies
     /// are O(n^2)), `spectrum_k` in 1..=256, projections of 2..=64 dimensions and at most 2^14
-    /// points, `sobol_m` at most 16, `2^halton_i x 3^halton_j` at most 2^16, the lecture's Halton
+    /// points, `sobol_m` at most 16, `2^halton_i x 3^halton_j` at most 2^16, `nets.ms` entries at
+    /// most 16, `nets.star_max_n` at most 2^14, `nets.replicates` in 1..=1024, the lecture's Halton
     /// pair `a < b < 1024`, a finite positive `artefact_factor`, lists of at most 64 entries, and
     /// samplers that can be built and take every point count asked of them.
     pub fn validate(&self) -> Result<(), SpecError> {
         self.validate_sizes()?;
         self.validate_projections()?;
         self.validate_stratification()?;
+        self.validate_nets()?;
         self.validate_lecture()?;
         self.validate_samplers()
     }
@@ -320,6 +363,35 @@ impl PointsetsSpec {
         Ok(())
     }
 
+    fn validate_nets(&self) -> Result<(), SpecError> {
+        let nets = &self.nets;
+        if nets.ms.len() > MAX_LIST {
+            return Err(SpecError::field(
+                "nets.ms",
+                format!("a list of {}", nets.ms.len()),
+                "a list of at most 64 entries",
+            ));
+        }
+        if let Some(&m) = nets.ms.iter().find(|&&m| m > MAX_NET_M) {
+            return Err(SpecError::field("nets.ms", m, "at most 16 in every entry")
+                .with_hint("2^16 points, the study's limit"));
+        }
+        if nets.star_max_n > MAX_STAR_N {
+            return Err(
+                SpecError::field("nets.star_max_n", nets.star_max_n, "at most 16384")
+                    .with_hint("the exact star discrepancy is an O(n^2) sweep"),
+            );
+        }
+        if nets.replicates == 0 || nets.replicates > MAX_REPLICATES {
+            return Err(SpecError::field(
+                "nets.replicates",
+                nets.replicates,
+                "in 1..=1024",
+            ));
+        }
+        Ok(())
+    }
+
     fn validate_lecture(&self) -> Result<(), SpecError> {
         let lec = &self.lecture;
         if lec.n == 0 || lec.n > MAX_POINTS {
@@ -360,6 +432,8 @@ impl PointsetsSpec {
         let mut ns = vec![self.n];
         ns.extend(&self.convergence.ns);
         counts("n", &self.sampler_kinds()?, &ns)?;
+        let net_ns: Vec<u64> = self.nets.ms.iter().map(|&m| 1u64 << m).collect();
+        counts("nets.ms", &self.sampler_kinds()?, &net_ns)?;
         counts(
             "projections.n",
             &self.projection_kinds()?,

@@ -1,7 +1,7 @@
 //! The Markdown summary of a point-set result (`README.md` beside `result.json`): gates, the
-//! discrepancy table, slopes, stratification, worst projections and the lecture figures.
+//! discrepancy table, slopes, stratification, net quality, worst projections and the lecture figures.
 
-use super::result::{PointsetsResult, StratRow};
+use super::result::{NetRow, PointsetsResult, StratRow};
 use super::spec::PointsetsSpec;
 use std::fmt::Write;
 
@@ -18,6 +18,7 @@ pub fn summary_markdown(spec: &PointsetsSpec, r: &PointsetsResult) -> String {
     discrepancy_table(&mut s, spec, r);
     convergence(&mut s, spec, r);
     stratification(&mut s, r);
+    nets(&mut s, spec, r);
     projections(&mut s, spec, r);
     lecture(&mut s, r);
     s
@@ -145,18 +146,91 @@ fn strat_line(id: &str, rows: &[&StratRow]) -> String {
     )
 }
 
+/// A row's t-values: one number when every replicate agrees, else the range; Sobol's matrices'
+/// value after a slash.
+fn t_cell(r: &NetRow) -> String {
+    let (lo, hi) = (
+        r.t.iter().min().copied().unwrap_or(0),
+        r.t.iter().max().copied().unwrap_or(0),
+    );
+    let counted = if lo == hi {
+        lo.to_string()
+    } else {
+        format!("{lo}-{hi}")
+    };
+    match r.t_matrices {
+        Some(tm) => format!("{counted} / {tm}"),
+        None => counted,
+    }
+}
+
+fn nets(s: &mut String, spec: &PointsetsSpec, r: &PointsetsResult) {
+    let ms = &spec.nets.ms;
+    if ms.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        s,
+        "\n## Net quality (dims 0-1, n = 2^m, {} replicates)\n\nt: the smallest t such that the set is a \
+         (t, m, 2)-net in base 2 (every elementary interval of area 2^(t-m) holds 2^t points; 0 is \
+         optimal), counted exactly; for Sobol `counted / from the generator matrices`. D*: the exact \
+         star discrepancy (open and closed anchored boxes, mean over replicates) for n <= {}.\n",
+        spec.nets.replicates, spec.nets.star_max_n
+    );
+    let _ = write!(s, "| sampler |");
+    for m in ms {
+        let _ = write!(s, " t, m={m} |");
+    }
+    let stars: Vec<u32> = ms
+        .iter()
+        .copied()
+        .filter(|&m| 1u64 << m <= spec.nets.star_max_n)
+        .collect();
+    for m in &stars {
+        let _ = write!(s, " D*, n={} |", 1u64 << m);
+    }
+    let _ = writeln!(s, "\n|---|{}", "---|".repeat(ms.len() + stars.len()));
+    let mut ids: Vec<&str> = r.nets.iter().map(|x| x.sampler.as_str()).collect();
+    ids.dedup();
+    for id in ids {
+        let rows: Vec<&NetRow> = r.nets.iter().filter(|x| x.sampler == id).collect();
+        let _ = write!(s, "| {id} |");
+        for row in &rows {
+            let _ = write!(s, " {} |", t_cell(row));
+        }
+        for row in rows.iter().filter(|x| x.star_discrepancy.is_some()) {
+            let _ = write!(
+                s,
+                " {} |",
+                row.star_discrepancy.map_or("-".into(), |v| fmt(v.mean))
+            );
+        }
+        let _ = writeln!(s);
+    }
+}
+
 fn projections(s: &mut String, spec: &PointsetsSpec, r: &PointsetsResult) {
     let _ = writeln!(
         s,
-        "\n## Worst 2D projection ({} dims, n = {}, {})\n\n| sampler | worst pair | value | median pair |\n|---|---|---|---|",
+        "\n## Worst 2D projection ({} dims, n = {}, {})\n\nLargest t: the pair with the largest t-value as a \
+         (t, m, 2)-net (n = 2^m), counted; for Sobol also from the generator matrices.\n\n\
+         | sampler | worst pair | value | median pair | largest t (pair) |\n|---|---|---|---|---|",
         spec.projections.dims,
         spec.projections.n,
         spec.projections.method.label()
     );
     for p in &r.projections {
+        let t = match (p.t_worst, p.t_worst_matrices) {
+            (Some(c), Some(m)) => format!(
+                "{} ({}, {}); matrices {} ({}, {})",
+                c.t, c.a, c.b, m.t, m.a, m.b
+            ),
+            (Some(c), None) => format!("{} ({}, {})", c.t, c.a, c.b),
+            _ => "-".into(),
+        };
         let _ = writeln!(
             s,
-            "| {} | ({}, {}) | {} | {} | ",
+            "| {} | ({}, {}) | {} | {} | {t} |",
             p.sampler,
             p.worst.a,
             p.worst.b,
