@@ -264,8 +264,8 @@ impl Halton {
 }
 
 impl Halton {
-    /// Fill for `Owen`: dimension by dimension, base 2 per index (its hash is cheap), other bases
-    /// by [`OwenBatch`] (consecutive indices in lockstep with a shared top of the scrambling
+    /// Fill for `Owen`: dimension by dimension, base 2 by a branch-free loop (vector code on AVX2,
+    /// `owen_halton::base2_numerators`), other bases by [`OwenBatch`] (consecutive indices in lockstep with a shared top of the scrambling
     /// tree), bit-identical to [`owen_numerator`]. Indices wrap at 2^32 as in `start`.
     fn fill_owen(&mut self, first: u32, d: usize, own: usize, out: &mut [f64]) {
         let count = out.len() / d;
@@ -276,9 +276,7 @@ impl Halton {
         for (k, base) in bases()[..own].iter().enumerate() {
             let key = derive(self.pixel_key, k as u64);
             if base.b == 2 {
-                for (p, n) in nums.iter_mut().enumerate() {
-                    *n = owen_numerator(base, first.wrapping_add(p as u32) as u64, key);
-                }
+                super::owen_halton::base2_numerators(base, key, first, &mut nums);
             } else {
                 let (head, tail) = nums.split_at_mut(before_wrap);
                 self.owen.numerators(base, key, first as u64, head);

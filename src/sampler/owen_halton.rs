@@ -25,15 +25,19 @@
 //! every `b^K` indices; they are computed once per batch into a table (`b^K <= 4096`, and only when
 //! the batch holds at least `2 b^K` indices). The remaining digits come from an odometer (no
 //! divisions), and [`LANES`] indices are advanced in lockstep so that their independent hash chains
-//! overlap in the pipeline instead of waiting on each other's multiply latency.
+//! overlap in the pipeline instead of waiting on each other's multiply latency. The lanes are kept
+//! as arrays by digit position, so on AVX2 machines (the loop is compiled for the baseline and for
+//! AVX2, picked at run time) the hashes of all lanes are computed in vector registers; bases 3, 5
+//! and 7 look their permutations up in fixed-size tables (no bounds checks). Base 2 has its own
+//! branch-free loop ([`base2_numerators`]). Only integer operations: every copy gives the same bits.
 
 use super::hash::permute_words;
-use super::radical_inverse::Base;
+use super::radical_inverse::{Base, owen_scramble_u32};
 use crate::rng::{GOLDEN_GAMMA, mix64};
 use std::sync::OnceLock;
 
 /// Indices advanced in lockstep.
-pub const LANES: usize = 4;
+pub const LANES: usize = 8;
 
 /// Most digits any base `b >= 3` keeps (base 3: 30).
 const MAX_DIGITS: usize = 32;
@@ -180,6 +184,26 @@ impl NodePerm {
     }
 }
 
+/// Base-2 Owen numerators of the indices `first, first + 1, ...` (wrapping at 2^32), exactly the
+/// base-2 branch of [`super::radical_inverse::owen_numerator`]: the 32 leading digits by
+/// [`owen_scramble_u32`] with seed `mix64(key)`, the `n_2 - 32` digits below from
+/// `hash::bits(key ^ C_low, i)`. A plain loop of integer operations with no branch, compiled for
+/// the baseline and, picked at run time, for AVX2 (where it runs as vector code); every copy
+/// computes the same bits.
+#[multiversion::multiversion(targets("x86_64+avx2+bmi1+bmi2"))]
+pub fn base2_numerators(base: &Base, key: u64, first: u32, out: &mut [u64]) {
+    debug_assert!(base.b == 2 && base.digits > 32);
+    let seed = mix64(key) as u32;
+    let low_bits = base.digits - 32;
+    let low_key = key ^ 0x6f77_656e;
+    for (p, n) in out.iter_mut().enumerate() {
+        let i = first.wrapping_add(p as u32);
+        let top = owen_scramble_u32(i.reverse_bits(), seed) as u64;
+        let low = super::hash::bits(low_key, i as u64) >> (64 - low_bits);
+        *n = (top << low_bits) | low;
+    }
+}
+
 /// The child hash of `node` along digit `d`.
 #[inline(always)]
 pub fn child(node: u64, d: u64) -> u64 {
@@ -230,13 +254,7 @@ impl OwenBatch {
             nd,
             span: span as usize,
         };
-        // Monomorphised for the commonest bases so that `acc * b` is a shift-and-add.
-        match b {
-            3 => run.go(digits, c, out, |a| a * 3),
-            5 => run.go(digits, c, out, |a| a * 5),
-            7 => run.go(digits, c, out, |a| a * 7),
-            _ => run.go(digits, c, out, |a| a * b),
-        }
+        lockstep(&run, digits, c, out);
     }
 
     /// Fill `top[c]`, `c < b^depth = span`, with the node and partial numerator after the first
@@ -263,6 +281,53 @@ impl OwenBatch {
     }
 }
 
+/// The lockstep loop for one base, monomorphised for the commonest bases (so that `acc * b` is a
+/// shift-and-add and the permutation table has a fixed size, so its lookups need no bounds
+/// check) and compiled for the baseline and, picked at run time, for AVX2: the lanes' hashes are
+/// then computed in vector registers. Integer arithmetic only, so every copy computes the same
+/// bits.
+#[multiversion::multiversion(targets("x86_64+avx2+bmi1+bmi2"))]
+fn lockstep(run: &Run, digits: [u64; MAX_DIGITS], c: usize, out: &mut [u64]) {
+    let w = run.perm.w;
+    match (run.b, run.perm.how) {
+        (3, How::Whole(t)) => {
+            let t: &[u8; 2048] = t.try_into().expect("base-3 table has 8 << 8 entries");
+            run.go(digits, c, out, |a| a * 3, |d, k| whole(t, w, d, k))
+        }
+        (5, How::Whole(t)) => {
+            let t: &[u8; 32768] = t.try_into().expect("base-5 table has 8 << 12 entries");
+            run.go(digits, c, out, |a| a * 5, |d, k| whole(t, w, d, k))
+        }
+        (7, How::Whole(t)) => {
+            let t: &[u8; 32768] = t.try_into().expect("base-7 table has 8 << 12 entries");
+            run.go(digits, c, out, |a| a * 7, |d, k| whole(t, w, d, k))
+        }
+        (b, _) => {
+            let perm = run.perm;
+            run.go(
+                digits,
+                c,
+                out,
+                |a| a * b,
+                |d, [node, second]| perm.apply_words(d, node, second),
+            )
+        }
+    }
+}
+
+/// The whole-table lookup of [`NodePerm::apply_words`] (`b <= 7`) for a table of fixed size `N`
+/// (a power of two: the index mask keeps it in range and changes nothing, since the index is
+/// below `N`).
+#[inline(always)]
+fn whole<const N: usize>(t: &[u8; N], w: u32, d: u64, [node, second]: [u64; 2]) -> u64 {
+    let m = (1u64 << w) - 1;
+    let key = (node & m)
+        | ((node >> 32) & m) << w
+        | (second & m) << (2 * w)
+        | ((second >> 32) & m) << (3 * w);
+    t[((key << 3 | d) as usize) & (N - 1)] as u64
+}
+
 /// The lockstep loop of [`OwenBatch::numerators`] over a shared top of depth `depth`.
 struct Run<'a> {
     top: &'a [(u64, u64)],
@@ -275,7 +340,8 @@ struct Run<'a> {
 
 impl Run<'_> {
     /// Numerators of consecutive indices starting at the one with `digits` (least significant
-    /// first) and `i mod b^depth = c`; `mul_b(a) = a b`.
+    /// first) and `i mod b^depth = c`; `mul_b(a) = a b`, `sigma(d, [node, second])` the node's
+    /// digit permutation given its two key words.
     #[inline(always)]
     fn go(
         &self,
@@ -283,6 +349,7 @@ impl Run<'_> {
         mut c: usize,
         out: &mut [u64],
         mul_b: impl Fn(u64) -> u64,
+        sigma: impl Fn(u64, [u64; 2]) -> u64,
     ) {
         let (b, nd, depth) = (self.b, self.nd, self.depth);
         // (d + 1) gamma per digit, kept beside the digit so the child hash needs no multiply.
@@ -308,22 +375,27 @@ impl Run<'_> {
                 }
             };
         let mut chunks = out.chunks_exact_mut(LANES);
+        // Digits and (d + 1) gamma of the lanes, by digit position (structure of arrays, so each
+        // step below is a plain loop over lanes: vector code on AVX2).
+        let mut dig = [[0u64; LANES]; MAX_DIGITS];
+        let mut gm = [[0u64; LANES]; MAX_DIGITS];
         for chunk in &mut chunks {
             let mut node = [0u64; LANES];
             let mut acc = [0u64; LANES];
-            let mut dig = [[(0u64, 0u64); LANES]; MAX_DIGITS];
             for l in 0..LANES {
                 (node[l], acc[l]) = self.top[c];
                 for j in depth..nd {
-                    dig[j][l] = (digits[j], gam[j]);
+                    dig[j][l] = digits[j];
+                    gm[j][l] = gam[j];
                 }
                 advance(&mut digits, &mut gam, &mut c);
             }
-            for dj in &dig[depth..nd] {
+            for (dj, gj) in dig[depth..nd].iter().zip(&gm[depth..nd]) {
+                let second: [u64; LANES] = std::array::from_fn(|l| mix64(node[l] ^ GOLDEN_GAMMA));
+                let s: [u64; LANES] = std::array::from_fn(|l| sigma(dj[l], [node[l], second[l]]));
                 for l in 0..LANES {
-                    let (d, g) = dj[l];
-                    acc[l] = mul_b(acc[l]) + self.perm.apply(d, node[l]);
-                    node[l] = mix64(node[l].wrapping_add(g));
+                    acc[l] = mul_b(acc[l]) + s[l];
+                    node[l] = mix64(node[l].wrapping_add(gj[l]));
                 }
             }
             chunk.copy_from_slice(&acc);
@@ -331,7 +403,7 @@ impl Run<'_> {
         for x in chunks.into_remainder() {
             let (mut node, mut acc) = self.top[c];
             for (&d, &g) in digits[depth..nd].iter().zip(&gam[depth..nd]) {
-                acc = mul_b(acc) + self.perm.apply(d, node);
+                acc = mul_b(acc) + sigma(d, [node, mix64(node ^ GOLDEN_GAMMA)]);
                 node = mix64(node.wrapping_add(g));
             }
             *x = acc;
@@ -359,6 +431,25 @@ mod tests {
                         permute_words(d, b, a, s) as u64
                     );
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn base2_numerators_match_the_definition() {
+        let base = &bases()[0];
+        for (first, count) in [
+            (0u32, 1usize),
+            (0, 1000),
+            (77_777, 513),
+            (u32::MAX - 20, 40),
+        ] {
+            let key = mix64(first as u64 ^ 3);
+            let mut out = vec![0u64; count];
+            base2_numerators(base, key, first, &mut out);
+            for (p, &n) in out.iter().enumerate() {
+                let i = first.wrapping_add(p as u32) as u64;
+                assert_eq!(n, owen_numerator(base, i, key), "index {i}");
             }
         }
     }
