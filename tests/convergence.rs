@@ -185,9 +185,9 @@ impl Sampler for SamePairOwen {
     fn samples_per_pixel(&self) -> u32 {
         self.spp
     }
-    fn start(&mut self, pixel: UVec2, index: u32) {
+    fn start(&mut self, pixel: UVec2, index: u64) {
         self.seed = (mcverify::rng::derive(self.base, pixel.x as u64) >> 32) as u32;
-        self.index = index;
+        self.index = index as u32; // this planted sampler keeps the u32 index of sobol_u32
         self.dim = 0;
     }
     fn next_1d(&mut self) -> f64 {

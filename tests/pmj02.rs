@@ -202,14 +202,14 @@ fn start_order_does_not_matter() {
     let mut first = Vec::new();
     for px in 0..3u32 {
         for i in 0..64u32 {
-            s.start(UVec2::new(px, 1), i);
+            s.start(UVec2::new(px, 1), i.into());
             first.push((s.next_2d(), s.next_1d(), s.next_2d()));
         }
     }
     // Reverse and interleaved orders give the same values.
     for px in (0..3u32).rev() {
         for i in (0..64u32).rev() {
-            s.start(UVec2::new(px, 1), i);
+            s.start(UVec2::new(px, 1), i.into());
             let got = (s.next_2d(), s.next_1d(), s.next_2d());
             assert_eq!(got, first[(px * 64 + i) as usize]);
         }

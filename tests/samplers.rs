@@ -28,7 +28,7 @@ fn all_kinds() -> Vec<SamplerKind> {
 
 /// Draw a mixed sequence of 1D and 2D requests (7 dimensions) at (pixel, index).
 fn draw(s: &mut AnySampler, pixel: UVec2, index: u32) -> Vec<f64> {
-    s.start(pixel, index);
+    s.start(pixel, index.into());
     let a = s.next_1d();
     let b = s.next_2d();
     let c = s.next_pixel_2d();
@@ -96,7 +96,7 @@ fn fill_is_bit_identical_to_the_trait_path() {
             let mut s = kind.build(n as u64, 5).unwrap();
             let mut slow = Vec::new();
             for i in 0..n {
-                s.start(UVec2::new(3, 0), i);
+                s.start(UVec2::new(3, 0), i.into());
                 let mut k = 0;
                 while k + 1 < dims {
                     let v = s.next_2d();
@@ -128,7 +128,7 @@ fn fill_is_bit_identical_to_the_trait_path() {
         let fast = points(&kind, 10_000, 3, 9, 0).unwrap();
         let mut s = kind.build(10_000, 9).unwrap();
         for i in [0u32, 8191, 8192, 8193, 9999] {
-            s.start(UVec2::ZERO, i);
+            s.start(UVec2::ZERO, i.into());
             let v = s.next_2d();
             assert_eq!(
                 (v.x, v.y, s.next_1d()),
@@ -295,7 +295,7 @@ fn first_sobol_dimension_is_van_der_corput_and_base_2_reverses_bits() {
     }
     let mut s = kind("sobol", Some("none")).build(1 << 16, 0).unwrap();
     for i in [0u32, 1, 2, 3, 12345, 65535] {
-        s.start(UVec2::ZERO, i);
+        s.start(UVec2::ZERO, i.into());
         assert_eq!(s.next_1d(), i.reverse_bits() as f64 / 4_294_967_296.0);
     }
 }

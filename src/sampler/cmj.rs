@@ -25,7 +25,7 @@ pub struct Cmj {
     n: u32,
     seed_key: u64,
     pixel_key: u64,
-    index: u32,
+    index: u64,
     dim: u32,
 }
 
@@ -45,8 +45,11 @@ impl Cmj {
     }
 
     #[inline]
-    fn value_2d(&self, index: u32, dim: u32) -> DVec2 {
+    fn value_2d(&self, index: u64, dim: u32) -> DVec2 {
         let key = dim_key(self.pixel_key, dim, true);
+        let Ok(index) = u32::try_from(index) else {
+            return DVec2::new(super::hash::pad(key, index), super::hash::pad(!key, index));
+        };
         let (m, n) = (self.m, self.n);
         let big = m * n;
         let s = permute(index, big, key);
@@ -74,7 +77,7 @@ impl Sampler for Cmj {
     fn samples_per_pixel(&self) -> u32 {
         self.m * self.n
     }
-    fn start(&mut self, pixel: UVec2, index: u32) {
+    fn start(&mut self, pixel: UVec2, index: u64) {
         self.pixel_key = derive(self.seed_key, pixel_id(pixel));
         self.index = index;
         self.dim = 0;

@@ -81,7 +81,7 @@ pub struct Halton {
     randomize: HaltonRandomize,
     seed_key: u64,
     pixel_key: u64,
-    index: u32,
+    index: u64,
     dim: u32,
     offset: u64,
     /// Digit permutations per dimension, valid when the stamp equals `generation`.
@@ -159,24 +159,24 @@ impl Halton {
 
     /// Dimension `dim` of sample `index` of the current pixel.
     #[inline]
-    fn value(&mut self, index: u32, dim: u32) -> f64 {
+    fn value(&mut self, index: u64, dim: u32) -> f64 {
         if dim >= Self::MAX_DIMS {
-            return hash::unit(derive(self.pixel_key, dim as u64), index as u64);
+            return hash::unit(derive(self.pixel_key, dim as u64), index);
         }
         let base = &bases()[dim as usize];
         let numerator = match self.randomize {
-            HaltonRandomize::None => radical_inverse_numerator(base, index as u64),
-            HaltonRandomize::Offset => radical_inverse_numerator(base, index as u64 + self.offset),
+            HaltonRandomize::None => radical_inverse_numerator(base, index),
+            HaltonRandomize::Offset => {
+                radical_inverse_numerator(base, index.wrapping_add(self.offset))
+            }
             HaltonRandomize::Permute => {
-                let i = base.reduce(index as u64);
+                let i = base.reduce(index);
                 self.ensure_perm(base, dim as usize, i);
                 self.perms[dim as usize].1.numerator(base, i)
             }
-            HaltonRandomize::Owen => owen_numerator(
-                base,
-                base.reduce(index as u64),
-                derive(self.pixel_key, dim as u64),
-            ),
+            HaltonRandomize::Owen => {
+                owen_numerator(base, base.reduce(index), derive(self.pixel_key, dim as u64))
+            }
         };
         to_unit(numerator, base)
     }
@@ -199,9 +199,9 @@ impl Halton {
     /// counter, so `N(i) = T_0[i mod b^G] + H(i - i mod b^G)` costs one table load and one add, and
     /// `H` is recomputed once per `b^G` points. Exact integer arithmetic: bit-identical to the
     /// direct formula. Base 2 uses the direct formula (a bit reversal).
-    fn fill_incremental(&self, first: u32, d: usize, own: usize, out: &mut [f64]) {
+    fn fill_incremental(&self, first: u64, d: usize, own: usize, out: &mut [f64]) {
         let bases = bases();
-        let start = first as u64 + self.offset;
+        let start = first + self.offset;
         let permute = self.randomize == HaltonRandomize::Permute;
         // Indices stay below 2^33 < every period (> 2^38): no reduction needed. State per dimension:
         // base 2: (reversed index, XOR mask); others: (first-group counter, high part).
@@ -254,10 +254,7 @@ impl Halton {
                 *x = to_unit(numerator, base);
             }
             for (k, x) in point.iter_mut().enumerate().skip(own) {
-                *x = hash::unit(
-                    derive(self.pixel_key, k as u64),
-                    (first as u64 + p as u64) as u32 as u64,
-                );
+                *x = hash::unit(derive(self.pixel_key, k as u64), first + p as u64);
             }
         }
     }
@@ -267,9 +264,8 @@ impl Halton {
     /// Fill for `Owen`: dimension by dimension, base 2 per index (its hash is cheap), other bases
     /// by [`OwenBatch`] (consecutive indices in lockstep with a shared top of the scrambling
     /// tree), bit-identical to [`owen_numerator`]. Indices wrap at 2^32 as in `start`.
-    fn fill_owen(&mut self, first: u32, d: usize, own: usize, out: &mut [f64]) {
+    fn fill_owen(&mut self, first: u64, d: usize, own: usize, out: &mut [f64]) {
         let count = out.len() / d;
-        let before_wrap = count.min((u32::MAX - first) as usize + 1);
         let mut nums = std::mem::take(&mut self.owen_numerators);
         nums.clear();
         nums.resize(count, 0);
@@ -277,12 +273,10 @@ impl Halton {
             let key = derive(self.pixel_key, k as u64);
             if base.b == 2 {
                 for (p, n) in nums.iter_mut().enumerate() {
-                    *n = owen_numerator(base, first.wrapping_add(p as u32) as u64, key);
+                    *n = owen_numerator(base, first + p as u64, key);
                 }
             } else {
-                let (head, tail) = nums.split_at_mut(before_wrap);
-                self.owen.numerators(base, key, first as u64, head);
-                self.owen.numerators(base, key, 0, tail);
+                self.owen.numerators(base, key, first, &mut nums);
             }
             for (point, &n) in out.chunks_exact_mut(d).zip(&nums) {
                 point[k] = to_unit(n, base);
@@ -290,7 +284,7 @@ impl Halton {
         }
         if own < d {
             for (p, point) in out.chunks_exact_mut(d).enumerate() {
-                let index = first.wrapping_add(p as u32) as u64;
+                let index = first + p as u64;
                 for (k, x) in point.iter_mut().enumerate().skip(own) {
                     *x = hash::unit(derive(self.pixel_key, k as u64), index);
                 }
@@ -307,7 +301,7 @@ impl Sampler for Halton {
     fn samples_per_pixel(&self) -> u32 {
         self.spp
     }
-    fn start(&mut self, pixel: UVec2, index: u32) {
+    fn start(&mut self, pixel: UVec2, index: u64) {
         self.set_pixel(pixel);
         self.index = index;
         self.dim = 0;
@@ -319,14 +313,24 @@ impl Sampler for Halton {
         v
     }
 
-    fn fill(&mut self, pixel: UVec2, first: u32, dims: u32, out: &mut [f64]) {
+    /// The fast paths below cover indices (with the offset) below 2^33, where no index reaches a
+    /// period; a fill going past 2^33 takes the definition's path (`start` per point), whose
+    /// `value` reduces every index modulo the period.
+    fn fill(&mut self, pixel: UVec2, first: u64, dims: u32, out: &mut [f64]) {
         let d = dims as usize;
         if d == 0 {
             return;
         }
-        self.set_pixel(pixel);
         let count = out.len() / d;
-        let last = first as u64 + count.saturating_sub(1) as u64;
+        let end = first
+            .checked_add(self.offset)
+            .and_then(|s| s.checked_add(count as u64));
+        if end.is_none_or(|e| e > 1 << 33) {
+            super::fill_by_start(self, pixel, first, dims, out);
+            return;
+        }
+        self.set_pixel(pixel);
+        let last = first + count.saturating_sub(1) as u64;
         let bases = bases();
         let own = d.min(PRIME_COUNT);
         if self.randomize == HaltonRandomize::Permute {
@@ -340,7 +344,7 @@ impl Sampler for Halton {
         } else {
             self.fill_incremental(first, d, own, out);
         }
-        self.index = first.wrapping_add(count as u32).wrapping_sub(1);
+        self.index = (first + count as u64).wrapping_sub(1);
         self.dim = dims;
     }
 }
@@ -364,7 +368,7 @@ mod tests {
             (0.875, 5.0 / 9.0),
         ];
         for (i, &(x, y)) in expect.iter().enumerate() {
-            h.start(UVec2::new(5, 6), i as u32);
+            h.start(UVec2::new(5, 6), i as u64);
             let p = h.next_2d();
             assert_eq!(p.x, x);
             assert!((p.y - y).abs() < 1e-14, "{i}: {} vs {y}", p.y);
@@ -392,7 +396,7 @@ mod pinned {
             let mut s = Halton::new(64, randomize, seed).unwrap();
             for pixel in [UVec2::ZERO, UVec2::new(3, 7)] {
                 for dims in [1u32, 2, 3, 16, 41] {
-                    for first in [0u32, 5, 1000, 123_456, (1 << 31) + 7, u32::MAX - 9] {
+                    for first in [0u64, 5, 1000, 123_456, (1 << 31) + 7, u32::MAX as u64 - 9] {
                         let count = 10usize;
                         let mut out = vec![0.0; count * dims as usize];
                         s.fill(pixel, first, dims, &mut out);
@@ -401,7 +405,7 @@ mod pinned {
                         }
                     }
                 }
-                for index in [0u32, 77, 99_999, u32::MAX] {
+                for index in [0u64, 77, 99_999, u32::MAX as u64] {
                     s.start(pixel, index);
                     for _ in 0..1030 {
                         h = fold(h, s.next_1d().to_bits());

@@ -80,6 +80,17 @@ pub fn permute_words(i: u32, n: u32, a: u64, b: u64) -> u32 {
     }
 }
 
+/// Padding past a set-based sampler's index range (stratified, LHS, CMJ at indices `>= 2^32`,
+/// where their `u32` permutations end): an independent uniform value keyed by
+/// `(key, index)`, so every `u64` index gets a value and none aliases an index below `2^32`.
+#[inline(always)]
+pub fn pad(key: u64, index: u64) -> f64 {
+    unit(key ^ PAD_KEY, index)
+}
+
+/// Separates padding streams from the sampler's own streams of the same key.
+const PAD_KEY: u64 = 0x7061_645f_7061_6421;
+
 /// Key of dimension `dim` of the sample stream of `pixel_key` (distinct for 1D and 2D requests).
 #[inline(always)]
 pub fn dim_key(pixel_key: u64, dim: u32, two_d: bool) -> u64 {

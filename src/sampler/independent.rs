@@ -36,16 +36,16 @@ impl Sampler for Independent {
     fn samples_per_pixel(&self) -> u32 {
         self.spp
     }
-    fn start(&mut self, pixel: UVec2, index: u32) {
+    fn start(&mut self, pixel: UVec2, index: u64) {
         let p = ((pixel.y as u64) << 32) | pixel.x as u64;
-        self.rng = rng::stream_from_key(rng::derive(rng::derive(self.key, p), index as u64));
+        self.rng = rng::stream_from_key(rng::derive(rng::derive(self.key, p), index));
     }
     fn next_1d(&mut self) -> f64 {
         rng::u64_to_unit(self.rng.next_u64())
     }
 
     /// Same values as `start` + `next_1d`, with the pixel's key derived once per call.
-    fn fill(&mut self, pixel: UVec2, first: u32, dims: u32, out: &mut [f64]) {
+    fn fill(&mut self, pixel: UVec2, first: u64, dims: u32, out: &mut [f64]) {
         let d = dims as usize;
         if d == 0 {
             return;
@@ -53,8 +53,7 @@ impl Sampler for Independent {
         let p = ((pixel.y as u64) << 32) | pixel.x as u64;
         let pixel_key = rng::derive(self.key, p);
         for (k, point) in out.chunks_exact_mut(d).enumerate() {
-            let mut r =
-                rng::stream_from_key(rng::derive(pixel_key, first.wrapping_add(k as u32) as u64));
+            let mut r = rng::stream_from_key(rng::derive(pixel_key, first.wrapping_add(k as u64)));
             for x in point.iter_mut() {
                 *x = rng::u64_to_unit(r.next_u64());
             }

@@ -326,15 +326,45 @@ impl SamplerKind {
         }
     }
 
-    /// The largest number of points (samples per pixel) and why.
+    /// The largest number of points (samples per pixel, a `u32` in [`Sampler::samples_per_pixel`])
+    /// and why. Sample *indices* can go further: [`SamplerKind::max_index`].
     pub fn max_points(&self) -> (u64, &'static str) {
         match self {
             SamplerKind::Naive => (Naive::PERIOD, "period of minstd_rand0"),
-            SamplerKind::Sobol { .. } => {
-                (u32::MAX as u64, "32-bit index; 2^32 - 1 fits a u32 count")
-            }
+            SamplerKind::Sobol { .. } => (
+                u32::MAX as u64,
+                "a set or pixel holds a u32 count of points; indices run to 2^64 - 1",
+            ),
             SamplerKind::Pmj02 => (pmj02::MAX_POINTS, pmj02::LIMIT_WHY),
             _ => (u32::MAX as u64, "the sample index is a u32"),
+        }
+    }
+
+    /// The largest sample index (of [`Sampler::start`], a `u64`) at which the sampler's own
+    /// construction and guarantees hold, and why; past it values are the stated padding.
+    pub fn max_index(&self) -> (u64, &'static str) {
+        match self {
+            SamplerKind::Independent => (u64::MAX, "keyed by the u64 index: every index"),
+            SamplerKind::Naive => (
+                Naive::PERIOD - 1,
+                "period of minstd_rand0: later indices repeat earlier ones",
+            ),
+            SamplerKind::Sobol { .. } => (
+                u64::MAX,
+                "64-bit direction numbers: 2^64 distinct points, 53 digits kept",
+            ),
+            SamplerKind::Halton { .. } => (
+                1 << 38,
+                "indices are reduced modulo b^(n_b) > 2^38 (the smallest over the bases)",
+            ),
+            SamplerKind::Pmj02 => (
+                pmj02::MAX_POINTS - 1,
+                "base sets end at 2^22 points; later indices get independent uniform values",
+            ),
+            _ => (
+                u32::MAX as u64,
+                "set permutations are on u32 indices; from 2^32 on, independent uniform values",
+            ),
         }
     }
 
@@ -498,7 +528,7 @@ impl Sampler for AnySampler {
         dispatch!(self, s => s.samples_per_pixel())
     }
     #[inline]
-    fn start(&mut self, pixel: UVec2, index: u32) {
+    fn start(&mut self, pixel: UVec2, index: u64) {
         dispatch!(self, s => s.start(pixel, index))
     }
     #[inline]
@@ -513,7 +543,7 @@ impl Sampler for AnySampler {
     fn next_pixel_2d(&mut self) -> DVec2 {
         dispatch!(self, s => s.next_pixel_2d())
     }
-    fn fill(&mut self, pixel: UVec2, first: u32, dims: u32, out: &mut [f64]) {
+    fn fill(&mut self, pixel: UVec2, first: u64, dims: u32, out: &mut [f64]) {
         dispatch!(self, s => s.fill(pixel, first, dims, out))
     }
 }

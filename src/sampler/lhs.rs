@@ -19,7 +19,7 @@ pub struct Lhs {
     spp: u32,
     seed_key: u64,
     pixel_key: u64,
-    index: u32,
+    index: u64,
     dim: u32,
 }
 
@@ -47,7 +47,7 @@ impl Sampler for Lhs {
     fn samples_per_pixel(&self) -> u32 {
         self.spp
     }
-    fn start(&mut self, pixel: UVec2, index: u32) {
+    fn start(&mut self, pixel: UVec2, index: u64) {
         self.pixel_key = derive(self.seed_key, pixel_id(pixel));
         self.index = index;
         self.dim = 0;

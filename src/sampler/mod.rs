@@ -44,7 +44,7 @@ pub use lhs::Lhs;
 pub use naive::Naive;
 pub use pmj02::Pmj02;
 pub use points::{PointSet, points};
-pub use sobol::{SOBOL_DIMS, Sobol, SobolRandomize, sobol_u32};
+pub use sobol::{SOBOL_DIMS, Sobol, SobolRandomize, sobol_u32, sobol_u64};
 pub use stratified::Stratified;
 
 /// The most nearly square factorisation `nx * ny = n` with `nx <= ny` (for stratified-type
@@ -64,7 +64,13 @@ pub trait Sampler: Clone + Send + Sync {
     /// Number of samples per pixel (= points per set in integration studies).
     fn samples_per_pixel(&self) -> u32;
     /// Position the sampler at sample `index` of `pixel`, dimension 0.
-    fn start(&mut self, pixel: UVec2, index: u32);
+    ///
+    /// The index is 64-bit so that studies numbering points globally, and global-index samplers
+    /// over a whole image, can go past 2^32. What a sampler gives past its own limit
+    /// ([`SamplerKind::max_index`]) is stated on the sampler: Sobol and independent serve every
+    /// index; set-based samplers (stratified, LHS, CMJ, PMJ02) give independent uniform padding
+    /// beyond their sets' index range.
+    fn start(&mut self, pixel: UVec2, index: u64);
     /// Next dimension's value in [0, 1).
     fn next_1d(&mut self) -> f64;
     /// Next two dimensions as a point in [0, 1)^2 (by default two calls of `next_1d`, x first;
@@ -86,23 +92,36 @@ pub trait Sampler: Clone + Send + Sync {
     /// and (odd `dims`) one `next_1d` gives; implementations may override this for speed but must
     /// stay bit-identical (tested for every sampler). Afterwards the sampler's position is
     /// unspecified: call `start` again.
-    fn fill(&mut self, pixel: UVec2, first: u32, dims: u32, out: &mut [f64]) {
-        let d = dims as usize;
-        if d == 0 {
-            return;
+    fn fill(&mut self, pixel: UVec2, first: u64, dims: u32, out: &mut [f64]) {
+        fill_by_start(self, pixel, first, dims, out)
+    }
+}
+
+/// [`Sampler::fill`] by its definition (`start`, then `next_2d` pairs and a last `next_1d`): the
+/// default, and the fallback of samplers whose fast fill covers only part of the index range.
+/// Indices wrap at 2^64.
+pub(crate) fn fill_by_start<S: Sampler + ?Sized>(
+    s: &mut S,
+    pixel: UVec2,
+    first: u64,
+    dims: u32,
+    out: &mut [f64],
+) {
+    let d = dims as usize;
+    if d == 0 {
+        return;
+    }
+    for (p, point) in out.chunks_exact_mut(d).enumerate() {
+        s.start(pixel, first.wrapping_add(p as u64));
+        let mut k = 0;
+        while k + 1 < d {
+            let v = s.next_2d();
+            point[k] = v.x;
+            point[k + 1] = v.y;
+            k += 2;
         }
-        for (p, point) in out.chunks_exact_mut(d).enumerate() {
-            self.start(pixel, first.wrapping_add(p as u32));
-            let mut k = 0;
-            while k + 1 < d {
-                let v = self.next_2d();
-                point[k] = v.x;
-                point[k + 1] = v.y;
-                k += 2;
-            }
-            if k < d {
-                point[k] = self.next_1d();
-            }
+        if k < d {
+            point[k] = s.next_1d();
         }
     }
 }

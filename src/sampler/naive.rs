@@ -75,9 +75,11 @@ impl Sampler for Naive {
     fn samples_per_pixel(&self) -> u32 {
         self.spp
     }
-    fn start(&mut self, _pixel: UVec2, index: u32) {
+    fn start(&mut self, _pixel: UVec2, index: u64) {
         // Output i+1 of the engine seeded with 1 is 16807^(i+1) mod M; engine k is (k+1) times it.
-        self.state0 = pow_mod(A, index as u64 + 1);
+        // 16807 is a primitive root mod M (order M - 1 = PERIOD), so reducing the exponent mod
+        // PERIOD changes no value and keeps `index + 1` from overflowing at u64::MAX.
+        self.state0 = pow_mod(A, index % Self::PERIOD + 1);
         self.dim = 0;
     }
     fn next_1d(&mut self) -> f64 {
@@ -97,7 +99,7 @@ mod tests {
         // 10000th output is 1043618065).
         let mut s = Naive::new(4).unwrap();
         for (i, expect) in [16807u64, 282_475_249, 1_622_650_073].iter().enumerate() {
-            s.start(UVec2::ZERO, i as u32);
+            s.start(UVec2::ZERO, i as u64);
             assert_eq!(s.next_1d(), *expect as f64 / 2f64.powi(31));
         }
         s.start(UVec2::ZERO, 9999);

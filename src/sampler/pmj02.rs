@@ -310,7 +310,7 @@ pub struct Pmj02 {
     level: usize,
     seed_key: u64,
     pixel_key: u64,
-    index: u32,
+    index: u64,
     dim: u32,
 }
 
@@ -342,18 +342,16 @@ impl Pmj02 {
 
     /// The randomised point `index` of the pair keyed by `key`, as two 53-bit fractions.
     #[inline]
-    fn pair(&self, index: u32, key: u64) -> (u64, u64) {
+    fn pair(&self, index: u64, key: u64) -> (u64, u64) {
         let h1 = mix64(key);
         let h2 = mix64(key ^ GOLDEN_GAMMA);
-        let low = hash::bits(key, index as u64);
-        if index as u64 >= MAX_POINTS {
-            return (
-                low >> 11,
-                hash::bits(key ^ GOLDEN_GAMMA, index as u64) >> 11,
-            );
+        let low = hash::bits(key, index);
+        if index >= MAX_POINTS {
+            return (low >> 11, hash::bits(key ^ GOLDEN_GAMMA, index) >> 11);
         }
         let set = below(h2, BASE_SETS as u64) as usize;
-        let j = shuffle_index(index, h2 as u32);
+        // index < MAX_POINTS = 2^22 here: the cast is exact.
+        let j = shuffle_index(index as u32, h2 as u32);
         let t = table(set, self.level);
         let v = if (j as usize) < t.len() {
             t[j as usize]
@@ -383,7 +381,7 @@ impl Sampler for Pmj02 {
     fn samples_per_pixel(&self) -> u32 {
         self.spp
     }
-    fn start(&mut self, pixel: UVec2, index: u32) {
+    fn start(&mut self, pixel: UVec2, index: u64) {
         self.pixel_key = derive(self.seed_key, pixel_id(pixel));
         self.index = index;
         self.dim = 0;

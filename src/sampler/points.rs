@@ -219,7 +219,7 @@ pub fn points(
         .enumerate()
         .for_each_init(
             || sampler.clone(),
-            |s, (c, out)| s.fill(pixel, (c * CHUNK_POINTS) as u32, dims as u32, out),
+            |s, (c, out)| s.fill(pixel, (c * CHUNK_POINTS) as u64, dims as u32, out),
         );
     Ok(PointSet {
         n: nu,

@@ -9,7 +9,10 @@ use glam::{DVec2, UVec2};
 /// keyed permutation of the sample indices. Shared by every sampler whose 2D pattern has no natural
 /// 1D analogue (pbrt-v4 `StratifiedSampler::Get1D`, PBRT 4th ed. §8.5).
 #[inline]
-pub(crate) fn stratified_1d(key: u64, index: u32, n: u32, jitter: bool) -> f64 {
+pub(crate) fn stratified_1d(key: u64, index: u64, n: u32, jitter: bool) -> f64 {
+    let Ok(index) = u32::try_from(index) else {
+        return super::hash::pad(key, index);
+    };
     let s = permute(index, n, key);
     let j = if jitter {
         unit32(key, index as u64)
@@ -64,7 +67,7 @@ pub struct Stratified {
     jitter: bool,
     seed_key: u64,
     pixel_key: u64,
-    index: u32,
+    index: u64,
     dim: u32,
 }
 
@@ -92,8 +95,11 @@ impl Stratified {
     }
 
     #[inline]
-    fn value_2d(&self, index: u32, dim: u32) -> DVec2 {
+    fn value_2d(&self, index: u64, dim: u32) -> DVec2 {
         let key = dim_key(self.pixel_key, dim, true);
+        let Ok(index) = u32::try_from(index) else {
+            return DVec2::new(super::hash::pad(key, index), super::hash::pad(!key, index));
+        };
         let s = permute(index, self.nx * self.ny, key);
         let (sx, sy) = (s % self.nx, s / self.nx);
         let (jx, jy) = if self.jitter {
@@ -123,7 +129,7 @@ impl Sampler for Stratified {
     fn samples_per_pixel(&self) -> u32 {
         self.nx * self.ny
     }
-    fn start(&mut self, pixel: UVec2, index: u32) {
+    fn start(&mut self, pixel: UVec2, index: u64) {
         self.pixel_key = derive(self.seed_key, pixel_id(pixel));
         self.index = index;
         self.dim = 0;

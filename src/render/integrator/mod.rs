@@ -428,7 +428,7 @@ fn render_tile<S: Sampler>(
                 sums.push(tree.node_sums(node, |b| {
                     let mut s = Sums::default();
                     for i in tree.samples(b) {
-                        smp.start(UVec2::new(x, y), i);
+                        smp.start(UVec2::new(x, y), i as u64);
                         let v = sample_pixel(world, integrator, &mut smp, x, y, &mut rays);
                         if v.is_finite() {
                             s.s1 += v;

@@ -51,7 +51,7 @@ pub fn sampler_rates(
                         |(s, buf), c| {
                             let first = c * points::CHUNK_POINTS;
                             let len = ((n as usize - first).min(points::CHUNK_POINTS)) * d as usize;
-                            s.fill(UVec2::ZERO, first as u32, d as u32, &mut buf[..len]);
+                            s.fill(UVec2::ZERO, first as u64, d as u32, &mut buf[..len]);
                             buf[..len].iter().sum::<f64>()
                         },
                     )
@@ -65,7 +65,7 @@ pub fn sampler_rates(
                     out.par_chunks_mut(chunk).enumerate().for_each_init(
                         || sampler.clone(),
                         |s, (c, o)| {
-                            s.fill(UVec2::ZERO, (c * points::CHUNK_POINTS) as u32, d as u32, o)
+                            s.fill(UVec2::ZERO, (c * points::CHUNK_POINTS) as u64, d as u32, o)
                         },
                     );
                     Ok::<_, SamplerError>(())
