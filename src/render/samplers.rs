@@ -4,7 +4,9 @@
 //! Names: the crate's sampler families with an optional randomisation suffix (`sobol-owen`,
 //! `halton-permute`, ...), `pmj02`, and Mitsuba 3's plugin names for the same constructions
 //! (`multijitter` -> correlated multi-jittered, `ldsampler` -> Owen-scrambled Sobol). Stratified,
-//! grid and CMJ use the most nearly square `nx x ny = spp` strata, so any spp works.
+//! grid and CMJ use the most nearly square `nx x ny = spp` strata, so any spp works. `zsobol`
+//! (pbrt-v4's `ZSobolSampler`) orders pixels along a fixed 2^16 x 2^16 Morton square, so it needs
+//! no image resolution (see [`crate::sampler::ZSobol`]).
 
 pub use crate::sampler::AnySampler;
 use crate::sampler::{SamplerKind, square_strata};
@@ -28,6 +30,7 @@ pub const NAMES: &[&str] = &[
     "sobol-none",
     "sobol-xor",
     "sobol-owen",
+    "zsobol",
     "ldsampler",
 ];
 

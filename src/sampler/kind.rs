@@ -2,14 +2,14 @@
 
 use super::{
     Cmj, Halton, HaltonRandomize, Independent, Lhs, Naive, Pmj02, Sampler, Sobol, SobolRandomize,
-    Stratified, pmj02, radical_inverse,
+    Stratified, ZSobol, pmj02, radical_inverse,
 };
 use glam::{DVec2, UVec2};
 use serde::{Deserialize, Serialize};
 
 /// Sampler names accepted by [`SamplerKind::parse`].
 pub const SAMPLER_NAMES: &str =
-    "independent, naive, grid, stratified, lhs, cmj, pmj02, halton, sobol";
+    "independent, naive, grid, stratified, lhs, cmj, pmj02, halton, sobol, zsobol";
 
 /// Dimension limit of the samplers that have no structural limit (memory sanity for point sets).
 pub const GENERIC_MAX_DIMS: u32 = 1 << 16;
@@ -184,6 +184,11 @@ pub enum SamplerKind {
         /// Randomisation.
         randomize: SobolRandomize,
     },
+    /// [`ZSobol`]: one Owen-scrambled Sobol sequence over the image in permuted Morton order (a
+    /// renderer's sampler: not in [`SamplerKind::catalog`], whose studies need independent
+    /// replicates).
+    #[serde(rename = "zsobol")]
+    ZSobol,
 }
 
 /// Parse `"32x32"` into `[32, 32]`.
@@ -243,6 +248,7 @@ impl SamplerKind {
                 };
                 SamplerKind::Sobol { randomize }
             }
+            "zsobol" => SamplerKind::ZSobol,
             _ => return Err(SamplerError::UnknownSampler(name)),
         };
         if let (Some(r), false) = (
@@ -295,6 +301,7 @@ impl SamplerKind {
             SamplerKind::Pmj02 => "pmj02",
             SamplerKind::Halton { .. } => "halton",
             SamplerKind::Sobol { .. } => "sobol",
+            SamplerKind::ZSobol => "zsobol",
         }
     }
 
@@ -356,6 +363,10 @@ impl SamplerKind {
             SamplerKind::Halton { .. } => (
                 1 << 38,
                 "indices are reduced modulo b^(n_b) > 2^38 (the smallest over the bases)",
+            ),
+            SamplerKind::ZSobol => (
+                u32::MAX as u64,
+                "global index = round, Morton code (2^16 x 2^16 pixels) and sample bits in 64 bits",
             ),
             SamplerKind::Pmj02 => (
                 pmj02::MAX_POINTS - 1,
@@ -464,6 +475,7 @@ impl SamplerKind {
                 AnySampler::Halton(Halton::new(n, randomize, seed)?)
             }
             SamplerKind::Sobol { randomize } => AnySampler::Sobol(Sobol::new(n, randomize, seed)?),
+            SamplerKind::ZSobol => AnySampler::ZSobol(ZSobol::new(n, seed)?),
         })
     }
 
@@ -503,6 +515,8 @@ pub enum AnySampler {
     Halton(Halton),
     /// [`Sobol`].
     Sobol(Sobol),
+    /// [`ZSobol`].
+    ZSobol(ZSobol),
 }
 
 macro_rules! dispatch {
@@ -516,6 +530,7 @@ macro_rules! dispatch {
             AnySampler::Pmj02($s) => $body,
             AnySampler::Halton($s) => $body,
             AnySampler::Sobol($s) => $body,
+            AnySampler::ZSobol($s) => $body,
         }
     };
 }

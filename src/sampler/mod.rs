@@ -31,6 +31,7 @@ pub mod points;
 pub mod radical_inverse;
 mod sobol;
 mod stratified;
+pub mod zsobol;
 
 pub use cmj::Cmj;
 pub use halton::{Halton, HaltonRandomize};
@@ -46,6 +47,7 @@ pub use pmj02::Pmj02;
 pub use points::{PointSet, points};
 pub use sobol::{SOBOL_DIMS, Sobol, SobolRandomize, sobol_u32, sobol_u64};
 pub use stratified::Stratified;
+pub use zsobol::ZSobol;
 
 /// The most nearly square factorisation `nx * ny = n` with `nx <= ny` (for stratified-type
 /// samplers at an arbitrary sample count; a prime n gives `1 x n`).
@@ -66,7 +68,7 @@ pub trait Sampler: Clone + Send + Sync {
     /// Position the sampler at sample `index` of `pixel`, dimension 0.
     ///
     /// The index is 64-bit so that studies numbering points globally, and global-index samplers
-    /// over a whole image, can go past 2^32. What a sampler gives past its own limit
+    /// over a whole image ([`ZSobol`]), can go past 2^32. What a sampler gives past its own limit
     /// ([`SamplerKind::max_index`]) is stated on the sampler: Sobol and independent serve every
     /// index; set-based samplers (stratified, LHS, CMJ, PMJ02) give independent uniform padding
     /// beyond their sets' index range.
