@@ -9,7 +9,7 @@ use glam::UVec2;
 use rayon::prelude::*;
 use serde::Serialize;
 
-/// Generation rates of every sampler of [`SamplerKind::catalog`] but `grid` at each of `dims`
+/// Generation rates of every sampler of [`SamplerKind::catalog`] but `grid`, and ZSobol, at each of `dims`
 /// (dimension counts a sampler does not support are skipped), `values` values per run.
 /// Stratified and CMJ sets are rounded down to a square number of points, and sets above a
 /// sampler's point limit are cut to it.
@@ -22,6 +22,8 @@ pub fn sampler_rates(
 ) -> Result<Vec<SamplerRate>, SamplerError> {
     let mut kinds = SamplerKind::catalog();
     kinds.retain(|k| !matches!(k, SamplerKind::Grid { .. }));
+    // ZSobol is a renderer's sampler (not in the catalog); its rate is measured here too.
+    kinds.push(SamplerKind::ZSobol);
     let mut rows = Vec::new();
     for kind in &kinds {
         for &d in dims {
