@@ -2,14 +2,14 @@
 
 use super::{
     Cmj, Halton, HaltonRandomize, Independent, Lhs, Naive, Pmj02, Sampler, Sobol, SobolRandomize,
-    Stratified, pmj02, radical_inverse,
+    Stratified, ZSobol, pmj02, radical_inverse,
 };
 use glam::{DVec2, UVec2};
 use serde::{Deserialize, Serialize};
 
 /// Sampler names accepted by [`SamplerKind::parse`].
 pub const SAMPLER_NAMES: &str =
-    "independent, naive, grid, stratified, lhs, cmj, pmj02, halton, sobol";
+    "independent, naive, grid, stratified, lhs, cmj, pmj02, halton, sobol, zsobol";
 
 /// Dimension limit of the samplers that have no structural limit (memory sanity for point sets).
 pub const GENERIC_MAX_DIMS: u32 = 1 << 16;
@@ -184,6 +184,11 @@ pub enum SamplerKind {
         /// Randomisation.
         randomize: SobolRandomize,
     },
+    /// [`ZSobol`]: one Owen-scrambled Sobol sequence over the image in permuted Morton order (a
+    /// renderer's sampler: not in [`SamplerKind::catalog`], whose studies need independent
+    /// replicates).
+    #[serde(rename = "zsobol")]
+    ZSobol,
 }
 
 /// Parse `"32x32"` into `[32, 32]`.
@@ -243,6 +248,7 @@ impl SamplerKind {
                 };
                 SamplerKind::Sobol { randomize }
             }
+            "zsobol" => SamplerKind::ZSobol,
             _ => return Err(SamplerError::UnknownSampler(name)),
         };
         if let (Some(r), false) = (
@@ -295,6 +301,7 @@ impl SamplerKind {
             SamplerKind::Pmj02 => "pmj02",
             SamplerKind::Halton { .. } => "halton",
             SamplerKind::Sobol { .. } => "sobol",
+            SamplerKind::ZSobol => "zsobol",
         }
     }
 
@@ -326,15 +333,49 @@ impl SamplerKind {
         }
     }
 
-    /// The largest number of points (samples per pixel) and why.
+    /// The largest number of points (samples per pixel, a `u32` in [`Sampler::samples_per_pixel`])
+    /// and why. Sample *indices* can go further: [`SamplerKind::max_index`].
     pub fn max_points(&self) -> (u64, &'static str) {
         match self {
             SamplerKind::Naive => (Naive::PERIOD, "period of minstd_rand0"),
-            SamplerKind::Sobol { .. } => {
-                (u32::MAX as u64, "32-bit index; 2^32 - 1 fits a u32 count")
-            }
+            SamplerKind::Sobol { .. } => (
+                u32::MAX as u64,
+                "a set or pixel holds a u32 count of points; indices run to 2^64 - 1",
+            ),
             SamplerKind::Pmj02 => (pmj02::MAX_POINTS, pmj02::LIMIT_WHY),
             _ => (u32::MAX as u64, "the sample index is a u32"),
+        }
+    }
+
+    /// The largest sample index (of [`Sampler::start`], a `u64`) at which the sampler's own
+    /// construction and guarantees hold, and why; past it values are the stated padding.
+    pub fn max_index(&self) -> (u64, &'static str) {
+        match self {
+            SamplerKind::Independent => (u64::MAX, "keyed by the u64 index: every index"),
+            SamplerKind::Naive => (
+                Naive::PERIOD - 1,
+                "period of minstd_rand0: later indices repeat earlier ones",
+            ),
+            SamplerKind::Sobol { .. } => (
+                u64::MAX,
+                "64-bit direction numbers: 2^64 distinct points, 53 digits kept",
+            ),
+            SamplerKind::Halton { .. } => (
+                1 << 38,
+                "indices are reduced modulo b^(n_b) > 2^38 (the smallest over the bases)",
+            ),
+            SamplerKind::ZSobol => (
+                u32::MAX as u64,
+                "global index = round, Morton code (2^16 x 2^16 pixels) and sample bits in 64 bits",
+            ),
+            SamplerKind::Pmj02 => (
+                pmj02::MAX_POINTS - 1,
+                "base sets end at 2^22 points; later indices get independent uniform values",
+            ),
+            _ => (
+                u32::MAX as u64,
+                "set permutations are on u32 indices; from 2^32 on, independent uniform values",
+            ),
         }
     }
 
@@ -434,6 +475,7 @@ impl SamplerKind {
                 AnySampler::Halton(Halton::new(n, randomize, seed)?)
             }
             SamplerKind::Sobol { randomize } => AnySampler::Sobol(Sobol::new(n, randomize, seed)?),
+            SamplerKind::ZSobol => AnySampler::ZSobol(ZSobol::new(n, seed)?),
         })
     }
 
@@ -473,6 +515,8 @@ pub enum AnySampler {
     Halton(Halton),
     /// [`Sobol`].
     Sobol(Sobol),
+    /// [`ZSobol`].
+    ZSobol(ZSobol),
 }
 
 macro_rules! dispatch {
@@ -486,6 +530,7 @@ macro_rules! dispatch {
             AnySampler::Pmj02($s) => $body,
             AnySampler::Halton($s) => $body,
             AnySampler::Sobol($s) => $body,
+            AnySampler::ZSobol($s) => $body,
         }
     };
 }
@@ -498,7 +543,7 @@ impl Sampler for AnySampler {
         dispatch!(self, s => s.samples_per_pixel())
     }
     #[inline]
-    fn start(&mut self, pixel: UVec2, index: u32) {
+    fn start(&mut self, pixel: UVec2, index: u64) {
         dispatch!(self, s => s.start(pixel, index))
     }
     #[inline]
@@ -513,7 +558,7 @@ impl Sampler for AnySampler {
     fn next_pixel_2d(&mut self) -> DVec2 {
         dispatch!(self, s => s.next_pixel_2d())
     }
-    fn fill(&mut self, pixel: UVec2, first: u32, dims: u32, out: &mut [f64]) {
+    fn fill(&mut self, pixel: UVec2, first: u64, dims: u32, out: &mut [f64]) {
         dispatch!(self, s => s.fill(pixel, first, dims, out))
     }
 }
