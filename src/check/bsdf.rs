@@ -125,6 +125,9 @@ pub enum Check {
     Furnace,
     /// The model panicked.
     Panic,
+    /// A callback of a model written in another language failed (see
+    /// [`crate::check::foreign_bsdf`]).
+    Callback,
 }
 
 impl Check {
@@ -143,6 +146,7 @@ impl Check {
             Check::Distribution => "distribution",
             Check::Furnace => "furnace",
             Check::Panic => "panic",
+            Check::Callback => "callback",
         }
     }
 }
@@ -241,6 +245,15 @@ pub fn test_bsdf_at(
     wis: &[DVec3],
     cfg: &BsdfConfig,
 ) -> Result<BsdfOutcome, DomainError> {
+    validate(cfg)?;
+    let name = guard(|| bsdf.name()).unwrap_or_else(|_| "(unnamed bsdf)".into());
+    sweep(name, wis, cfg, |name, wi, alpha| {
+        test_incident(bsdf, name, wi, cfg, alpha)
+    })
+}
+
+/// The settings [`test_bsdf_at`] refuses.
+pub(crate) fn validate(cfg: &BsdfConfig) -> Result<(), DomainError> {
     if !(cfg.family_alpha > 0.0 && cfg.family_alpha < 1.0) {
         return Err(DomainError::Config(format!(
             "family_alpha = {} must lie in (0, 1)",
@@ -252,12 +265,22 @@ pub fn test_bsdf_at(
             "tolerances must be numbers >= 0 and checks >= 2".into(),
         ));
     }
-    let name = guard(|| bsdf.name()).unwrap_or_else(|_| "(unnamed bsdf)".into());
+    Ok(())
+}
+
+/// The sweep of [`test_bsdf_at`] (settings already checked) with `incident(name, wi, alpha)`
+/// testing one direction; [`crate::check::foreign_bsdf`] runs its replay rounds there.
+pub(crate) fn sweep(
+    name: String,
+    wis: &[DVec3],
+    cfg: &BsdfConfig,
+    mut incident_at: impl FnMut(&str, DVec3, f64) -> Result<IncidentOutcome, DomainError>,
+) -> Result<BsdfOutcome, DomainError> {
     let tests = 3 * wis.len();
     let alpha = sidak(cfg.family_alpha, tests);
     let mut incident = Vec::with_capacity(wis.len());
     for &wi in wis {
-        incident.push(test_incident(bsdf, &name, wi, cfg, alpha)?);
+        incident.push(incident_at(&name, wi, alpha)?);
     }
     let first = incident.iter().find(|o| !o.passed);
     let (passed, check, reason) = match first {
@@ -292,7 +315,12 @@ fn guard<T>(f: impl FnOnce() -> T) -> Result<T, String> {
     std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)).map_err(|p| panic_message(p.as_ref()))
 }
 
-fn fmt_dir(w: DVec3) -> String {
+/// The name of the test at one `wi`: it keys the random streams of that direction.
+pub(crate) fn case_name(name: &str, wi: DVec3) -> String {
+    format!("{name} at wi = {}", fmt_dir(wi))
+}
+
+pub(crate) fn fmt_dir(w: DVec3) -> String {
     format!("({:.6}, {:.6}, {:.6})", w.x, w.y, w.z)
 }
 
@@ -311,7 +339,7 @@ struct Measured {
     furnace: Option<Furnace>,
 }
 
-fn test_incident(
+pub(crate) fn test_incident(
     bsdf: &dyn Bsdf,
     name: &str,
     wi: DVec3,
@@ -370,7 +398,7 @@ fn checks_at(
     if let Err(f) = check_input(wi, lobes) {
         return Ok(Err(f));
     }
-    let case = format!("{name} at wi = {}", fmt_dir(wi));
+    let case = case_name(name, wi);
     let support = bsdf.support(wi);
     let key = case_key(cfg.seed, &case);
     let pass = match pointwise(
@@ -487,6 +515,11 @@ fn checks_at(
             String::new()
         }
     )))
+}
+
+/// Whether `wi` passes the `input` check (step 1) for a model with these lobes.
+pub(crate) fn input_ok(wi: DVec3, lobes: Lobes) -> bool {
+    check_input(wi, lobes).is_ok()
 }
 
 fn check_input(wi: DVec3, lobes: Lobes) -> Result<(), Fail> {

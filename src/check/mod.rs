@@ -1,10 +1,12 @@
 //! The adapter from a [`Warp`] to the chi-square test, which takes closures only: the warp's
 //! bounds become the histogram's domain, its map, density, support and inverse the test's inputs.
 //! It sits above both the warps and the statistics it calls (`stats` knows nothing of warps).
-//! [`foreign`] is the same adapter for code that works on batches of rows (Python, C, C++).
+//! [`foreign`] is the same adapter for code that works on batches of rows (Python, C, C++), and
+//! [`foreign_bsdf`] the BSDF adapter for such code.
 
 pub mod bsdf;
 pub mod foreign;
+pub mod foreign_bsdf;
 
 use crate::stats::chi2::{
     Config, Done, IntegralCache, MapSource, Outcome, Part, case_key, default_resolution,
