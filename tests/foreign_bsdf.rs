@@ -7,7 +7,7 @@
 
 use glam::{DVec2, DVec3};
 use mcverify::bsdf::{self, Bsdf, BsdfSample, Lambertian, Lobes, planted::planted};
-use mcverify::check::bsdf::{BsdfConfig, Check, direction_at, test_bsdf_at, incident_sweep};
+use mcverify::check::bsdf::{BsdfConfig, Check, direction_at, incident_sweep, test_bsdf_at};
 use mcverify::check::foreign_bsdf::{ForeignBsdf, test_foreign_bsdf_at};
 use mcverify::stats::chi2::BatchResult;
 use mcverify::support::Support;
@@ -118,7 +118,12 @@ fn same(m: &dyn Bsdf, wis: &[DVec3]) {
             t.elapsed().as_secs_f64(),
             foreign.reason
         );
-        assert_eq!(json(&foreign), json(&direct), "{} at batch {batch}", m.name());
+        assert_eq!(
+            json(&foreign),
+            json(&direct),
+            "{} at batch {batch}",
+            m.name()
+        );
     }
 }
 
@@ -180,14 +185,9 @@ fn bad_values_get_the_rust_reasons() {
         }
     }
     let wis = [DVec3::Z, DVec3::NAN, DVec3::X, -DVec3::Z];
-    for (k, check) in [
-        Check::Sample,
-        Check::Sample,
-        Check::Sample,
-        Check::Values,
-    ]
-    .into_iter()
-    .enumerate()
+    for (k, check) in [Check::Sample, Check::Sample, Check::Sample, Check::Values]
+        .into_iter()
+        .enumerate()
     {
         let m = Bad(k as u8);
         let direct = test_bsdf_at(&m, &wis, &cfg()).unwrap();

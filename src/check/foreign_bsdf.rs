@@ -152,7 +152,9 @@ fn incident(
             if let Err(why) = prefetch_stream(f, &mut memo, wi, &case, cfg) {
                 return Ok(callback_failed(wi, why, t0));
             }
-            misses.sample.retain(|r| !memo.sample.map.contains_key(&Key::of(r)));
+            misses
+                .sample
+                .retain(|r| !memo.sample.map.contains_key(&Key::of(r)));
         }
         if let Err(why) = evaluate(f, &mut memo, &misses) {
             return Ok(callback_failed(wi, why, t0));
@@ -399,8 +401,7 @@ fn call_sample(
         out.resize(chunk.len() * 5, 0.0);
         valid.clear();
         valid.resize(chunk.len(), false);
-        (f.sample)(&input, &mut out, &mut valid)
-            .map_err(|why| failed("sample", why))?;
+        (f.sample)(&input, &mut out, &mut valid).map_err(|why| failed("sample", why))?;
         for ((row, o), &ok) in chunk.iter().zip(out.chunks_exact(5)).zip(&valid) {
             let s = ok.then(|| BsdfSample {
                 wo: DVec3::new(o[0], o[1], o[2]),
