@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # CI steps of the C API (bindings/c): format and lint the crate, build libmcverify.so/.a in
-# release, run the crate's Rust tests, then compile the C test program against the static library
+# release, run the crate's Rust tests, then compile the C test programs against the static library
 # and the C++ examples (bindings/c/examples/ and the one in bindings/c/README.md) against the
 # shared one, with the machine's cc/c++, and run them all.
 # Runs from the repository root; needs no network once the crates are fetched. After the root
@@ -29,7 +29,19 @@ echo "== C test (C99, static library)"
 cc -std=c99 -D_POSIX_C_SOURCE=200809L -Wall -Wextra -Werror -pedantic -O2 \
     -I bindings/c/include bindings/c/tests/test_capi.c \
     "$lib/libmcverify.a" "${native_libs[@]}" -o "$out/test_capi"
+
+echo "== C BSDF test (C99, static library)"
+cc -std=c99 -D_POSIX_C_SOURCE=200809L -Wall -Wextra -Werror -pedantic -O2 \
+    -I bindings/c/include bindings/c/tests/test_bsdf.c \
+    "$lib/libmcverify.a" "${native_libs[@]}" -o "$out/test_bsdf"
+"$out/test_bsdf"
 "$out/test_capi"
+
+echo "== C BSDF test (C99, static library)"
+cc -std=c99 -D_POSIX_C_SOURCE=200809L -Wall -Wextra -Werror -pedantic -O2 \
+    -I bindings/c/include bindings/c/tests/test_bsdf.c \
+    "$lib/libmcverify.a" "${native_libs[@]}" -o "$out/test_bsdf"
+"$out/test_bsdf"
 
 echo "== C++ example (C++17, shared library)"
 c++ -std=c++17 -Wall -Wextra -Werror -O2 -I bindings/c/include \

@@ -323,6 +323,122 @@ int mcv_outcome_json(const mcv_outcome *o, const char **out);
 int mcv_outcome_histogram(const mcv_outcome *o, uint32_t *nx, uint32_t *ny,
                           const uint64_t **observed, const double **expected);
 
+/* ---- BSDFs ------------------------------------------------------------------------------- */
+
+/* A BSDF in the local shading frame (z = the shading normal; wi and wo both point away from the
+ * surface; reflection keeps the side of wi, transmission changes it), tested by the Rust crate's
+ * BSDF adapter: at each incident direction the pointwise checks on the first `checks` samples
+ * (wo a finite unit direction on a side the model scatters to, its pdf > 0 and weight finite;
+ * the sample's pdf equals pdf(wi, wo); its weight equals eval(wi, wo) |wo.z| / pdf; reciprocity
+ * for a reciprocal model), the same on a fixed grid of wo plus reachability (eval > 0 implies
+ * pdf > 0), the normalisation (pdf integrates to at most 1), the returned fraction and the exact
+ * chi-square test of `samples` returned directions against pdf, and the white furnace (albedo
+ * at most 1, 1 for a lossless model, equal to the mean weight). The outcome equals the Rust
+ * adapter's for a Rust model computing the same values.
+ *
+ * THREADS: unlike a warp's, a BSDF's callbacks are called ONE AT A TIME, from the thread that
+ * called mcv_test_bsdf (the rows are evaluated in batches and replayed into the checks), so they
+ * need not be reentrant. */
+
+/** Scatters to the side of wi. */
+#define MCV_LOBE_REFLECTION 1
+/** Scatters to the other side. */
+#define MCV_LOBE_TRANSMISSION 2
+
+/** The sampler: n rows of 6 doubles at `in` (wi.x, wi.y, wi.z, u_lobe, u1, u2; the uniforms in
+ *  [0, 1), u_lobe choosing the lobe); writes n rows of 5 doubles at `out` (wo.x, wo.y, wo.z,
+ *  pdf, weight) and n flags at `valid` (1: a direction was returned, 0: none, the row's values
+ *  then ignored). weight = eval(wi, wo) |wo.z| / pdf. Return 0, or an error code that ends the
+ *  test at that direction with the reason
+ *    the sample callback of BSDF "<name>" returned error code <value>. */
+typedef int (*mcv_bsdf_sample_fn)(const double *in, size_t n, double *out, int *valid,
+                                  void *user);
+/** eval or pdf: n rows of 6 doubles (wi, wo) at `in`, n values at `out` (eval: f(wi, wo)
+ *  without the cosine; pdf: the density of sample's wo w.r.t. solid angle). */
+typedef int (*mcv_bsdf_pair_fn)(const double *in, size_t n, double *out, void *user);
+
+/** A BSDF as callbacks. Initialise it with MCV_BSDF_INIT (callbacks NULL, reflection only,
+ *  reciprocal, not lossless, ior 1 on both sides, default checks and sweep) and set the rest. */
+typedef struct mcv_bsdf {
+    /** sizeof(mcv_bsdf) (MCV_BSDF_INIT sets it): mcv_test_bsdf refuses any other value. */
+    size_t struct_size;
+    /** The model's name (UTF-8, not NULL): keys the random streams with the seed. */
+    const char *name;
+    /** Passed unchanged to every callback. */
+    void *user;
+    mcv_bsdf_sample_fn sample;
+    mcv_bsdf_pair_fn eval;
+    mcv_bsdf_pair_fn pdf;
+    /** MCV_LOBE_REFLECTION, MCV_LOBE_TRANSMISSION, or both or-ed. */
+    int lobes;
+    /** Non-zero: f(wi, wo) n(wi)^2 = f(wo, wi) n(wo)^2 is checked. */
+    int reciprocal;
+    /** Non-zero: the albedo must be 1 at every wi. */
+    int lossless;
+    /** Indices of refraction above (z > 0) and below the surface (> 0). */
+    double ior_above;
+    double ior_below;
+    /** Samples per direction through the pointwise checks (0: 10^5). */
+    uint64_t checks;
+    /** Polar angles of wi in degrees, azimuth 1 rad (above 90: from below); NULL: 0, 45, 80
+     *  and, with transmission, 180, 135, 100. */
+    const double *incident_deg;
+    size_t n_incident;
+} mcv_bsdf;
+
+/** An mcv_bsdf with the defaults above and struct_size = sizeof(mcv_bsdf). */
+static inline mcv_bsdf mcv_bsdf_init(void) {
+#ifdef __cplusplus
+    mcv_bsdf b = {};
+#else
+    mcv_bsdf b = {0};
+#endif
+    b.struct_size = sizeof(mcv_bsdf);
+    b.lobes = MCV_LOBE_REFLECTION;
+    b.reciprocal = 1;
+    b.ior_above = 1.0;
+    b.ior_below = 1.0;
+    return b;
+}
+
+/** Initialiser of an mcv_bsdf (`mcv_bsdf b = MCV_BSDF_INIT;`): see mcv_bsdf_init. */
+#define MCV_BSDF_INIT mcv_bsdf_init()
+
+/** Opaque BSDF test outcome. */
+typedef struct mcv_bsdf_outcome mcv_bsdf_outcome;
+
+/** Test `bsdf`. From `config`: samples (returned directions per incident direction in the
+ *  chi-square test), seed, alpha (the sweep's family-wise false-alarm rate), resolution, batch
+ *  (most rows per callback call) and threads (the library's own work). On MCV_OK *out holds
+ *  the outcome (free it with mcv_bsdf_outcome_free); on an error (a NULL pointer, a wrong
+ *  struct_size, a missing callback, bad lobes, ior or angles, samples or checks above 2 10^7)
+ *  *out is NULL and mcv_last_error says why. */
+int mcv_test_bsdf(const mcv_config *config, const mcv_bsdf *bsdf, mcv_bsdf_outcome **out);
+/** Free a BSDF outcome and the strings it lent (NULL does nothing). */
+void mcv_bsdf_outcome_free(mcv_bsdf_outcome *o);
+/** *out = 1 if every incident direction passed every check, else 0. */
+int mcv_bsdf_outcome_accepted(const mcv_bsdf_outcome *o, int *out);
+/** The first failing direction's reason (it opens with the check's name), or a summary. */
+int mcv_bsdf_outcome_reason(const mcv_bsdf_outcome *o, const char **out);
+/** The whole outcome as JSON (every field of every direction). */
+int mcv_bsdf_outcome_json(const mcv_bsdf_outcome *o, const char **out);
+/** Number of incident directions tested. */
+int mcv_bsdf_outcome_incidents(const mcv_bsdf_outcome *o, size_t *out);
+/** Direction k's polar angle in degrees and whether it passed (1) or not (0). */
+int mcv_bsdf_outcome_incident(const mcv_bsdf_outcome *o, size_t k, double *theta_deg,
+                              int *passed);
+/** Direction k's failed check ("sample", "values", "sample pdf", "weight", "reachability",
+ *  "support", "reciprocity", "normalisation", "distribution", "furnace", "callback", ...; ""
+ *  when it passed) and its reason; valid until the outcome is freed. */
+int mcv_bsdf_outcome_incident_reason(const mcv_bsdf_outcome *o, size_t k, const char **check,
+                                     const char **reason);
+/** Direction k's numbers, NaN when their step did not run: the chi-square p-value, the pdf's
+ *  integral over the sphere, the fraction of draws sample returned, the furnace albedo (exact
+ *  cell integrals of eval |cos|) and the mean weight. */
+int mcv_bsdf_outcome_incident_values(const mcv_bsdf_outcome *o, size_t k, double *p_value,
+                                     double *pdf_integral, double *returned_fraction,
+                                     double *albedo, double *mean_weight);
+
 #ifdef __cplusplus
 } /* extern "C" */
 #endif

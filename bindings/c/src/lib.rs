@@ -1,6 +1,7 @@
 //! The C API of mcverify (`include/mcverify.h` is its documented header): opaque handles for a
 //! test's settings ([`config`]), its domain and support ([`support`]), the warp as C function
-//! pointers and the test itself ([`warp`]), and the outcome's fields ([`outcome`]). This file
+//! pointers and the test itself ([`warp`]), and the outcome's fields ([`outcome`]); a BSDF as
+//! function pointers, its test and outcome ([`bsdf`]). This file
 //! holds the status codes, the per-thread error message and the guard every entry point runs in.
 //!
 //! No Rust panic may unwind into C: every `extern "C"` function runs its body through [`guard`]
@@ -8,6 +9,7 @@
 //! The C side never unwinds into Rust either: callbacks return error codes (the header tells C++
 //! callers to catch their exceptions inside the callback).
 
+pub mod bsdf;
 pub mod config;
 pub mod outcome;
 pub mod support;

@@ -244,6 +244,7 @@ fn exported() -> (Vec<String>, Vec<(String, i64)>, Vec<String>) {
         include_str!("support.rs"),
         include_str!("warp.rs"),
         include_str!("outcome.rs"),
+        include_str!("bsdf.rs"),
     ];
     let mut funcs = Vec::new();
     let mut consts = Vec::new();
