@@ -5,9 +5,11 @@
 //!
 //! Files: [`callbacks`] (Python callables as the core's batch callbacks: shapes, dtypes,
 //! exceptions, Ctrl-C), [`support`] (support pieces from Python values), [`chi2`] (the test and
-//! its expected-count cache), [`outcome`] (the result object), [`extras`] (points, discrepancy,
+//! its expected-count cache), [`outcome`] (the result object), [`bsdf`] (the BSDF adapter and
+//! the Rust models by name), [`extras`] (points, discrepancy,
 //! the registered warps and gate, and the stream check).
 
+mod bsdf;
 mod callbacks;
 mod chi2;
 mod extras;
@@ -20,6 +22,10 @@ use pyo3::prelude::*;
 #[pymodule]
 fn _mcverify(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<outcome::Outcome>()?;
+    m.add_class::<bsdf::BsdfOutcome>()?;
+    m.add_function(wrap_pyfunction!(bsdf::bsdf_test, m)?)?;
+    m.add_function(wrap_pyfunction!(bsdf::bsdfs, m)?)?;
+    m.add_function(wrap_pyfunction!(bsdf::rust_bsdf_test, m)?)?;
     m.add_function(wrap_pyfunction!(chi2::chi2_test, m)?)?;
     m.add_function(wrap_pyfunction!(chi2::clear_cache, m)?)?;
     m.add_function(wrap_pyfunction!(chi2::cache_size, m)?)?;

@@ -19,6 +19,8 @@ points       point sets of the Rust samplers (independent, stratified, lhs, cmj,
 discrepancy  centred / wrap-around / mixture / L2-star discrepancy (as ``scipy.stats.qmc``)
 warps        the warps registered in the Rust crate's chi-square gate
 gate         run that gate (what ``mcverify chi2`` runs)
+bsdf_test    the BSDF adapter: sample / eval / pdf checked against each other over incident angles
+bsdfs        the BSDF models shipped (and planted) in the Rust crate; rust_bsdf_test runs one
 clear_cache  forget the cached expected counts
 """
 
@@ -33,7 +35,12 @@ import numpy as np
 from . import _mcverify
 
 __all__ = [
+    "BsdfIncident",
+    "BsdfResult",
     "Chi2Result",
+    "bsdf_test",
+    "bsdfs",
+    "rust_bsdf_test",
     "GateResult",
     "Support",
     "chi2_test",
@@ -600,3 +607,272 @@ def gate(
         res,
     )
     return GateResult(suite, cases)
+
+
+# ---------------------------------------------------------------------------------------------
+# BSDFs
+
+
+class BsdfIncident:
+    """The verdict at one incident direction of :func:`bsdf_test`.
+
+    Attributes: ``wi`` (the direction, ``[x, y, z]``), ``theta_deg``, ``passed``, ``check``
+    (the first failed check's name, as reasons spell it with ``_`` for spaces, or None),
+    ``reason``, ``pdf_integral``, ``returned_fraction``, ``chi2`` (the chi-square test's fields
+    as a dict, or None), ``furnace`` (``cubature``, ``cubature_error``, ``mean_weight``,
+    ``standard_error``, or None), ``seconds``; for convenience ``p_value`` and ``statistic``
+    (of the chi-square test), ``albedo`` (the furnace's cubature) and ``mean_weight``, each None
+    when that step did not run; ``observed`` and ``expected``: the chi-square histograms, shape
+    ``(ny, nx)`` over ``(z, phi)``, or None.
+    """
+
+    def __init__(self, fields: dict, observed, expected):
+        for k, v in fields.items():
+            setattr(self, k, v)
+        chi2 = fields.get("chi2") or {}
+        furnace = fields.get("furnace") or {}
+        self.p_value = chi2.get("p_value")
+        self.statistic = chi2.get("statistic")
+        self.albedo = furnace.get("cubature")
+        self.mean_weight = furnace.get("mean_weight")
+        self.observed = observed
+        self.expected = expected
+
+    def __repr__(self) -> str:
+        return f"BsdfIncident(theta_deg={self.theta_deg:.6g}, passed={self.passed}, reason={self.reason!r})"
+
+
+class BsdfResult:
+    """The outcome of :func:`bsdf_test`: ``name``, ``accepted`` (every direction passed; also
+    ``passed``), ``check`` and ``reason`` (the first failing direction's, or a summary),
+    ``alpha`` (each statistical test's level), ``family_alpha``, ``tests`` and ``incident`` (a
+    list of :class:`BsdfIncident`, in sweep order)."""
+
+    def __init__(self, native: "_mcverify.BsdfOutcome"):
+        self._native = native
+        self._fields = json.loads(native.json())
+        for k, v in self._fields.items():
+            if k != "incident":
+                setattr(self, k, v)
+        self.accepted = self._fields["passed"]
+        self.incident = [
+            BsdfIncident(f, native.observed(k), native.expected(k))
+            for k, f in enumerate(self._fields["incident"])
+        ]
+
+    def to_dict(self) -> dict:
+        """All fields as a dict (the Rust crate's ``BsdfOutcome`` serialised)."""
+        return json.loads(json.dumps(self._fields))
+
+    def write_heatmap(self, path, incident: int = 0) -> None:
+        """Write the CLI's heat-map PNG of the chi-square test at direction ``incident``
+        (observed, expected, standardised difference). ``ValueError`` if that direction
+        stopped before its chi-square test, ``IndexError`` for a direction that does not exist."""
+        import os
+
+        self._native.write_heatmap(os.fspath(path), _int(incident, "incident"))
+
+    def __repr__(self) -> str:
+        return f"BsdfResult(name={self.name!r}, accepted={self.accepted}, reason={self.reason!r})"
+
+
+class _ShapeError(ValueError):
+    """A callback returned arrays of the wrong shape (re-raised as ValueError)."""
+
+
+def _array(x, what: str, shape: tuple, fail) -> np.ndarray:
+    try:
+        a = np.asarray(x, dtype=np.float64)
+    except (TypeError, ValueError) as e:
+        fail(f"{what} cannot be read as a float64 array of shape {shape}: {e}")
+    if a.shape != shape:
+        fail(f"{what} has shape {a.shape}, expected {shape}")
+    return a
+
+
+def bsdf_test(
+    sample: Callable,
+    eval: Callable,
+    pdf: Callable,
+    *,
+    lobes: str = "reflection",
+    reciprocal: bool = True,
+    lossless: bool = False,
+    ior=None,
+    incident: Optional[Sequence[float]] = None,
+    samples: int = 10**6,
+    checks: int = 10**5,
+    seed: int = 0,
+    alpha: float = 0.01,
+    name: Optional[str] = None,
+    batch: int = 2**16,
+    raise_errors: bool = False,
+) -> BsdfResult:
+    """Test a BSDF's ``sample``, ``eval`` and ``pdf`` against each other, as the Rust crate's
+    BSDF adapter tests its own models (same checks, same reasons, same numbers).
+
+    Conventions: the local shading frame, z = the normal; ``wi`` and ``wo`` both point away
+    from the surface; reflection keeps the side of ``wi``, transmission changes it; ``eval`` is
+    ``f(wi, wo)`` without the cosine; ``pdf`` is w.r.t. solid angle; a sample's ``weight`` is
+    ``eval(wi, wo) |wo_z| / pdf``.
+
+    At each incident direction, in order (the reason names the first that fails): ``input``;
+    on the first ``checks`` samples ``sample`` (finite unit ``wo`` on a side the model
+    scatters to, pdf > 0, finite weight), ``values``, ``sample pdf`` (equals ``pdf(wi, wo)``),
+    ``weight`` (equals ``eval |cos| / pdf``), ``reciprocity`` (when ``reciprocal``); on a
+    fixed grid of ``wo`` ``reachability`` (``eval > 0`` implies ``pdf > 0``) and ``support``;
+    ``normalisation`` (the pdf integrates to at most 1); ``distribution`` (the returned
+    fraction, then the exact chi-square test of ``samples`` returned directions); ``furnace``
+    (the albedo at most 1, 1 if ``lossless``, and the mean weight equal to it).
+
+    Parameters
+    ----------
+    sample : callable
+        ``sample(wi, u)``: ``wi`` an ``(n, 3)`` array, ``u`` ``(n, 3)`` uniforms (``u[:, 0]``
+        picks the lobe, ``u[:, 1:]`` the direction in it); returns ``(wo, pdf, weight)`` with
+        shapes ``(n, 3)``, ``(n,)``, ``(n,)``, or ``(wo, pdf, weight, valid)`` with a boolean
+        ``(n,)`` array, False where no direction is returned (the rows' other values are then
+        ignored).
+    eval, pdf : callable
+        ``eval(wi, wo)`` and ``pdf(wi, wo)``: two ``(n, 3)`` arrays, return ``(n,)``.
+    lobes : {"reflection", "transmission", "both"}
+    reciprocal, lossless : bool
+        What the model claims (reciprocity is checked when True; a lossless model's albedo
+        must be 1).
+    ior : None, float or (float, float)
+        Index of refraction above and below the surface (a float: 1 above, that below; None:
+        1 on both sides); used by the generalised reciprocity check.
+    incident : sequence of float, optional
+        Polar angles of ``wi`` in degrees (azimuth 1 rad; above 90 is from below). Default:
+        0, 45, 80, and for a model with transmission 180, 135, 100 too.
+    samples, checks : int
+        Returned samples per direction in the chi-square test, and samples through the
+        pointwise checks (at most 2 * 10^7 each).
+    seed : int
+        Master seed: with ``name`` and ``wi`` it keys the uniforms, so the same model under the
+        name of a Rust model gets that model's numbers.
+    alpha : float
+        Family-wise false-alarm rate of the sweep (Sidak-corrected over its 3 statistical tests
+        per direction).
+    name : str, optional
+        Default ``"python bsdf"``.
+    batch : int
+        Most rows per callback call (default 2^16).
+    raise_errors : bool
+        An exception raised inside a callback rejects the test with a reason naming the
+        callback and the exception (the ``callback`` check); with True it is re-raised instead.
+
+    Returns
+    -------
+    BsdfResult
+
+    Raises
+    ------
+    ValueError
+        Bad settings, or a callback that returned arrays of the wrong shape (the message gives
+        both shapes).
+    TypeError
+        A callback that is not callable, a count that is not an integer.
+    """
+    for what, f in (("sample", sample), ("eval", eval), ("pdf", pdf)):
+        if not callable(f):
+            raise TypeError(f"{what} must be callable, not {type(f).__name__}")
+    if not isinstance(lobes, str):
+        raise TypeError(f"lobes must be a str, not {type(lobes).__name__}")
+    if ior is None:
+        sides = None
+    elif isinstance(ior, (int, float, np.floating, np.integer)):
+        sides = (1.0, float(ior))
+    else:
+        try:
+            above, below = ior
+        except (TypeError, ValueError):
+            raise TypeError(f"ior must be None, a float or (above, below), not {ior!r}") from None
+        sides = (float(above), float(below))
+    angles = None if incident is None else [float(t) for t in np.atleast_1d(incident)]
+    if name is None:
+        name = "python bsdf"
+    if not isinstance(name, str):
+        raise TypeError(f"name must be a str, not {type(name).__name__}")
+    batch = _int(batch, "batch")
+    if batch < 1:
+        raise ValueError(f"batch = {batch} must be in 1..=2^24 = {2**24} rows")
+    shape_errors: list = []
+
+    def fail(msg):
+        shape_errors.append(msg)
+        raise _ShapeError(msg)
+
+    def sample_rows(rows):
+        n = rows.shape[0]
+        ret = sample(rows[:, :3], rows[:, 3:])
+        if not isinstance(ret, (tuple, list)) or len(ret) not in (3, 4):
+            fail(
+                "sample must return (wo, pdf, weight) or (wo, pdf, weight, valid), "
+                f"not {type(ret).__name__}" + (f" of length {len(ret)}" if isinstance(ret, (tuple, list)) else "")
+            )
+        out = np.empty((n, 6))
+        out[:, :3] = _array(ret[0], "sample's wo", (n, 3), fail)
+        out[:, 3] = _array(ret[1], "sample's pdf", (n,), fail)
+        out[:, 4] = _array(ret[2], "sample's weight", (n,), fail)
+        if len(ret) == 4:
+            valid = np.asarray(ret[3])
+            if valid.shape != (n,):
+                fail(f"sample's valid has shape {valid.shape}, expected ({n},)")
+            out[:, 5] = valid.astype(bool)
+        else:
+            out[:, 5] = 1.0
+        return out
+
+    def pair(f, what):
+        def rows_fn(rows):
+            n = rows.shape[0]
+            return _array(f(rows[:, :3], rows[:, 3:]), f"{what}'s result", (n,), fail)
+
+        return rows_fn
+
+    native = _mcverify.bsdf_test(
+        sample_rows,
+        pair(eval, "eval"),
+        pair(pdf, "pdf"),
+        lobes,
+        bool(reciprocal),
+        bool(lossless),
+        sides,
+        angles,
+        _u64(samples, "samples"),
+        _u64(checks, "checks"),
+        _u64(seed, "seed"),
+        float(alpha),
+        name,
+        batch,
+        bool(raise_errors),
+    )
+    if shape_errors:
+        raise ValueError(shape_errors[0])
+    return BsdfResult(native)
+
+
+def bsdfs() -> list:
+    """The Rust crate's BSDF models: ``[{name, planted, defect, check, lobes}]`` (``planted``
+    models are deliberately wrong; ``check`` names the check that must reject them)."""
+    return _mcverify.bsdfs()
+
+
+def rust_bsdf_test(
+    name: str,
+    *,
+    incident: Optional[Sequence[float]] = None,
+    samples: int = 10**6,
+    checks: int = 10**5,
+    seed: int = 0,
+    alpha: float = 0.01,
+) -> BsdfResult:
+    """The Rust adapter's test of the model ``name`` (see :func:`bsdfs`), with the settings of
+    :func:`bsdf_test`: what a port of that model tested from Python is compared with."""
+    angles = None if incident is None else [float(t) for t in np.atleast_1d(incident)]
+    return BsdfResult(
+        _mcverify.rust_bsdf_test(
+            str(name), angles, _u64(samples, "samples"), _u64(checks, "checks"), _u64(seed, "seed"), float(alpha)
+        )
+    )
