@@ -127,10 +127,27 @@ fn same(m: &dyn Bsdf, wis: &[DVec3]) {
     }
 }
 
-/// Every shipped model: the same outcome (they pass here, and every field matches).
+/// Whether a model's replay takes minutes: the dielectrics and the mixture refine their cell
+/// integrals (pdf, then albedo) over many levels, and every level is a whole rerun.
+fn slow(m: &dyn Bsdf) -> bool {
+    m.lobes().transmission || m.name().starts_with("mixture")
+}
+
+/// Every shipped model but the slow ones: the same outcome (they pass here, and every field
+/// matches).
 #[test]
 fn shipped_models_give_the_rust_outcome() {
-    for m in bsdf::shipped() {
+    for m in bsdf::shipped().iter().filter(|m| !slow(m.as_ref())) {
+        same(m.as_ref(), &wis_for(m.as_ref()));
+    }
+}
+
+/// The slow shipped models (minutes each on 2 cores): `cargo test --release --test foreign_bsdf
+/// -- --ignored`.
+#[test]
+#[ignore]
+fn slow_shipped_models_give_the_rust_outcome() {
+    for m in bsdf::shipped().iter().filter(|m| slow(m.as_ref())) {
         same(m.as_ref(), &wis_for(m.as_ref()));
     }
 }
