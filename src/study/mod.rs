@@ -19,6 +19,7 @@
 //! ```
 
 pub mod bench;
+pub mod bsdf;
 pub mod chi2;
 pub mod convergence;
 pub mod image;

@@ -3,7 +3,7 @@
 
 use super::experiment::{Error, Executed, Kind, Verdict, WriteOptions, execute};
 use super::shard::{self, Header, Shard, Sharded};
-use super::{SpecError, bench, chi2, convergence, image, lecture, pointsets, render};
+use super::{SpecError, bench, bsdf, chi2, convergence, image, lecture, pointsets, render};
 use std::any::Any;
 use std::path::{Path, PathBuf};
 
@@ -13,6 +13,7 @@ pub static REGISTRY: &[Entry] = &[
     Entry::sharded::<chi2::Chi2>(),
     Entry::sharded::<chi2::Chi2FalseAlarm>(),
     Entry::sharded::<chi2::Chi2Power>(),
+    Entry::sharded::<bsdf::BsdfGate>(),
     Entry::of::<pointsets::Pointsets>(),
     Entry::sharded::<convergence::Convergence>(),
     Entry::sharded::<render::Render>(),

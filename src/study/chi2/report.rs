@@ -61,10 +61,29 @@ fn diverging_index(t: f64) -> u8 {
 /// Draw one case's panels (fast palette raster, no text: the HTML index labels them).
 pub fn draw_case(o: &Outcome) -> Option<IndexedCanvas> {
     let h = o.histogram.as_ref()?;
-    let (nx, ny) = (h.nx as usize, h.ny as usize);
+    Some(draw_panels(
+        o.domain,
+        [h.nx, h.ny],
+        &h.observed,
+        &h.expected,
+        &o.points,
+    ))
+}
+
+/// The four panels of a histogram of `n = [nx, ny]` cells on `domain`: observed counts,
+/// expected counts, `(O - E) / sqrt(E)` and a scatter of `points` (the BSDF gate's heat maps
+/// use it too).
+pub fn draw_panels(
+    domain: crate::stats::domain::Domain,
+    [nx, ny]: [u32; 2],
+    observed: &[u64],
+    expected: &[f64],
+    points: &[glam::DVec2],
+) -> IndexedCanvas {
+    let (nx, ny) = (nx as usize, ny as usize);
     // Each panel ~ 240 px wide, aspect of the grid (sphere: phi by z, 2:1).
     let pw: i64 = 240;
-    let ph: i64 = if o.domain == crate::stats::domain::Domain::Sphere {
+    let ph: i64 = if domain == crate::stats::domain::Domain::Sphere {
         120
     } else if ny == 1 {
         60
@@ -80,14 +99,13 @@ pub fn draw_case(o: &Outcome) -> Option<IndexedCanvas> {
         case_palette(),
         0,
     );
-    let scale = h
-        .expected
+    let scale = expected
         .iter()
         .copied()
         .fold(0.0f64, f64::max)
-        .max(h.observed.iter().copied().max().unwrap_or(0) as f64)
+        .max(observed.iter().copied().max().unwrap_or(0) as f64)
         .max(1.0);
-    let (obs, exp) = (&h.observed, &h.expected);
+    let (obs, exp) = (observed, expected);
     c.draw_grid(nx, ny, [gap, gap, pw, ph], |i| {
         viridis_index(obs[i] as f64 / scale)
     });
@@ -107,7 +125,7 @@ pub fn draw_case(o: &Outcome) -> Option<IndexedCanvas> {
     // Scatter of the first points over the same parameter rectangle.
     let x0 = 4 * gap + 3 * pw;
     c.fill_rect(x0, gap, x0 + pw, gap + ph, 1);
-    let (lo, hi) = match o.domain {
+    let (lo, hi) = match domain {
         crate::stats::domain::Domain::Line { min, max } => {
             (glam::DVec2::new(min, 0.0), glam::DVec2::new(max, 1.0))
         }
@@ -117,11 +135,11 @@ pub fn draw_case(o: &Outcome) -> Option<IndexedCanvas> {
             glam::DVec2::new(crate::math::TAU, 1.0),
         ),
     };
-    for (k, p) in o.points.iter().enumerate() {
+    for (k, p) in points.iter().enumerate() {
         let t = (*p - lo) / (hi - lo);
         // On a line, spread points vertically by index so density is visible.
         let ty = if ny == 1 {
-            (k as f64 + 0.5) / o.points.len().max(1) as f64
+            (k as f64 + 0.5) / points.len().max(1) as f64
         } else {
             t.y
         };
@@ -130,7 +148,7 @@ pub fn draw_case(o: &Outcome) -> Option<IndexedCanvas> {
         let py = gap + round_non_negative((1.0 - ty).clamp(0.0, 1.0) * (ph - 1) as f64) as i64;
         c.put(px, py, 2);
     }
-    Some(c)
+    c
 }
 
 /// Write `result.json`, the per-case plots (if `plots`) and `index.html` under `dir`.

@@ -225,7 +225,8 @@ pub fn matches(pattern: &str, case: &Case) -> bool {
     glob(pattern, case.id) || glob(pattern, &case.name)
 }
 
-fn glob(pattern: &str, text: &str) -> bool {
+/// Whether `text` matches `pattern` (`*` any run of characters, `?` one character).
+pub fn glob(pattern: &str, text: &str) -> bool {
     let (p, t): (Vec<char>, Vec<char>) = (pattern.chars().collect(), text.chars().collect());
     // Iterative wildcard match with backtracking to the last star.
     let (mut i, mut j, mut star, mut mark) = (0usize, 0usize, None, 0usize);
