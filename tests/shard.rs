@@ -40,7 +40,8 @@ fn scratch(name: &str) -> PathBuf {
 /// sample into the counts, and the rejection-sampled disk is a stream source. The render study's
 /// images have 1 to 7 blocks of 16 samples per pixel (61 units), so shards split inside images,
 /// the Mitsuba comparison image included (at 24 spp it disagrees: the gate's exit 1 must survive
-/// the merge too).
+/// the merge too). The BSDF gate's units are (model, direction) then (planted bug, detection rung,
+/// seed); a chi-square gate matching BSDFs has its warps' blocks, then the BSDF units.
 const SPECS: &[(&str, &str)] = &[
     (
         "chi2",
@@ -59,6 +60,14 @@ const SPECS: &[(&str, &str)] = &[
         "kind = \"convergence\"\nseed = 4\nreplicates = 13\nn = [16, 64, 256]\nfit_min_n = 16\nbootstrap = 20\nsamplers = [{ sampler = \"independent\" }, { sampler = \"sobol\", randomize = \"owen\" }]\nintegrands = [\"quarter_disk\", \"gaussian\"]\n",
     ),
     ("render", RENDER),
+    (
+        "bsdf",
+        "kind = \"bsdf\"\nmodels = [\"lambertian*\", \"rough_conductor(ggx, alpha=0.3*\", \"planted_weight*\", \"planted_energy*\"]\nsamples = 3000\nchecks = 500\nseed = 2\n[detection]\nladder = [50, 500]\nseeds = 2\n",
+    ),
+    (
+        "chi2_bsdf",
+        "kind = \"chi2\"\nsamples = 1100000\nseed = 6\nwarps = [\"cosine_hemisphere\", \"lambertian(albedo=0.5)\", \"planted_weight*\"]\n",
+    ),
 ];
 
 const RENDER: &str = "kind = \"render\"\nname = \"t\"\nscene = \"experiments/scenes/cornell-box/cornell_box.xml\"\nintegrator = \"direct\"\nstrategies = [\"mis\", \"light\"]\nsamplers = [\"independent\", \"sobol\"]\nres = 12\nmax_spp = 64\ngrid_spp = 20\nreference_spp = 100\nseed = 7\n[mitsuba]\nreference = \"tests/data/cornell_direct_mitsuba_64px.exr\"\nreference_spp = 65536\nres = 64\nspp = 24\nstrategy = \"mis\"\n";

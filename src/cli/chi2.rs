@@ -94,6 +94,16 @@ pub fn table(r: &SuiteResult) -> String {
             let _ = writeln!(s, "    {}", o.reason);
         }
     }
+    if let Some(b) = &r.bsdf {
+        for m in &b.models {
+            let verdict = match (m.pass, m.planted) {
+                (true, false) => "pass (accepted)".to_string(),
+                (true, true) => format!("pass (rejected: {})", m.check.as_deref().unwrap_or("")),
+                (false, _) => format!("FAIL: {}", m.reason),
+            };
+            let _ = writeln!(s, "bsdf {:<53} {:>8}  {verdict}", m.name, if m.planted { "yes" } else { "" });
+        }
+    }
     let _ = writeln!(
         s,
         "{} cases ({} planted), alpha = {} family-wise, {:.3e} per test: {}",

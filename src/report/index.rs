@@ -326,10 +326,47 @@ fn section(root: &Path, r: &Row) -> String {
     h
 }
 
+/// The BSDF section: each model's verdict, from the `bsdf` experiment's `result.json` (its
+/// consistency table, heat maps and furnace plots follow in its own section).
+fn bsdf_section(root: &Path, rows: &[Row]) -> String {
+    let Some(row) = rows.iter().find(|r| r.kind == "bsdf") else {
+        return String::new();
+    };
+    let Some(v) = read_json(&root.join(&row.dir).join("result.json")) else {
+        return String::new();
+    };
+    let d = html::esc(&row.dir);
+    let mut s = format!(
+        "<h2 id=bsdfs>BSDFs: sample, eval and pdf checked against each other</h2>\n<p>Every shipped BSDF at its sweep of incident directions and every planted BSDF bug, through the adapter users call (<code>check::bsdf</code>): {} statistical tests at alpha = {} each, family-wise {}. The consistency table (every check per model and direction, the p-values, the furnace albedos), the heat maps per direction and the furnace plots: <a href=\"#{d}\">{d}</a>.</p>\n<table><tr><th>model</th><th>expected check</th><th>rejected by</th><th>verdict</th></tr>\n",
+        v.pointer("/result/tests").and_then(Value::as_u64).unwrap_or(0),
+        e3(num(&v, "/result/alpha_per_test")),
+        num(&v, "/result/family_alpha").unwrap_or(f64::NAN),
+    );
+    for m in v
+        .pointer("/result/models")
+        .and_then(Value::as_array)
+        .into_iter()
+        .flatten()
+    {
+        let pass = m["pass"].as_bool().unwrap_or(false);
+        let (class, word) = verdict(pass);
+        let _ = writeln!(
+            s,
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td class={class}>{word}</td></tr>",
+            html::esc(m["name"].as_str().unwrap_or("")),
+            html::esc(m["expected_check"].as_str().unwrap_or("-")),
+            html::esc(m["check"].as_str().unwrap_or("(accepted)")),
+        );
+    }
+    s.push_str("</table>\n");
+    s
+}
+
 /// Write `root/index.html` for the experiments in `rows` (already run into `root/<dir>`).
 pub fn write(root: &Path, scale: &str, rows: &[Row]) -> Result<(), OutputError> {
     let mut h = head(scale, rows);
     h.push_str(&lecture_section(root));
+    h.push_str(&bsdf_section(root, rows));
     for r in rows {
         h.push_str(&section(root, r));
     }

@@ -54,10 +54,16 @@ impl Kind for Chi2 {
         Verdict {
             passed: r.passed,
             summary: format!(
-                "chi-square gate: {} cases ({} planted bugs) at N = {}: {}",
+                "chi-square gate: {} cases ({} planted bugs) at N = {}{}: {}",
                 r.cases.len(),
                 r.cases.iter().filter(|c| c.planted).count(),
                 spec.samples,
+                r.bsdf.as_ref().map_or(String::new(), |b| format!(
+                    ", {} BSDFs ({} planted) at {} directions",
+                    b.models.len(),
+                    b.models.iter().filter(|m| m.planted).count(),
+                    b.models.iter().map(|m| m.incident.len()).sum::<usize>()
+                )),
                 verdict_text(r.passed, &r.failures, ", ")
             ),
         }
@@ -144,12 +150,12 @@ impl Kind for Chi2Power {
 // integer histograms, which add exactly), the two studies on their tests (seeds).
 
 impl Sharded for Chi2 {
-    type Partial = Vec<suite::CaseCounts>;
+    type Partial = suite::Partial;
     fn units(spec: &Spec) -> Result<u64, Error> {
         Ok(suite::units_total(spec)?)
     }
     fn run_units(spec: &Spec, range: Range<u64>, _: &mut Env) -> Result<Self::Partial, Error> {
-        Ok(suite::count_units(spec, range)?)
+        suite::run_units(spec, range)
     }
     fn assemble(
         spec: &Spec,

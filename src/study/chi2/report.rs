@@ -215,6 +215,16 @@ pub fn write(
     );
     json?;
     pngs?;
+    // The BSDF part's consistency table, heat maps and furnace plots, as the `bsdf` kind writes
+    // them.
+    if let Some(b) = &result.bsdf {
+        crate::study::bsdf::report::write(
+            &dir.join("bsdf"),
+            &super::suite::gate_bsdf_spec(spec),
+            b,
+            true,
+        )?;
+    }
     // Last, so that it never points at a plot that failed to be written.
     write_text(&dir.join("index.html"), &index_html(spec, result))
 }
@@ -257,6 +267,27 @@ fn index_html(spec: &Spec, result: &SuiteResult) -> String {
         ));
     }
     html.push_str("</table>\n");
+    if let Some(b) = &result.bsdf {
+        html.push_str(&format!(
+            "<h2>BSDFs</h2><p>{} models through the BSDF adapter at {} chi-square samples and {} checked samples per incident direction, every statistical test at the gate's level. Consistency table, heat maps and furnace plots: <a href=\"bsdf/summary.md\">bsdf/summary.md</a>.</p>\n<table>\n<tr><th>model</th><th>expected check</th><th>rejected by</th><th>verdict</th></tr>\n",
+            b.models.len(),
+            super::suite::BSDF_SAMPLES,
+            super::suite::BSDF_CHECKS,
+        ));
+        for m in &b.models {
+            html.push_str(&format!(
+                "<tr><td>{}{}<br><small>{}</small></td><td>{}</td><td>{}</td><td class={}>{}</td></tr>\n",
+                crate::output::html::esc(&m.name),
+                if m.planted { " <b>(planted)</b>" } else { "" },
+                crate::output::html::esc(&m.reason),
+                m.expected_check.as_deref().unwrap_or("-"),
+                m.check.as_deref().unwrap_or("(accepted)"),
+                if m.pass { "pass" } else { "fail" },
+                if m.pass { "pass" } else { "FAIL" },
+            ));
+        }
+        html.push_str("</table>\n");
+    }
     html
 }
 

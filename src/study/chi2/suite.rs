@@ -1,9 +1,13 @@
-//! The gate suite's run: every selected case once, at the Sidak-corrected level of the run's
-//! correct warps.
+//! The gate suite's run: every selected case once, and every BSDF model its `warps` patterns
+//! match (shipped models and, with `planted`, the planted BSDFs) through the BSDF gate's own
+//! units ([`crate::study::bsdf`]), all at one Sidak-corrected level: the family-wise rate is
+//! split over the correct warps' tests plus the correct BSDFs' statistical tests (3 per
+//! incident direction).
 
 use super::Spec;
 use super::catalog::Case;
 use super::select::select;
+use crate::study::bsdf::{self, BsdfResult, Plan};
 use crate::stats::chi2::{Config, Counts, Outcome, SHARD_BLOCK, sidak};
 use crate::stats::domain::DomainError;
 use crate::study::SpecError;
@@ -38,20 +42,76 @@ pub struct SuiteResult {
     pub alpha_per_test: f64,
     /// The cases, in registry order.
     pub cases: Vec<CaseResult>,
-    /// Names of cases that did not pass.
+    /// Names of cases (and BSDF models) that did not pass.
     pub failures: Vec<String>,
-    /// True when every correct warp was accepted and every planted bug rejected.
+    /// True when every correct warp and BSDF was accepted and every planted bug rejected (a
+    /// planted BSDF by its expected check).
     pub passed: bool,
+    /// The BSDF models the patterns matched, at [`gate_bsdf_spec`]'s sizes (absent when none).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub bsdf: Option<BsdfResult>,
 }
 
-/// The suite's cases, the number of tests its correction is over, the per-test level and the
-/// test settings.
-fn setup(spec: &Spec) -> Result<(Vec<Case>, usize, f64, Config), SpecError> {
+/// Chi-square samples per incident direction of a BSDF in the gate.
+pub const BSDF_SAMPLES: u64 = 30_000;
+/// Samples per incident direction through a BSDF's pointwise checks in the gate.
+pub const BSDF_CHECKS: u64 = 10_000;
+
+/// The BSDF part of the gate `spec`: the models `spec.warps` matches, at the BSDF experiment's
+/// quick sizes (chosen by cost, so that the whole gate stays under 10 s on a 2-core machine; see
+/// `experiments/bsdf.toml`): 30 000 chi-square samples and 10 000 checked samples per direction,
+/// dielectrics from above only and on 24 x 12 cells. Its `family_alpha` is unused: the gate sets
+/// the per-test level. These sizes do not follow `spec.samples`; the `bsdf` kind's full scale is
+/// where BSDFs get more.
+pub fn gate_bsdf_spec(spec: &Spec) -> bsdf::Spec {
+    bsdf::Spec {
+        models: spec.warps.clone(),
+        planted: spec.planted,
+        samples: BSDF_SAMPLES,
+        checks: BSDF_CHECKS,
+        transmission_samples: None,
+        transmission_resolution: Some([24, 12]),
+        from_below: false,
+        seed: spec.seed,
+        family_alpha: spec.alpha,
+        detection: None,
+    }
+}
+
+/// Everything the gate runs: the warp cases, the BSDF plan (when a model matched) with its spec,
+/// the number of tests the correction is over, the per-test level and the test settings.
+struct Setup {
+    cases: Vec<Case>,
+    bsdf: Option<(bsdf::Spec, Plan)>,
+    tests: usize,
+    alpha_per_test: f64,
+    cfg: Config,
+}
+
+fn setup(spec: &Spec) -> Result<Setup, SpecError> {
     spec.validate()?;
-    let cases = select(&spec.warps, spec.planted)?;
-    // Planted bugs are not null hypotheses: the family-wise rate is over the correct warps.
-    let tests = cases.iter().filter(|c| !c.planted).count().max(1);
+    let models = bsdf::matching(&spec.warps, spec.planted);
+    // Patterns that name only BSDFs leave no warp case: that is fine when a BSDF matched.
+    let cases = match select(&spec.warps, spec.planted) {
+        Ok(c) => c,
+        Err(_) if !models.is_empty() => Vec::new(),
+        Err(e) => return Err(e),
+    };
+    let bsdf = (!models.is_empty()).then(|| {
+        let bspec = gate_bsdf_spec(spec);
+        let plan = Plan::new(&bspec, models, 0.0);
+        (bspec, plan)
+    });
+    // Planted bugs are not null hypotheses: the family-wise rate is over the correct warps and
+    // the correct BSDFs' statistical tests.
+    let tests = (cases.iter().filter(|c| !c.planted).count()
+        + bsdf.as_ref().map_or(0, |(_, p)| p.tests))
+    .max(1);
     let alpha_per_test = sidak(spec.alpha, tests);
+    let bsdf = bsdf.map(|(s, mut p)| {
+        p.alpha_per_test = alpha_per_test;
+        (s, p)
+    });
     let cfg = Config {
         samples: spec.samples,
         seed: spec.seed,
@@ -60,7 +120,21 @@ fn setup(spec: &Spec) -> Result<(Vec<Case>, usize, f64, Config), SpecError> {
         precision: spec.precision,
         ..Config::default()
     };
-    Ok((cases, tests, alpha_per_test, cfg))
+    Ok(Setup {
+        cases,
+        bsdf,
+        tests,
+        alpha_per_test,
+        cfg,
+    })
+}
+
+/// The BSDF part's error as the suite's (its units fail only on settings).
+fn spec_error(e: crate::study::Error) -> SpecError {
+    match e {
+        crate::study::Error::Spec(e) => e,
+        e => SpecError::Invalid(e.to_string()),
+    }
 }
 
 /// A test that cannot be set up: the spec's `resolution` does not fit the case.
@@ -71,16 +145,26 @@ fn resolution_error(spec: &Spec, e: DomainError) -> SpecError {
 
 /// Run the gate suite. A case the spec's `resolution` does not fit is an error naming that field.
 pub fn run(spec: &Spec) -> Result<SuiteResult, SpecError> {
-    let (cases, tests, alpha_per_test, cfg) = setup(spec)?;
-    let results: Vec<Result<CaseResult, SpecError>> = cases
-        .par_iter()
-        .map(|c| {
-            let outcome = c.run(&cfg).map_err(|e| resolution_error(spec, e))?;
-            Ok(case_result(c, outcome))
-        })
-        .collect();
+    let st = setup(spec)?;
+    let (results, bsdf) = rayon::join(
+        || -> Vec<Result<CaseResult, SpecError>> {
+            st.cases
+                .par_iter()
+                .map(|c| {
+                    let outcome = c.run(&st.cfg).map_err(|e| resolution_error(spec, e))?;
+                    Ok(case_result(c, outcome))
+                })
+                .collect()
+        },
+        || {
+            st.bsdf
+                .as_ref()
+                .map(|(s, p)| bsdf::run_plan(p, s).map_err(spec_error))
+                .transpose()
+        },
+    );
     let cases = results.into_iter().collect::<Result<Vec<_>, _>>()?;
-    Ok(summarise(spec, tests, alpha_per_test, cases))
+    Ok(summarise(spec, &st, cases, bsdf?))
 }
 
 fn case_result(c: &Case, outcome: Outcome) -> CaseResult {
@@ -96,22 +180,26 @@ fn case_result(c: &Case, outcome: Outcome) -> CaseResult {
 
 fn summarise(
     spec: &Spec,
-    tests: usize,
-    alpha_per_test: f64,
+    st: &Setup,
     cases: Vec<CaseResult>,
+    bsdf: Option<BsdfResult>,
 ) -> SuiteResult {
-    let failures: Vec<String> = cases
+    let mut failures: Vec<String> = cases
         .iter()
         .filter(|c| !c.pass)
         .map(|c| c.outcome.name.clone())
         .collect();
+    if let Some(b) = &bsdf {
+        failures.extend(b.failures.iter().cloned());
+    }
     SuiteResult {
         alpha: spec.alpha,
-        tests,
-        alpha_per_test,
+        tests: st.tests,
+        alpha_per_test: st.alpha_per_test,
         passed: failures.is_empty(),
         failures,
         cases,
+        bsdf,
     }
 }
 
@@ -120,9 +208,25 @@ fn blocks(spec: &Spec) -> u64 {
     spec.samples.div_ceil(SHARD_BLOCK).max(1)
 }
 
-/// The suite's units for sharding: every case's samples in blocks of [`SHARD_BLOCK`], case-major.
+/// The suite's units for sharding: every case's samples in blocks of [`SHARD_BLOCK`], case-major,
+/// then the BSDF plan's units ((model, direction) in its fixed order).
 pub fn units_total(spec: &Spec) -> Result<u64, SpecError> {
-    Ok(setup(spec)?.0.len() as u64 * blocks(spec))
+    let st = setup(spec)?;
+    Ok(warp_units(spec, &st) + st.bsdf.as_ref().map_or(0, |(_, p)| p.units.len() as u64))
+}
+
+fn warp_units(spec: &Spec, st: &Setup) -> u64 {
+    st.cases.len() as u64 * blocks(spec)
+}
+
+/// A shard's records: the warp cases' counts and the BSDF units' records.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Partial {
+    /// Counts of the warp cases the range touches.
+    pub counts: Vec<CaseCounts>,
+    /// Records of the BSDF units in the range, in unit order.
+    #[serde(default)]
+    pub bsdf: Vec<bsdf::Unit>,
 }
 
 /// The counts of one case over some of its blocks (a shard's record of that case).
@@ -136,9 +240,26 @@ pub struct CaseCounts {
     pub counts: Counts,
 }
 
-/// The counts of the units `range` (see [`units_total`]), one record per case the range touches.
-pub fn count_units(spec: &Spec, range: Range<u64>) -> Result<Vec<CaseCounts>, SpecError> {
-    let (cases, _, _, cfg) = setup(spec)?;
+/// The records of the units `range` (see [`units_total`]): one count record per case the range
+/// touches, and the BSDF units' records.
+pub fn run_units(spec: &Spec, range: Range<u64>) -> Result<Partial, crate::study::Error> {
+    let st = setup(spec)?;
+    let w = warp_units(spec, &st);
+    let counts = count_units(spec, &st, range.start.min(w)..range.end.min(w))?;
+    let bsdf = match &st.bsdf {
+        Some((s, p)) if range.end > w => p.run_units(s, range.start.max(w) - w..range.end - w)?,
+        _ => Vec::new(),
+    };
+    Ok(Partial { counts, bsdf })
+}
+
+/// The counts of the warp units `range`, one record per case the range touches.
+fn count_units(
+    spec: &Spec,
+    st: &Setup,
+    range: Range<u64>,
+) -> Result<Vec<CaseCounts>, SpecError> {
+    let (cases, cfg) = (&st.cases, &st.cfg);
     let per = blocks(spec);
     let touched: Vec<(usize, Range<u64>)> = (0..cases.len())
         .filter_map(|c| {
@@ -152,7 +273,7 @@ pub fn count_units(spec: &Spec, range: Range<u64>) -> Result<Vec<CaseCounts>, Sp
         .par_iter()
         .map(|(c, r)| {
             let counts = cases[*c]
-                .count(&cfg, samples(r.start)..samples(r.end))
+                .count(cfg, samples(r.start)..samples(r.end))
                 .map_err(|e| resolution_error(spec, e))?;
             Ok(CaseCounts {
                 case: *c as u32,
@@ -167,12 +288,16 @@ pub fn count_units(spec: &Spec, range: Range<u64>) -> Result<Vec<CaseCounts>, Sp
 /// add up per case, and each test is finished on its sum, as [`run`] finishes it on its own.
 pub fn assemble(
     spec: &Spec,
-    records: &mut dyn Iterator<Item = Result<Vec<CaseCounts>, crate::study::Error>>,
+    records: &mut dyn Iterator<Item = Result<Partial, crate::study::Error>>,
 ) -> Result<SuiteResult, crate::study::Error> {
-    let (cases, tests, alpha_per_test, cfg) = setup(spec)?;
+    let st = setup(spec)?;
+    let (cases, cfg) = (&st.cases, &st.cfg);
     let mut sums: Vec<(u64, Counts)> = vec![(0, Counts::default()); cases.len()];
+    let mut units = Vec::new();
     for part in records {
-        for r in part? {
+        let part = part?;
+        units.extend(part.bsdf);
+        for r in part.counts {
             let Some(slot) = sums.get_mut(r.case as usize) else {
                 return Err(missing(format!(
                     "counts for case {} of {}",
@@ -198,13 +323,17 @@ pub fn assemble(
         .zip(&sums)
         .map(|(c, (_, counts))| {
             let outcome = c
-                .finish(&cfg, counts)
+                .finish(cfg, counts)
                 .map_err(|e| resolution_error(spec, e))?;
             Ok(case_result(c, outcome))
         })
         .collect();
-    let cases = results.into_iter().collect::<Result<Vec<_>, _>>()?;
-    Ok(summarise(spec, tests, alpha_per_test, cases))
+    let done = results.into_iter().collect::<Result<Vec<_>, _>>()?;
+    let bsdf = match &st.bsdf {
+        Some((s, p)) => Some(bsdf::assemble(p, s, units)?),
+        None => None,
+    };
+    Ok(summarise(spec, &st, done, bsdf))
 }
 
 fn missing(msg: String) -> crate::study::Error {
