@@ -39,7 +39,10 @@ fn the_spec_names_its_bad_fields() {
     };
     assert_eq!(bad(&|s| s.samples = 0), "samples");
     assert_eq!(bad(&|s| s.checks = 1), "checks");
-    assert_eq!(bad(&|s| s.transmission_samples = Some(0)), "transmission_samples");
+    assert_eq!(
+        bad(&|s| s.transmission_samples = Some(0)),
+        "transmission_samples"
+    );
     assert_eq!(bad(&|s| s.family_alpha = 1.0), "family_alpha");
     assert_eq!(bad(&|s| s.family_alpha = f64::NAN), "family_alpha");
     assert_eq!(bad(&|s| s.models = vec![]), "models");
@@ -48,7 +51,12 @@ fn the_spec_names_its_bad_fields() {
         "transmission_resolution"
     );
     let ladder = |l: Vec<u64>, seeds| {
-        move |s: &mut Spec| s.detection = Some(Detection { ladder: l.clone(), seeds })
+        move |s: &mut Spec| {
+            s.detection = Some(Detection {
+                ladder: l.clone(),
+                seeds,
+            })
+        }
     };
     assert_eq!(bad(&ladder(vec![1000, 100], 10)), "detection.ladder");
     assert_eq!(bad(&ladder(vec![], 10)), "detection.ladder");
@@ -89,17 +97,28 @@ fn a_small_run_passes_and_rejects_each_planted_bug_for_its_check() {
         .into_iter()
         .map(|p| (p.bsdf.name(), p.check))
         .collect();
-    assert_eq!(r.models.iter().filter(|m| m.planted).count(), expected.len());
+    assert_eq!(
+        r.models.iter().filter(|m| m.planted).count(),
+        expected.len()
+    );
     for (name, check) in &expected {
         let m = r.models.iter().find(|m| &m.name == name).unwrap();
-        assert!(!m.accepted && m.check.as_deref() == Some(*check), "{name}: {}", m.reason);
+        assert!(
+            !m.accepted && m.check.as_deref() == Some(*check),
+            "{name}: {}",
+            m.reason
+        );
         assert!(m.reason.starts_with(check), "{}", m.reason);
     }
     for m in r.models.iter().filter(|m| !m.planted) {
         assert!(m.accepted && m.pass, "{}: {}", m.name, m.reason);
         for o in &m.incident {
             for p in [o.p_fraction, o.p_chi2, o.p_furnace] {
-                assert!(p.is_some_and(|p| p >= r.alpha_per_test), "{}: {p:?}", m.name);
+                assert!(
+                    p.is_some_and(|p| p >= r.alpha_per_test),
+                    "{}: {p:?}",
+                    m.name
+                );
             }
         }
     }
@@ -149,14 +168,17 @@ fn the_writer_makes_its_files() {
         }),
         ..small(3)
     };
-    let done = study::execute::<BsdfGate>(&spec, &dir, WriteOptions::default(), &mut |_| {})
-        .unwrap();
+    let done =
+        study::execute::<BsdfGate>(&spec, &dir, WriteOptions::default(), &mut |_| {}).unwrap();
     assert!(done.verdict.passed, "{}", done.verdict.summary);
     let det = done.result.detection.as_ref().unwrap();
     assert_eq!(det.len(), 1);
     assert_eq!(det[0].rungs.len(), 2);
     let md = std::fs::read_to_string(dir.join("summary.md")).unwrap();
-    assert!(md.contains("## Consistency table") && md.contains("## Detection N"), "{md}");
+    assert!(
+        md.contains("## Consistency table") && md.contains("## Detection N"),
+        "{md}"
+    );
     let json = std::fs::read_to_string(dir.join("result.json")).unwrap();
     assert!(json.contains("\"p_chi2\"") && json.contains("\"albedo\""));
     let count = |sub: &str| std::fs::read_dir(dir.join(sub)).unwrap().count();

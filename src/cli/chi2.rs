@@ -101,7 +101,12 @@ pub fn table(r: &SuiteResult) -> String {
                 (true, true) => format!("pass (rejected: {})", m.check.as_deref().unwrap_or("")),
                 (false, _) => format!("FAIL: {}", m.reason),
             };
-            let _ = writeln!(s, "bsdf {:<53} {:>8}  {verdict}", m.name, if m.planted { "yes" } else { "" });
+            let _ = writeln!(
+                s,
+                "bsdf {:<53} {:>8}  {verdict}",
+                m.name,
+                if m.planted { "yes" } else { "" }
+            );
         }
     }
     let _ = writeln!(

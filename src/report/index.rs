@@ -338,7 +338,9 @@ fn bsdf_section(root: &Path, rows: &[Row]) -> String {
     let d = html::esc(&row.dir);
     let mut s = format!(
         "<h2 id=bsdfs>BSDFs: sample, eval and pdf checked against each other</h2>\n<p>Every shipped BSDF at its sweep of incident directions and every planted BSDF bug, through the adapter users call (<code>check::bsdf</code>): {} statistical tests at alpha = {} each, family-wise {}. The consistency table (every check per model and direction, the p-values, the furnace albedos), the heat maps per direction and the furnace plots: <a href=\"#{d}\">{d}</a>.</p>\n<table><tr><th>model</th><th>expected check</th><th>rejected by</th><th>verdict</th></tr>\n",
-        v.pointer("/result/tests").and_then(Value::as_u64).unwrap_or(0),
+        v.pointer("/result/tests")
+            .and_then(Value::as_u64)
+            .unwrap_or(0),
         e3(num(&v, "/result/alpha_per_test")),
         num(&v, "/result/family_alpha").unwrap_or(f64::NAN),
     );

@@ -135,8 +135,9 @@ pub fn summary(spec: &Spec, r: &BsdfResult, plots: bool) -> String {
         s,
         "# BSDF gate\n\nEvery shipped BSDF at its sweep of incident directions and every planted bug, through `check::bsdf::test_bsdf_at`. {} returned samples per direction in the chi-square test{}, {} through the pointwise checks; seed {}. {} statistical tests over the correct models at alpha = {:.3e} each (Sidak), family-wise false-alarm rate {}.\n\n**Verdict: {}**\n",
         spec.samples,
-        spec.transmission_samples
-            .map_or(String::new(), |t| format!(" ({t} for models with transmission)")),
+        spec.transmission_samples.map_or(String::new(), |t| format!(
+            " ({t} for models with transmission)"
+        )),
         spec.checks,
         spec.seed,
         r.tests,
@@ -160,7 +161,9 @@ pub fn summary(spec: &Spec, r: &BsdfResult, plots: bool) -> String {
     for c in CHECKS {
         let _ = write!(s, " {c} |");
     }
-    s.push_str(" p fraction | p chi2 | p furnace | pdf integral | albedo | mean weight (SE) |\n|---|---|");
+    s.push_str(
+        " p fraction | p chi2 | p furnace | pdf integral | albedo | mean weight (SE) |\n|---|---|",
+    );
     for _ in CHECKS {
         s.push_str("---|");
     }
@@ -210,7 +213,8 @@ pub fn summary(spec: &Spec, r: &BsdfResult, plots: bool) -> String {
                 x.id,
                 x.expected_check.as_deref().unwrap_or("-"),
                 rungs.join(", "),
-                x.detection_n.map_or("not within the ladder".into(), |n| n.to_string())
+                x.detection_n
+                    .map_or("not within the ladder".into(), |n| n.to_string())
             );
         }
     }

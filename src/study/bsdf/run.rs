@@ -263,7 +263,10 @@ impl Plan {
                 Ok(Unit::Gate(record(o, &cfg, out.alpha), hist(o)))
             }
             Place::Detect(m, r, s) => {
-                let d = spec.detection.as_ref().expect("detection units need a ladder");
+                let d = spec
+                    .detection
+                    .as_ref()
+                    .expect("detection units need a ladder");
                 let n = d.ladder[r];
                 let cfg = self.config(spec, m, n, n, spec.seed + s as u64);
                 // The sweep's directions in order, stopping at the first failure: the model's

@@ -7,10 +7,10 @@
 use super::Spec;
 use super::catalog::Case;
 use super::select::select;
-use crate::study::bsdf::{self, BsdfResult, Plan};
 use crate::stats::chi2::{Config, Counts, Outcome, SHARD_BLOCK, sidak};
 use crate::stats::domain::DomainError;
 use crate::study::SpecError;
+use crate::study::bsdf::{self, BsdfResult, Plan};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::ops::Range;
@@ -60,7 +60,8 @@ pub const BSDF_CHECKS: u64 = 10_000;
 /// The BSDF part of the gate `spec`: the models `spec.warps` matches, at the BSDF experiment's
 /// quick sizes (chosen by cost, so that the whole gate stays under 10 s on a 2-core machine; see
 /// `experiments/bsdf.toml`): 30 000 chi-square samples and 10 000 checked samples per direction,
-/// dielectrics from above only and on 24 x 12 cells. Its `family_alpha` is unused: the gate sets
+/// dielectrics from above only and on 12 x 6 cells (measured: the two dielectrics took 4.2 s of
+/// CPU on 24 x 12 cells, 2.8 s on 12 x 6, every other model and planted bug together 1.8 s). Its `family_alpha` is unused: the gate sets
 /// the per-test level. These sizes do not follow `spec.samples`; the `bsdf` kind's full scale is
 /// where BSDFs get more.
 pub fn gate_bsdf_spec(spec: &Spec) -> bsdf::Spec {
@@ -70,7 +71,7 @@ pub fn gate_bsdf_spec(spec: &Spec) -> bsdf::Spec {
         samples: BSDF_SAMPLES,
         checks: BSDF_CHECKS,
         transmission_samples: None,
-        transmission_resolution: Some([24, 12]),
+        transmission_resolution: Some([12, 6]),
         from_below: false,
         seed: spec.seed,
         family_alpha: spec.alpha,
@@ -254,11 +255,7 @@ pub fn run_units(spec: &Spec, range: Range<u64>) -> Result<Partial, crate::study
 }
 
 /// The counts of the warp units `range`, one record per case the range touches.
-fn count_units(
-    spec: &Spec,
-    st: &Setup,
-    range: Range<u64>,
-) -> Result<Vec<CaseCounts>, SpecError> {
+fn count_units(spec: &Spec, st: &Setup, range: Range<u64>) -> Result<Vec<CaseCounts>, SpecError> {
     let (cases, cfg) = (&st.cases, &st.cfg);
     let per = blocks(spec);
     let touched: Vec<(usize, Range<u64>)> = (0..cases.len())
