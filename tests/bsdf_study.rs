@@ -11,12 +11,13 @@ use mcverify::stats::chi2::sidak;
 use mcverify::study::bsdf::{self, BsdfGate, Detection, Model, Plan, Spec, run_plan};
 use mcverify::study::{self, SpecError, WriteOptions};
 
-/// Small sizes: every model, dielectrics from above on 12 x 6 cells.
+/// Small sizes: every model, dielectrics from above on 24 x 12 cells (on 12 x 6 the Beckmann
+/// dielectric's albedo cubature is off by more than its error bound: a furnace rejection).
 fn small(seed: u64) -> Spec {
     Spec {
         samples: 10_000,
         checks: 2_000,
-        transmission_resolution: Some([12, 6]),
+        transmission_resolution: Some([24, 12]),
         from_below: false,
         seed,
         ..Spec::default()

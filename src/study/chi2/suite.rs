@@ -60,8 +60,10 @@ pub const BSDF_CHECKS: u64 = 10_000;
 /// The BSDF part of the gate `spec`: the models `spec.warps` matches, at the BSDF experiment's
 /// quick sizes (chosen by cost, so that the whole gate stays under 10 s on a 2-core machine; see
 /// `experiments/bsdf.toml`): 30 000 chi-square samples and 10 000 checked samples per direction,
-/// dielectrics from above only and on 12 x 6 cells (measured: the two dielectrics took 4.2 s of
-/// CPU on 24 x 12 cells, 2.8 s on 12 x 6, every other model and planted bug together 1.8 s). Its `family_alpha` is unused: the gate sets
+/// dielectrics from above only and on 24 x 12 cells (measured: the two dielectrics take 4.2 s of
+/// CPU, every other model and planted bug together 1.8 s). Not 12 x 6 (2.8 s): on cells that
+/// coarse the albedo cubature of the Beckmann dielectric at normal incidence is off by 1.3e-4
+/// while its error bound claims less, and the furnace check rejects the correct model. Its `family_alpha` is unused: the gate sets
 /// the per-test level. These sizes do not follow `spec.samples`; the `bsdf` kind's full scale is
 /// where BSDFs get more.
 pub fn gate_bsdf_spec(spec: &Spec) -> bsdf::Spec {
@@ -71,7 +73,7 @@ pub fn gate_bsdf_spec(spec: &Spec) -> bsdf::Spec {
         samples: BSDF_SAMPLES,
         checks: BSDF_CHECKS,
         transmission_samples: None,
-        transmission_resolution: Some([12, 6]),
+        transmission_resolution: Some([24, 12]),
         from_below: false,
         seed: spec.seed,
         family_alpha: spec.alpha,
