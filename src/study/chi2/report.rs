@@ -61,10 +61,29 @@ fn diverging_index(t: f64) -> u8 {
 /// Draw one case's panels (fast palette raster, no text: the HTML index labels them).
 pub fn draw_case(o: &Outcome) -> Option<IndexedCanvas> {
     let h = o.histogram.as_ref()?;
-    let (nx, ny) = (h.nx as usize, h.ny as usize);
+    Some(draw_panels(
+        o.domain,
+        [h.nx, h.ny],
+        &h.observed,
+        &h.expected,
+        &o.points,
+    ))
+}
+
+/// The four panels of a histogram of `n = [nx, ny]` cells on `domain`: observed counts,
+/// expected counts, `(O - E) / sqrt(E)` and a scatter of `points` (the BSDF gate's heat maps
+/// use it too).
+pub fn draw_panels(
+    domain: crate::stats::domain::Domain,
+    [nx, ny]: [u32; 2],
+    observed: &[u64],
+    expected: &[f64],
+    points: &[glam::DVec2],
+) -> IndexedCanvas {
+    let (nx, ny) = (nx as usize, ny as usize);
     // Each panel ~ 240 px wide, aspect of the grid (sphere: phi by z, 2:1).
     let pw: i64 = 240;
-    let ph: i64 = if o.domain == crate::stats::domain::Domain::Sphere {
+    let ph: i64 = if domain == crate::stats::domain::Domain::Sphere {
         120
     } else if ny == 1 {
         60
@@ -80,14 +99,13 @@ pub fn draw_case(o: &Outcome) -> Option<IndexedCanvas> {
         case_palette(),
         0,
     );
-    let scale = h
-        .expected
+    let scale = expected
         .iter()
         .copied()
         .fold(0.0f64, f64::max)
-        .max(h.observed.iter().copied().max().unwrap_or(0) as f64)
+        .max(observed.iter().copied().max().unwrap_or(0) as f64)
         .max(1.0);
-    let (obs, exp) = (&h.observed, &h.expected);
+    let (obs, exp) = (observed, expected);
     c.draw_grid(nx, ny, [gap, gap, pw, ph], |i| {
         viridis_index(obs[i] as f64 / scale)
     });
@@ -107,7 +125,7 @@ pub fn draw_case(o: &Outcome) -> Option<IndexedCanvas> {
     // Scatter of the first points over the same parameter rectangle.
     let x0 = 4 * gap + 3 * pw;
     c.fill_rect(x0, gap, x0 + pw, gap + ph, 1);
-    let (lo, hi) = match o.domain {
+    let (lo, hi) = match domain {
         crate::stats::domain::Domain::Line { min, max } => {
             (glam::DVec2::new(min, 0.0), glam::DVec2::new(max, 1.0))
         }
@@ -117,11 +135,11 @@ pub fn draw_case(o: &Outcome) -> Option<IndexedCanvas> {
             glam::DVec2::new(crate::math::TAU, 1.0),
         ),
     };
-    for (k, p) in o.points.iter().enumerate() {
+    for (k, p) in points.iter().enumerate() {
         let t = (*p - lo) / (hi - lo);
         // On a line, spread points vertically by index so density is visible.
         let ty = if ny == 1 {
-            (k as f64 + 0.5) / o.points.len().max(1) as f64
+            (k as f64 + 0.5) / points.len().max(1) as f64
         } else {
             t.y
         };
@@ -130,7 +148,7 @@ pub fn draw_case(o: &Outcome) -> Option<IndexedCanvas> {
         let py = gap + round_non_negative((1.0 - ty).clamp(0.0, 1.0) * (ph - 1) as f64) as i64;
         c.put(px, py, 2);
     }
-    Some(c)
+    c
 }
 
 /// Write `result.json`, the per-case plots (if `plots`) and `index.html` under `dir`.
@@ -197,6 +215,16 @@ pub fn write(
     );
     json?;
     pngs?;
+    // The BSDF part's consistency table, heat maps and furnace plots, as the `bsdf` kind writes
+    // them.
+    if let Some(b) = &result.bsdf {
+        crate::study::bsdf::report::write(
+            &dir.join("bsdf"),
+            &super::suite::gate_bsdf_spec(spec),
+            b,
+            true,
+        )?;
+    }
     // Last, so that it never points at a plot that failed to be written.
     write_text(&dir.join("index.html"), &index_html(spec, result))
 }
@@ -239,6 +267,27 @@ fn index_html(spec: &Spec, result: &SuiteResult) -> String {
         ));
     }
     html.push_str("</table>\n");
+    if let Some(b) = &result.bsdf {
+        html.push_str(&format!(
+            "<h2>BSDFs</h2><p>{} models through the BSDF adapter at {} chi-square samples and {} checked samples per incident direction, every statistical test at the gate's level. Consistency table, heat maps and furnace plots: <a href=\"bsdf/summary.md\">bsdf/summary.md</a>.</p>\n<table>\n<tr><th>model</th><th>expected check</th><th>rejected by</th><th>verdict</th></tr>\n",
+            b.models.len(),
+            super::suite::BSDF_SAMPLES,
+            super::suite::BSDF_CHECKS,
+        ));
+        for m in &b.models {
+            html.push_str(&format!(
+                "<tr><td>{}{}<br><small>{}</small></td><td>{}</td><td>{}</td><td class={}>{}</td></tr>\n",
+                crate::output::html::esc(&m.name),
+                if m.planted { " <b>(planted)</b>" } else { "" },
+                crate::output::html::esc(&m.reason),
+                m.expected_check.as_deref().unwrap_or("-"),
+                m.check.as_deref().unwrap_or("(accepted)"),
+                if m.pass { "pass" } else { "fail" },
+                if m.pass { "pass" } else { "FAIL" },
+            ));
+        }
+        html.push_str("</table>\n");
+    }
     html
 }
 
