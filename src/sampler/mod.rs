@@ -45,9 +45,7 @@ pub use lhs::Lhs;
 pub use naive::Naive;
 pub use pmj02::Pmj02;
 pub use points::{PointSet, points};
-pub use sobol::{
-    SOBOL_DIMS, Sobol, SobolRandomize, sobol_generator_columns, sobol_u32, sobol_u64,
-};
+pub use sobol::{SOBOL_DIMS, Sobol, SobolRandomize, sobol_generator_columns, sobol_u32, sobol_u64};
 pub use stratified::Stratified;
 pub use zsobol::ZSobol;
 
@@ -104,7 +102,7 @@ pub trait Sampler: Clone + Send + Sync {
 /// [`Sampler::fill`] by its definition (`start`, then `next_2d` pairs and a last `next_1d`): the
 /// default, and the fallback of samplers whose fast fill covers only part of the index range.
 /// Indices wrap at 2^64.
-pub(crate) fn fill_by_start<S: Sampler + ?Sized>(
+pub(crate) fn fill_by_start<S: Sampler>(
     s: &mut S,
     pixel: UVec2,
     first: u64,

@@ -254,7 +254,7 @@ impl Sobol {
 
     #[inline(always)]
     fn low_bits(&self, dim: u32, index: u64) -> u64 {
-        (hash::bits(self.low_key(dim / 3), index as u64) >> (21 * (dim % 3))) & ((1 << 21) - 1)
+        (hash::bits(self.low_key(dim / 3), index) >> (21 * (dim % 3))) & ((1 << 21) - 1)
     }
 
     /// The value's 53 bits from the bit-reversed 32-bit Sobol fraction.

@@ -523,8 +523,6 @@ pub unsafe extern "C" fn mcv_bsdf_outcome_incident_values(
 
 #[cfg(test)]
 mod tests {
-    use super::*;
-
     /// The fields of `mcv_bsdf` in the header, in order, are those of [`McvBsdf`].
     #[test]
     fn the_header_struct_matches() {

@@ -125,7 +125,7 @@ pub fn assemble(plan: &Plan, spec: &Spec, records: Vec<Unit>) -> Result<BsdfResu
     for (place, rec) in plan.units.iter().zip(records) {
         match (*place, rec) {
             (run::Place::Gate(m, _), Unit::Gate(r, h)) => {
-                models[m].incident.push(r);
+                models[m].incident.push(*r);
                 models[m].histograms.push(h);
             }
             (run::Place::Detect(m, r, _), Unit::Detect { rejected, check }) => {

@@ -155,7 +155,7 @@ pub struct WiRecord {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum Unit {
     /// A gate unit: the record and, when the chi-square test ran, its histogram.
-    Gate(WiRecord, Option<Hist>),
+    Gate(Box<WiRecord>, Option<Hist>),
     /// A detection unit: whether the model was rejected, and by which check.
     Detect {
         /// Rejected at some direction of its sweep.
@@ -260,7 +260,7 @@ impl Plan {
                 let out = test_bsdf_at(self.models[m].bsdf.as_ref(), &[self.sweeps[m][k]], &cfg)
                     .map_err(|e| Error::Spec(SpecError::Invalid(format!("bsdf gate: {e}"))))?;
                 let o = &out.incident[0];
-                Ok(Unit::Gate(record(o, &cfg, out.alpha), hist(o)))
+                Ok(Unit::Gate(Box::new(record(o, &cfg, out.alpha)), hist(o)))
             }
             Place::Detect(m, r, s) => {
                 let d = spec
