@@ -99,7 +99,7 @@ impl Hash for Key {
 /// The hasher of [`Key`]s, which mix their bits themselves (SipHash, the default, costs more
 /// than the rest of a lookup, and the keys are no attacker's).
 #[derive(Default)]
-struct KeyHasher(u64);
+pub(crate) struct KeyHasher(u64);
 
 impl Hasher for KeyHasher {
     fn write(&mut self, bytes: &[u8]) {

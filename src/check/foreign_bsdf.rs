@@ -33,6 +33,7 @@ use crate::check::bsdf::{
     BsdfConfig, BsdfOutcome, Check, IncidentOutcome, case_name, fmt_dir, incident_sweep, input_ok,
     sweep, test_incident, validate,
 };
+use crate::check::foreign::KeyHasher;
 use crate::rng::{self, Counter};
 use crate::stats::chi2::{BatchResult, CHUNK, DEFAULT_STREAM_BUDGET, case_key};
 use crate::stats::domain::DomainError;
@@ -206,24 +207,6 @@ impl Hash for Key {
             x = rng::mix64(x ^ k);
         }
         h.write_u64(x);
-    }
-}
-
-/// The hasher of [`Key`]s, which mix their own bits (SipHash would cost more than the lookup).
-#[derive(Default)]
-struct KeyHasher(u64);
-
-impl Hasher for KeyHasher {
-    fn write(&mut self, bytes: &[u8]) {
-        for b in bytes {
-            self.0 = rng::mix64(self.0 ^ *b as u64);
-        }
-    }
-    fn write_u64(&mut self, x: u64) {
-        self.0 = x;
-    }
-    fn finish(&self) -> u64 {
-        self.0
     }
 }
 
