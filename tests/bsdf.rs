@@ -365,3 +365,49 @@ fn the_dielectric_from_inside_returns_what_its_pdf_claims() {
     }
     assert!(out.passed, "{}", out.reason);
 }
+
+/// The furnace's mean-weight interval holds its level on the weights a good model makes: nearly
+/// all 1, and 0 with probability 1e-3 (a rare lost path). 2000 runs of 500 weights, seed fixed,
+/// level alpha = 5 %: the empirical Bernstein bound rejects at most its level (a run beyond 130
+/// rejections has probability below 1e-3 at a rate of 5 %; the bound is conservative, so the
+/// count is far lower), while the normal-theory interval `z se` it replaced rejects every run
+/// that met no lost path (probability 0.999^500 = 0.61).
+#[test]
+fn the_mean_weight_bound_holds_its_level_on_rare_losses() {
+    use mcverify::check::bsdf::mean_weight_bound;
+    use mcverify::rng::mix64;
+    let (alpha, n, runs, p_lost) = (0.05, 500u64, 2000u64, 1e-3);
+    let mu = 1.0 - p_lost;
+    let z = 1.959_963_984_540_054;
+    let (mut new_rejects, mut old_rejects) = (0, 0);
+    for r in 0..runs {
+        let (mut s, mut s2) = (0.0, 0.0);
+        for i in 0..n {
+            let u = (mix64(mix64(r ^ 0x5eed) ^ i) >> 11) as f64 / (1u64 << 53) as f64;
+            let w = if u < p_lost { 0.0 } else { 1.0 };
+            s += w;
+            s2 += w * w;
+        }
+        let nf = n as f64;
+        let mean = s / nf;
+        let var = ((s2 / nf - mean * mean) * nf / (nf - 1.0)).max(0.0);
+        let se = (var / nf).sqrt();
+        new_rejects += ((mean - mu).abs() > mean_weight_bound(se, n, 1.0, alpha)) as u32;
+        old_rejects += ((mean - mu).abs() > z * se) as u32;
+    }
+    assert!(new_rejects <= 130, "{new_rejects} of {runs} rejected");
+    // The reported p-value is the level at which the bound is exactly reached.
+    for (se, n, range, a) in [
+        (1e-5, 2000, 1.0, 1e-4),
+        (3e-3, 10_000, 2.5, 0.01),
+        (0.0, 50, 1.0, 0.3),
+    ] {
+        let b = mean_weight_bound(se, n, range, a);
+        let p = mcverify::check::bsdf::mean_weight_p_value(b, se, n, range);
+        assert!((p - a).abs() <= 1e-9 * a, "{p} vs {a}");
+    }
+    assert!(
+        old_rejects > 1000,
+        "{old_rejects} of {runs} rejected by z se"
+    );
+}

@@ -11,8 +11,7 @@ use mcverify::stats::chi2::sidak;
 use mcverify::study::bsdf::{self, BsdfGate, Detection, Model, Plan, Spec, run_plan};
 use mcverify::study::{self, SpecError, WriteOptions};
 
-/// Small sizes: every model, dielectrics from above on 24 x 12 cells (on 12 x 6 the Beckmann
-/// dielectric's albedo cubature is off by more than its error bound: a furnace rejection).
+/// Small sizes: every model, dielectrics from above on 24 x 12 cells (the quick spec's grid).
 fn small(seed: u64) -> Spec {
     Spec {
         samples: 10_000,
@@ -81,16 +80,10 @@ fn the_spec_names_its_bad_fields() {
 
 /// Every shipped model accepted and every planted bug rejected by its expected check, at seed
 /// 1 (family-wise false-alarm rate 1 %); the per-test level is Sidak over the correct models'
-/// 3 tests per direction.
-///
-/// Ignored: it fails today, and the failure is a known defect of the adapter, not chance: the
-/// correct Beckmann dielectric is rejected by `furnace` at normal incidence because the albedo
-/// cubature (0.999854) sits 1.3e-4 below the mean weight (0.999987, standard error 8.2e-6),
-/// beyond the cubature's own error bound (the total-internal-reflection circle cannot be declared
-/// as a band). The quick experiment (experiments/bsdf.toml, in the report and CI) passes at its
-/// sizes. Run it with `cargo test --release --test bsdf_study -- --ignored`.
+/// 3 tests per direction. (Before the furnace used the empirical Bernstein bound, the correct
+/// Beckmann dielectric failed here at normal incidence: the mean of 2000 weights, 0.999987 with
+/// standard error 8.2e-6, had met none of the rare lossy paths that bring the albedo to 0.999854.)
 #[test]
-#[ignore]
 fn a_small_run_passes_and_rejects_each_planted_bug_for_its_check() {
     let r = bsdf::run(&small(1)).unwrap();
     assert!(r.passed, "{:#?}", bsdf::failure_lines(&r));

@@ -29,8 +29,10 @@
 //! 6. `furnace`: the albedo `a = integral of eval |cos theta_o| d omega` by the same exact cell
 //!    integrals is at most 1 (within `integral_tolerance`), equal to 1 for a model that says it
 //!    is lossless, and the mean weight of the checked samples (a `None` weighs 0), an unbiased
-//!    estimate of `a`, agrees with it within `z_(1 - alpha/2)` standard errors (plus the same
-//!    tolerance).
+//!    estimate of `a`, agrees with it within the empirical Bernstein bound at level `alpha`
+//!    (plus the same tolerance; see [`mean_weight_bound`]): a normal-theory interval is not
+//!    enough, because a good model loses its energy in rare events (grazing, masked directions)
+//!    that a few thousand draws may not meet, so the sample's own standard error is too small.
 //!
 //! False alarms: only the three statistical tests of steps 5 and 6 can reject correct code (the
 //! pointwise tolerances sit far above the rounding of correct f64 code). A sweep of `K`
@@ -53,7 +55,7 @@ use crate::support::Support;
 use glam::{DVec2, DVec3};
 use rand::Rng;
 use serde::Serialize;
-use statrs::distribution::{Binomial, ContinuousCDF, DiscreteCDF, Normal};
+use statrs::distribution::{Binomial, DiscreteCDF};
 
 /// Settings of a BSDF test.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -162,6 +164,9 @@ pub struct Furnace {
     pub mean_weight: f64,
     /// Its standard error.
     pub standard_error: f64,
+    /// The range `[0, weight_range]` the weights are assumed to lie in: `max(1, largest weight
+    /// seen)` (see [`mean_weight_bound`]).
+    pub weight_range: f64,
 }
 
 /// The verdict at one incident direction.
@@ -500,6 +505,7 @@ fn checks_at(
         cubature_error: bound,
         mean_weight: mean,
         standard_error: se,
+        weight_range: pass.max_weight.0.max(1.0),
     });
     if let Err(f) = furnace(bsdf, albedo, bound, mean, se, &pass, cfg, alpha) {
         return Ok(Err(f));
@@ -840,15 +846,56 @@ fn furnace(
             ),
         ));
     }
-    let z = Normal::standard().inverse_cdf(1.0 - 0.5 * alpha);
-    let allowed = z * se + tol;
-    if !((mean - albedo).abs() <= allowed) {
+    let range = wmax.max(1.0);
+    debug_assert_eq!(range, pass.max_weight.0.max(1.0));
+    let spread = mean_weight_bound(se, cfg.checks, range, alpha);
+    if !((mean - albedo).abs() <= spread + tol) {
         return Err(Fail(
             Check::Furnace,
             format!(
-                "the mean weight {mean:.9} (standard error {se:.2e}) differs from the albedo {albedo:.9} by more than {z:.2} standard errors + {tol:.1e}: the weights do not average to the integral of eval |cos|"
+                "the mean weight {mean:.9} (standard error {se:.2e}) differs from the albedo {albedo:.9} by more than the empirical Bernstein bound {spread:.2e} (weights in [0, {range:.3}], alpha = {alpha:.1e}) + {tol:.1e}: the weights do not average to the integral of eval |cos|"
             ),
         ));
     }
     Ok(())
+}
+
+/// Half-width of a two-sided confidence interval of level `1 - alpha` for the mean of `n`
+/// independent weights in `[0, range]`, from their standard error `se` (sample standard
+/// deviation over `sqrt(n)`): the empirical Bernstein bound (Maurer and Pontil 2009, "Empirical
+/// Bernstein bounds and sample variance penalization", Theorem 4, applied to both tails with
+/// `alpha / 2` each), `sqrt(2 V ln(4 / alpha) / n) + 7 range ln(4 / alpha) / (3 (n - 1))` with
+/// `V = n se^2` the sample variance.
+///
+/// Why not `z se`: a correct model's weights are nearly constant except on rare outcomes (a
+/// masked grazing direction, a failed draw weighing 0). Until a run meets them the sample
+/// variance misses them and the mean sits above the albedo by more than `z se` (the rough
+/// Beckmann dielectric at normal incidence: mean 0.999987, se 8.2e-6 over 2000 draws, albedo
+/// 0.999854 by cubature, by a 16000 x 2000 midpoint rule and by 1.6e7 stratified draws alike).
+/// The second term bounds what such unseen outcomes can move the mean; it holds for every
+/// distribution on `[0, range]`. The range is `max(1, largest weight seen)`: at most 1 for
+/// every shipped model (visible-normal weights are `G2 / G1 <= 1`, a mixture's weight is at
+/// most its lobes' largest), an assumption for a user's model.
+pub fn mean_weight_bound(se: f64, n: u64, range: f64, alpha: f64) -> f64 {
+    if n < 2 {
+        return f64::INFINITY;
+    }
+    let nf = n as f64;
+    let l = (4.0 / alpha).ln();
+    (2.0 * l).sqrt() * se + 7.0 * range * l / (3.0 * (nf - 1.0))
+}
+
+/// The p-value that goes with [`mean_weight_bound`]: the smallest `alpha` at which a mean
+/// `excess` away from the albedo (after any tolerance) lies outside the bound, so the furnace
+/// rejects iff this is below its level. With `x = sqrt(ln(4 / alpha))` the bound is
+/// `A x^2 + B x`, `A = 7 range / (3 (n - 1))`, `B = sqrt(2) se`; solving `A x^2 + B x = excess`
+/// gives `p = min(1, 4 exp(-x^2))`.
+pub fn mean_weight_p_value(excess: f64, se: f64, n: u64, range: f64) -> f64 {
+    if !(excess > 0.0) || n < 2 {
+        return 1.0;
+    }
+    let a = 7.0 * range / (3.0 * (n as f64 - 1.0));
+    let b = std::f64::consts::SQRT_2 * se;
+    let x = (-b + (b * b + 4.0 * a * excess).sqrt()) / (2.0 * a);
+    (4.0 * (-x * x).exp()).min(1.0)
 }

@@ -10,14 +10,16 @@
 
 use super::spec::Spec;
 use crate::bsdf::{self, Bsdf};
-use crate::check::bsdf::{BsdfConfig, IncidentOutcome, incident_sweep, test_bsdf_at};
+use crate::check::bsdf::{
+    BsdfConfig, IncidentOutcome, incident_sweep, mean_weight_p_value, test_bsdf_at,
+};
 use crate::stats::chi2::sidak;
 use crate::study::chi2::catalog::glob;
 use crate::study::{Error, SpecError};
 use glam::DVec3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use statrs::distribution::{Binomial, ContinuousCDF, DiscreteCDF, Normal};
+use statrs::distribution::{Binomial, DiscreteCDF};
 use std::ops::Range;
 
 /// One model of the gate: a shipped model, or a planted bug with the check that must reject it.
@@ -140,8 +142,9 @@ pub struct WiRecord {
     pub p_chi2: Option<f64>,
     /// The chi-square statistic and its degrees of freedom.
     pub chi2: Option<(f64, u32)>,
-    /// Two-sided normal p-value of the furnace's mean weight against the albedo, with the
-    /// check's tolerance taken off the difference first (so it rejects iff `p < alpha`).
+    /// p-value of the furnace's mean weight against the albedo by the empirical Bernstein bound
+    /// ([`crate::check::bsdf::mean_weight_p_value`]), with the check's tolerance taken off the
+    /// difference first (so it rejects iff `p < alpha`).
     pub p_furnace: Option<f64>,
     /// The albedo `integral of eval |cos theta_o|` by exact cell integrals.
     pub albedo: Option<f64>,
@@ -326,14 +329,8 @@ fn record(o: &IncidentOutcome, cfg: &BsdfConfig, _alpha: f64) -> WiRecord {
     };
     let p_furnace = f.map(|f| {
         let tol = cfg.integral_tolerance.max(f.cubature_error);
-        let excess = ((f.mean_weight - f.cubature).abs() - tol).max(0.0);
-        if f.standard_error > 0.0 {
-            2.0 * Normal::standard().sf(excess / f.standard_error)
-        } else if excess > 0.0 {
-            0.0
-        } else {
-            1.0
-        }
+        let excess = (f.mean_weight - f.cubature).abs() - tol;
+        mean_weight_p_value(excess, f.standard_error, cfg.checks, f.weight_range)
     });
     let c = o.chi2.as_ref();
     WiRecord {

@@ -636,7 +636,7 @@ class BsdfIncident:
     (the first failed check's name, as reasons spell it with ``_`` for spaces, or None),
     ``reason``, ``pdf_integral``, ``returned_fraction``, ``chi2`` (the chi-square test's fields
     as a dict, or None), ``furnace`` (``cubature``, ``cubature_error``, ``mean_weight``,
-    ``standard_error``, or None), ``seconds``; for convenience ``p_value`` and ``statistic``
+    ``standard_error``, ``weight_range``, or None), ``seconds``; for convenience ``p_value`` and ``statistic``
     (of the chi-square test), ``albedo`` (the furnace's cubature) and ``mean_weight``, each None
     when that step did not run; ``observed`` and ``expected``: the chi-square histograms, shape
     ``(ny, nx)`` over ``(z, phi)``, or None.
