@@ -24,7 +24,7 @@ pub enum Format {
 // Which sampler (shared by several commands).
 #[derive(Args, Debug, Clone)]
 pub struct SamplerArgs {
-    /// Sampler: independent, naive, grid, stratified, lhs, cmj, pmj02, halton, sobol.
+    /// Sampler: independent, naive, grid, stratified, lhs, cmj, pmj02, halton, sobol, zsobol.
     #[arg(long)]
     pub sampler: String,
     /// Randomisation: halton none|offset|permute|owen (default permute); sobol none|xor|owen (default owen).
