@@ -235,3 +235,62 @@ fn the_gate_fails_on_repeated_dimension_pairs() {
     assert!(!h.bias_ok, "repeated pairs were not caught: {h:?}");
     assert!(!r.passed);
 }
+
+/// A randomised sampler that ignores its seed: every replicate is the same point set (here
+/// Owen-scrambled Sobol always scrambled as pixel (0, 0)).
+#[derive(Clone)]
+struct IgnoresSeed(mcverify::sampler::Sobol);
+
+impl Sampler for IgnoresSeed {
+    fn name(&self) -> String {
+        "sobol-owen-one-scramble".into()
+    }
+    fn samples_per_pixel(&self) -> u32 {
+        self.0.samples_per_pixel()
+    }
+    fn start(&mut self, _pixel: UVec2, index: u64) {
+        self.0.start(UVec2::ZERO, index);
+    }
+    fn next_1d(&mut self) -> f64 {
+        self.0.next_1d()
+    }
+}
+
+/// Its errors vary (each replicate draws its own random integrand instance) and its slope is
+/// Owen's, yet the gate fails it by the replicates check, naming why; the correct sampler in the
+/// same run passes that check.
+#[test]
+fn the_gate_fails_a_sampler_that_ignores_its_seed() {
+    let mut s = Spec::gate();
+    s.integrands = vec!["random_gaussian".parse().unwrap()];
+    let owen = SamplerKind::Sobol {
+        randomize: SobolRandomize::Owen,
+    };
+    let broken = StudySampler::custom("sobol-owen-one-scramble", owen, move |n, seed| {
+        let SamplerKind::Sobol { randomize } = owen else {
+            unreachable!()
+        };
+        IgnoresSeed(mcverify::sampler::Sobol::new(n as u32, randomize, seed).unwrap())
+    });
+    let good = StudySampler::from_spec(&owen.to_spec()).unwrap();
+    let r = run_with(
+        &s,
+        &[broken, good],
+        &[Integrand::parse("random_gaussian").unwrap()],
+    )
+    .unwrap();
+    assert!(!r.passed);
+    assert!(!r.series[0].replicates_differ && r.series[1].replicates_differ);
+    assert!(
+        r.failures
+            .iter()
+            .any(|f| f.starts_with("sobol-owen-one-scramble") && f.contains("ignores its seed")),
+        "{:#?}",
+        r.failures
+    );
+    assert!(
+        r.failures.iter().all(|f| !f.starts_with("sobol-owen on")),
+        "{:#?}",
+        r.failures
+    );
+}

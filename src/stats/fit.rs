@@ -92,8 +92,14 @@ pub fn rms(e: &[f64]) -> f64 {
 }
 
 /// Percentile bootstrap interval (level `1 - a`) of the RMSE slope: `errors[k]` holds the
-/// replicate errors at `n[k]`; each of `b` resamples redraws every N's replicates with
-/// replacement (from the stream keyed by `seed`), recomputes the RMSEs and refits.
+/// replicate errors at `n[k]`, replicate `r` at every N being the same randomisation (so errors
+/// are correlated across N). Each of `b` resamples draws one set of replicate indices with
+/// replacement (from the stream keyed by `seed` and the resample's index) and uses it at *every*
+/// N, which keeps that correlation (Efron and Tibshirani, *An Introduction to the Bootstrap*,
+/// 1993, ch. 6: resample the independent units, here the replicates), then recomputes the RMSEs
+/// and refits. The interval is conditional on the ladder `n`: it says how the fitted slope over
+/// these N varies with the randomisation, not what the asymptotic rate is. `None` when the N
+/// hold different replicate counts, no replicates, or fewer than two resamples fit.
 pub fn bootstrap_slope(
     n: &[f64],
     errors: &[Vec<f64>],
@@ -101,19 +107,22 @@ pub fn bootstrap_slope(
     a: f64,
     seed: u64,
 ) -> Option<[f64; 2]> {
+    let m = errors.first()?.len();
+    if m == 0 || errors.iter().any(|e| e.len() != m) {
+        return None;
+    }
     let mut slopes = Vec::with_capacity(b);
-    let mut buf = Vec::new();
+    let mut idx = vec![0usize; m];
+    let mut pts = vec![(0.0, 0.0); n.len()];
     for i in 0..b {
         let mut r = rng::stream(seed, "bootstrap", i as u64);
-        let pts: Vec<(f64, f64)> = n
-            .iter()
-            .zip(errors)
-            .map(|(&x, e)| {
-                buf.clear();
-                buf.extend((0..e.len()).map(|_| e[(r.next_u64() % e.len() as u64) as usize]));
-                (x, rms(&buf))
-            })
-            .collect();
+        for j in idx.iter_mut() {
+            *j = (r.next_u64() % m as u64) as usize;
+        }
+        for ((p, &x), e) in pts.iter_mut().zip(n).zip(errors) {
+            let ss: f64 = idx.iter().map(|&j| e[j] * e[j]).sum();
+            *p = (x, (ss / m as f64).sqrt());
+        }
         if let Some(f) = fit_power_law(&pts) {
             slopes.push(f.slope);
         }
@@ -180,5 +189,27 @@ mod tests {
             .collect();
         let [lo, hi] = bootstrap_slope(&ns, &errors, 400, 0.01, 9).unwrap();
         assert!(lo < -1.0 && -1.0 < hi && hi - lo < 0.1, "[{lo}, {hi}]");
+    }
+
+    #[test]
+    fn bootstrap_resamples_replicates_jointly_across_n() {
+        // Replicate r's error is z_r / N at every N (one randomisation, perfectly correlated
+        // across N): every joint resample has RMSE(N) = c / N with one c, so slope -1 exactly
+        // and an interval of width 0. Resampling each N on its own would scatter the slope.
+        let ns: Vec<f64> = (2..12).map(|k| 2f64.powi(k)).collect();
+        let z: Vec<f64> = (0..64).map(|r| (r as f64 * 0.37).sin() + 0.1).collect();
+        let errors: Vec<Vec<f64>> = ns
+            .iter()
+            .map(|&n| z.iter().map(|&z| z / n).collect())
+            .collect();
+        let [lo, hi] = bootstrap_slope(&ns, &errors, 500, 0.01, 4).unwrap();
+        assert!(
+            (lo + 1.0).abs() < 1e-9 && (hi + 1.0).abs() < 1e-9,
+            "[{lo}, {hi}]"
+        );
+        // Unequal replicate counts have no joint resample.
+        let mut ragged = errors.clone();
+        ragged[3].pop();
+        assert!(bootstrap_slope(&ns, &ragged, 10, 0.01, 4).is_none());
     }
 }

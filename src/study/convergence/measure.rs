@@ -39,13 +39,9 @@ impl Errors {
         ladder.dedup();
         let mut errors = Vec::new();
         for (si, s) in samplers.iter().enumerate() {
-            let seed = crate::rng::derive(
-                crate::rng::key(spec.seed, "convergence", si as u64),
-                crate::rng::hash_str(&s.id),
-            );
             let mut per_n = Vec::new();
             for &n in &ladder {
-                let seed_n = crate::rng::derive(seed, n);
+                let seed_n = set_seed(spec, si, s, n);
                 per_n.push(errors_at(s, integrands, n, reps.clone(), seed_n)?);
             }
             // Transpose [N][integrand] to [integrand][N].
@@ -95,6 +91,15 @@ impl Errors {
     pub fn at(&self, s: usize, k: usize, i: usize) -> &[f64] {
         &self.errors[s][k][i]
     }
+}
+
+/// The seed of sampler `si`'s `N`-point sets (replicate `r` is pixel `(r, 0)` of the set).
+pub(super) fn set_seed(spec: &super::Spec, si: usize, s: &StudySampler, n: u64) -> u64 {
+    let seed = crate::rng::derive(
+        crate::rng::key(spec.seed, "convergence", si as u64),
+        crate::rng::hash_str(&s.id),
+    );
+    crate::rng::derive(seed, n)
 }
 
 /// Per integrand, the replicate errors of one sampler at one N. Integrands of equal dimension

@@ -115,7 +115,7 @@ fn rmse_plot(spec: &Spec, r: &ConvergenceResult, f: &str) -> LinePlot {
 /// variances, the exact checks and the failures.
 fn summary(spec: &Spec, r: &ConvergenceResult, integrands: &[String]) -> String {
     let mut md = format!(
-        "# Convergence study\n\n{} replicates per point, N in {:?}, fits over N >= {} (Sobol and PMJ02: powers of two only), 99 % bootstrap intervals ({} resamples). Verdict: **{}**.\n\n",
+        "# Convergence study\n\n{} replicates per point, N in {:?}, fits over N >= {} (Sobol and PMJ02: powers of two only), 99 % bootstrap intervals of the slopes ({} resamples of the replicates, drawn jointly across N; conditional on this N ladder); a slope passes when the estimate lies in its band and its interval overlaps the band. Verdict: **{}**.\n\n",
         spec.replicates,
         spec.n,
         spec.fit_min_n,

@@ -34,7 +34,8 @@ pub struct Series {
     pub integrand: String,
     /// Fitted RMSE slope (log-log least squares over N >= fit_min_n; powers of two only for Sobol and PMJ02).
     pub slope: Option<f64>,
-    /// 99 % bootstrap interval of the slope.
+    /// 99 % bootstrap interval of the slope (replicates resampled jointly across N; conditional
+    /// on the N ladder).
     pub slope_interval: Option<[f64; 2]>,
     /// Theoretical slope.
     pub expected: Option<f64>,
@@ -42,15 +43,19 @@ pub struct Series {
     pub band: Option<[f64; 2]>,
     /// The Ns the fit used.
     pub fit_n: Vec<u64>,
-    /// Bias statistic: sum over N of (mean_error / stderr)^2 (chi-square with one dof per N under
-    /// no bias), and its p-value.
+    /// Bias statistic: sum over N of the chi-square(1) value of each N's two-sided t-test of the
+    /// mean error (m - 1 degrees of freedom; chi-square with one dof per N under no bias).
     pub bias_chi2: f64,
     /// p-value of the bias statistic.
     pub bias_p: f64,
-    /// Whether the slope is inside its band (true when there is no band).
+    /// Whether the slope is inside its band and its interval overlaps the band (true when there
+    /// is no band).
     pub slope_ok: bool,
     /// Whether the bias check passed (at the Sidak-corrected level over the series).
     pub bias_ok: bool,
+    /// Whether the sampler's replicates are different randomisations (always true for a
+    /// deterministic sampler).
+    pub replicates_differ: bool,
 }
 
 /// The exact check of the harness: independent sampler on an indicator of area p, where

@@ -91,6 +91,22 @@ impl StudySampler {
         (self.make)(n, seed)
     }
 
+    /// Whether replicates are meant to be different randomisations (everything but the regular
+    /// grid and unrandomised Halton and Sobol).
+    pub(super) fn randomized(&self) -> bool {
+        use crate::sampler::{HaltonRandomize, SobolRandomize};
+        !matches!(
+            self.kind,
+            SamplerKind::Grid { .. }
+                | SamplerKind::Halton {
+                    randomize: HaltonRandomize::None
+                }
+                | SamplerKind::Sobol {
+                    randomize: SobolRandomize::None
+                }
+        )
+    }
+
     /// Sobol and PMJ02 fits use powers of two only (between them a net is incomplete).
     pub(super) fn is_sobol(&self) -> bool {
         matches!(self.kind, SamplerKind::Sobol { .. } | SamplerKind::Pmj02)

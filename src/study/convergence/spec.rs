@@ -154,7 +154,7 @@ fn default_fit_min() -> u64 {
     256
 }
 fn default_bootstrap() -> u32 {
-    200
+    2000
 }
 
 /// Spec of a convergence study (`kind = "convergence"`).
@@ -211,7 +211,7 @@ impl Spec {
             n: vec![16, 64, 256, 1024, 4096, 16384],
             replicates: 96,
             fit_min_n: 64,
-            bootstrap: 100,
+            bootstrap: 2000,
             ..Spec::default()
         }
     }
