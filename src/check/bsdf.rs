@@ -55,7 +55,6 @@ use crate::support::Support;
 use glam::{DVec2, DVec3};
 use rand::Rng;
 use serde::Serialize;
-use statrs::distribution::{Binomial, DiscreteCDF};
 
 /// Settings of a BSDF test.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -734,15 +733,8 @@ fn grid_checks(
     Ok(())
 }
 
-/// Two-sided exact binomial test of `k` successes in `n` trials of probability `p`:
-/// `min(1, 2 min(P(X <= k), P(X >= k)))`.
 fn binomial_two_sided(k: u64, n: u64, p: f64) -> f64 {
-    let Ok(b) = Binomial::new(p.clamp(0.0, 1.0), n) else {
-        return 0.0;
-    };
-    let lower = b.cdf(k);
-    let upper = if k == 0 { 1.0 } else { b.sf(k - 1) };
-    (2.0 * lower.min(upper)).min(1.0)
+    crate::stats::binomial_two_sided(k, n, p).unwrap_or(0.0)
 }
 
 /// The chi-square test of the returned directions against `pdf / a`, with the cell integrals

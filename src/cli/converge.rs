@@ -10,8 +10,9 @@ use std::time::Instant;
 // Arguments of `mcverify converge`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Run the CI-scale gate (every default sampler on a smooth and a discontinuous integrand, 96
-    /// replicates, N up to 16384) instead of the default study.
+    /// Run the CI-scale gate (every default sampler, PMJ02 included, on smooth, discontinuous,
+    /// axis-aligned and diagonal step, 6D and 8D integrands, 96 replicates, N up to 16384)
+    /// instead of the default study.
     #[arg(long)]
     gate: bool,
     /// Master seed.

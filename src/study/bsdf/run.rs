@@ -19,7 +19,6 @@ use crate::study::{Error, SpecError};
 use glam::DVec3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use statrs::distribution::{Binomial, DiscreteCDF};
 use std::ops::Range;
 
 /// One model of the gate: a shipped model, or a planted bug with the check that must reject it.
@@ -309,21 +308,12 @@ fn hist(o: &IncidentOutcome) -> Option<Hist> {
     })
 }
 
-/// Two-sided exact binomial p-value of `k` successes in `n` trials of probability `p` (the
-/// adapter's own returned-fraction test, recomputed from its record).
-fn binomial_p(k: u64, n: u64, p: f64) -> Option<f64> {
-    let b = Binomial::new(p.clamp(0.0, 1.0), n).ok()?;
-    let lower = b.cdf(k);
-    let upper = if k == 0 { 1.0 } else { b.sf(k - 1) };
-    Some((2.0 * lower.min(upper)).min(1.0))
-}
-
 fn record(o: &IncidentOutcome, cfg: &BsdfConfig, _alpha: f64) -> WiRecord {
     let f = o.furnace.as_ref();
     let p_fraction = match (o.returned_fraction, o.pdf_integral) {
         (Some(frac), Some(a)) => {
             let k = (frac * cfg.checks as f64).round() as u64;
-            binomial_p(k, cfg.checks, a.min(1.0))
+            crate::stats::binomial_two_sided(k, cfg.checks, a.min(1.0))
         }
         _ => None,
     };

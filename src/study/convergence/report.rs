@@ -2,7 +2,7 @@
 //! sampler with error bars, theory slopes as dashed guides), and `summary.md` with the table of
 //! rates and of variance-reduction factors.
 
-use super::{ConvergenceResult, Spec};
+use super::{ConvergenceResult, Integrand, Spec, StudySampler};
 use crate::output::plot::{LinePlot, Series as PlotSeries, SeriesStyle};
 use crate::output::{Envelope, OutputError, write_json, write_text};
 use std::collections::BTreeMap;
@@ -123,6 +123,7 @@ fn summary(spec: &Spec, r: &ConvergenceResult, integrands: &[String]) -> String 
         if r.passed { "PASS" } else { "FAIL" }
     );
     slope_table(&mut md, r);
+    unheld_section(&mut md, spec, r);
     reduction_table(&mut md, spec, r, integrands);
     if !r.variance_per_sample.is_empty() {
         md.push_str("\n## Variance per sample of each estimator (independent sampler)\n\n| integrand / estimator | variance per sample |\n|---|---|\n");
@@ -156,12 +157,41 @@ fn slope_table(md: &mut String, r: &ConvergenceResult) {
             s.expected.map_or("-".into(), |v| format!("{v}")),
             s.band.map_or("-".into(), |[a, b]| format!("[{a}, {b}]")),
             s.bias_p,
-            if s.slope_ok && s.bias_ok {
+            if s.slope_ok && s.bias_ok && s.replicates_differ {
                 "ok"
             } else {
                 "FAIL"
             }
         ));
+    }
+}
+
+/// The series measured but not held to a rate, with the reason theory gives none (so a missing
+/// band reads as a finding, not as an omission).
+fn unheld_section(md: &mut String, spec: &Spec, r: &ConvergenceResult) {
+    let samplers: Vec<StudySampler> = spec.samplers.iter().map(StudySampler::from_entry).collect();
+    let mut lines = Vec::new();
+    for s in r.series.iter().filter(|s| s.band.is_none()) {
+        let (Some(kind), Some(f)) = (
+            samplers.iter().find(|x| x.id == s.sampler).map(|x| x.kind),
+            Integrand::parse(&s.integrand),
+        ) else {
+            continue;
+        };
+        if let Some(why) = super::theory::no_rate_reason(&kind, &f) {
+            lines.push(format!(
+                "- {} on {}: slope {} (interval {}): {why}.\n",
+                s.sampler,
+                s.integrand,
+                s.slope.map_or("-".into(), |v| format!("{v:.3}")),
+                s.slope_interval
+                    .map_or("-".into(), |[a, b]| format!("[{a:.3}, {b:.3}]")),
+            ));
+        }
+    }
+    if !lines.is_empty() {
+        md.push_str("\n## Measured, not held to a rate\n\n");
+        md.extend(lines);
     }
 }
 

@@ -9,6 +9,7 @@ use super::sampler::StudySampler;
 use super::theory::expected_for;
 use crate::estimate::integrand::Integrand;
 use crate::estimate::integrands::Smoothness;
+use crate::estimate::integrands::Square;
 use crate::stats::chi2::chi2_sf;
 use crate::stats::fit::{bootstrap_slope, fit_power_law, rms};
 use rayon::prelude::*;
@@ -158,25 +159,28 @@ impl Fit {
     }
 }
 
-/// The bias statistic of one series and its p-value. At each N the mean error of the `m`
-/// replicates is tested by Student's t with `m - 1` degrees of freedom (its variance is
-/// estimated from the same replicates, so the normal reference would be too liberal at small
-/// `m`); the two-sided p-value is mapped to the chi-square(1) value with the same tail,
-/// `z^2 = Phi^-1(p / 2)^2`, and the sum over N is referred to chi-square with one degree of
-/// freedom per N (exact for normal errors and independent N; the replicates are the same
+/// The bias statistic of one series and its p-value: per N a two-sided test of "mean error 0"
+/// over the `m` replicates ([`bias_p_at`]), its p-value mapped to the chi-square(1) value with
+/// the same tail, `z^2 = Phi^-1(p / 2)^2`, and the sum over N referred to chi-square with one
+/// degree of freedom per N (exact for independent N; the replicates are the same
 /// randomisations at every N, so the N are positively dependent and the level is approximate).
 fn bias(per_n: &[Vec<f64>], ladder: &[u64], f: &Integrand, m: f64) -> (f64, f64) {
     let mut chi = 0.0;
     let mut dof = 0;
-    let t = StudentsT::new(0.0, 1.0, m - 1.0).ok();
     let normal = Normal::standard();
     // Indicator integrands (values 0 or 1) give estimates on a lattice of spacing 1/N.
     let lattice = matches!(f, Integrand::Square { .. }) && f.smoothness() != Smoothness::Smooth;
+    // The fixed indicators' integral, for the lattice tests.
+    let fixed = match f {
+        Integrand::Square {
+            f: Square::QuarterDisk | Square::Step | Square::Triangle,
+        } => Some(f.instance(0, 0).integral()),
+        _ => None,
+    };
     for (e, &n) in per_n.iter().zip(ladder) {
         let (mean, var) = mean_var(e, m);
         if var > 1e-30 {
-            let stat = mean.abs() / (var / m).sqrt();
-            let p = t.as_ref().map_or(0.0, |t| 2.0 * t.sf(stat));
+            let p = bias_p_at(e, n, fixed, m);
             let z = normal.inverse_cdf((0.5 * p).min(0.5));
             chi += z * z;
             dof += 1;
@@ -192,6 +196,43 @@ fn bias(per_n: &[Vec<f64>], ladder: &[u64], f: &Integrand, m: f64) -> (f64, f64)
     }
     let p = if dof == 0 { 1.0 } else { chi2_sf(chi, dof) };
     (chi, p)
+}
+
+/// Two-sided p-value of "mean error 0" at one N from the replicate errors `e`.
+///
+/// In general Student's t with `m - 1` degrees of freedom (the variance is estimated from the
+/// same replicates, so the normal reference would be too liberal at small `m`).
+///
+/// For a fixed indicator of integral `I` (`fixed`) the estimate is a count: `e = k / N - I`.
+/// A sampler that stratifies the indicator's boundary to 1/N (CMJ, LHS, nets on an axis-aligned
+/// step) puts `k` on the two counts around `N I` nearly always, and then the sample variance
+/// comes from a handful of replicates (CMJ on the step at N = 1024: `N I = 325.95`, so the count
+/// is 325 with probability 0.05 and one of 96 replicates met it); the t reference is far too
+/// liberal for so skewed a mean. So:
+/// - when every `k` is `a = floor(N I)` or `a + 1`, the test is the exact binomial one: an
+///   unbiased count on those two values has `P(k = a + 1) = N I - a` exactly;
+/// - otherwise the t statistic uses at least the smallest variance any integer count with mean
+///   `N I` has, `f (1 - f) / N^2` with `f = N I - a` (the two-point distribution's).
+fn bias_p_at(e: &[f64], n: u64, fixed: Option<f64>, m: f64) -> f64 {
+    let (mean, mut var) = mean_var(e, m);
+    if let Some(integral) = fixed {
+        let ni = n as f64 * integral;
+        let a = ni.floor();
+        let frac = ni - a;
+        let counts: Vec<f64> = e
+            .iter()
+            .map(|x| ((x + integral) * n as f64).round())
+            .collect();
+        if frac > 0.0 && counts.iter().all(|&k| k == a || k == a + 1.0) {
+            let hits = counts.iter().filter(|&&k| k == a + 1.0).count() as u64;
+            return crate::stats::binomial_two_sided(hits, e.len() as u64, frac).unwrap_or(1.0);
+        }
+        var = var.max(frac * (1.0 - frac) / (n as f64 * n as f64));
+    }
+    match StudentsT::new(0.0, 1.0, m - 1.0) {
+        Ok(t) => 2.0 * t.sf(mean.abs() / (var / m).sqrt()),
+        Err(_) => 1.0,
+    }
 }
 
 /// What one series failed, slope first.
@@ -261,6 +302,53 @@ mod tests {
         let limit = (0.05 * runs as f64 + 3.0 * (0.05 * 0.95 * runs as f64).sqrt()) as u32;
         assert!(t_rejects <= limit, "t: {t_rejects} of {runs}");
         assert!(z_rejects > 2 * limit, "normal: {z_rejects} of {runs}");
+    }
+
+    /// An unbiased count on the two values around `N I` (a sampler that stratifies the step's
+    /// edge: `k = a + 1` with probability `f = N I - a`), m = 96 replicates at the gate's N, 4000
+    /// series (seed fixed), level 1 %: the exact lattice test holds the level; Student's t on
+    /// the same errors (what the check did before) rejects far more often, since a few replicates
+    /// make the whole sample variance.
+    #[test]
+    fn the_bias_check_holds_its_level_on_a_two_point_count() {
+        let f = Integrand::parse("step").unwrap();
+        let integral = f.instance(0, 0).integral();
+        let (m, runs, alpha) = (96usize, 4000u64, 0.01);
+        let ladder = [16u64, 64, 256, 1024, 4096, 16384];
+        let (mut exact_rejects, mut t_rejects) = (0, 0);
+        for r in 0..runs {
+            let per_n: Vec<Vec<f64>> = ladder
+                .iter()
+                .map(|&n| {
+                    let ni = n as f64 * integral;
+                    let (a, frac) = (ni.floor(), ni - ni.floor());
+                    (0..m as u64)
+                        .map(|j| {
+                            let u = (crate::rng::mix64(crate::rng::mix64(r ^ n) ^ j) >> 11) as f64
+                                / (1u64 << 53) as f64;
+                            (a + (u < frac) as u64 as f64) / n as f64 - integral
+                        })
+                        .collect()
+                })
+                .collect();
+            exact_rejects += (bias(&per_n, &ladder, &f, m as f64).1 < alpha) as u32;
+            let (mut chi, mut dof) = (0.0, 0);
+            let t = StudentsT::new(0.0, 1.0, m as f64 - 1.0).unwrap();
+            for e in &per_n {
+                let (mean, var) = mean_var(e, m as f64);
+                if var > 1e-30 {
+                    let p = 2.0 * t.sf(mean.abs() / (var / m as f64).sqrt());
+                    let z = Normal::standard().inverse_cdf(0.5 * p);
+                    chi += z * z;
+                    dof += 1;
+                }
+            }
+            t_rejects += (dof > 0 && chi2_sf(chi, dof) < alpha) as u32;
+        }
+        let limit = (alpha * runs as f64 + 3.0 * (alpha * runs as f64).sqrt()) as u32;
+        eprintln!("exact {exact_rejects}, t {t_rejects} of {runs} (limit {limit})");
+        assert!(exact_rejects <= limit, "exact: {exact_rejects} of {runs}");
+        assert!(t_rejects > 2 * limit, "t: {t_rejects} of {runs}");
     }
 
     #[test]

@@ -114,6 +114,7 @@ fn default_samplers() -> Vec<SamplerEntry> {
         ("stratified", None),
         ("lhs", None),
         ("cmj", None),
+        ("pmj02", None),
         ("halton", Some("permute")),
         ("halton", Some("owen")),
         ("sobol", Some("xor")),
@@ -200,14 +201,23 @@ impl Default for Spec {
 }
 
 impl Spec {
-    /// The CI-scale gate: every default sampler on one smooth and one discontinuous integrand,
-    /// 96 replicates, N from 16 to 16384.
+    /// The CI-scale gate: every default sampler on every kind of integrand the theory gives it a
+    /// rate for (smooth, discontinuous, the axis-aligned and the diagonal step, 6D and 8D), 96
+    /// replicates, N from 16 to 16384. Series without a theory band (e.g. XOR-Sobol on the
+    /// diagonal step, Halton in 6D) are measured and reported, not held.
     pub fn gate() -> Spec {
         Spec {
-            integrands: ["gaussian", "quarter_disk"]
-                .iter()
-                .map(|id| id.parse().expect("the gate's integrands are known"))
-                .collect(),
+            integrands: [
+                "gaussian",
+                "quarter_disk",
+                "step",
+                "triangle",
+                "exponential_6d",
+                "oscillatory_8d",
+            ]
+            .iter()
+            .map(|id| id.parse().expect("the gate's integrands are known"))
+            .collect(),
             n: vec![16, 64, 256, 1024, 4096, 16384],
             replicates: 96,
             fit_min_n: 64,

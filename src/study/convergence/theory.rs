@@ -20,6 +20,28 @@ pub fn expected_for(sampler: &SamplerKind, f: &Integrand) -> Option<(f64, [f64; 
     }
 }
 
+/// Why a series has no theory band (`None` when it has one): the report lists these series as
+/// measured findings with this reason.
+pub fn no_rate_reason(sampler: &SamplerKind, f: &Integrand) -> Option<&'static str> {
+    if expected_for(sampler, f).is_some() {
+        return None;
+    }
+    use crate::sampler::SobolRandomize as S;
+    Some(if f.biased_by_design() {
+        "biased by design: the bias check must find it, no rate applies"
+    } else if f.structured() {
+        "a warped lecture estimator, often a function of one coordinate: no 2D rate applies"
+    } else if f.dims() > 2 {
+        "Halton's and XOR-Sobol's (log N)^d factors leave no certain rate at these N in 6-8D"
+    } else if matches!(sampler, SamplerKind::Sobol { randomize: S::Xor })
+        && f.smoothness() == Smoothness::DiagonalStep
+    {
+        "the diagonal edge y < x lines up with the digital net's digit structure, and an XOR digital shift keeps that alignment: no reliable rate (measured erratic across N ladders)"
+    } else {
+        "no theory rate for this sampler and integrand"
+    })
+}
+
 /// The theoretical RMSE slope of a sampler on an integrand of the given smoothness, and the band
 /// the gate holds measured slopes to; `None` where theory gives no reliable rate.
 ///
