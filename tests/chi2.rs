@@ -241,3 +241,70 @@ fn results_do_not_depend_on_the_thread_count() {
     let (a, b) = (json(1), json(3));
     assert!(a == b, "results differ between 1 and 3 threads");
 }
+
+/// One warp with an inflated false-alarm rate cannot hide in the pool: 45 warps x 40 seeds of
+/// test records where every warp but one rejects once at most, with uniform p-values, and one
+/// warp rejects 8 of its 40 (20x the level; p-values piled near 0). The pooled rate (16 / 1800,
+/// the committed quick study's) stays consistent with alpha, so the pooled check alone (the
+/// study's verdict before) passes; the per-warp binomial and Anderson-Darling checks flag that
+/// warp, name it and say why, and the verdict fails.
+#[test]
+fn one_inflated_warp_is_flagged_by_the_per_warp_checks() {
+    use mcverify::study::chi2::false_alarm::{FalseAlarmTest, assemble};
+    let spec = FalseAlarmSpec {
+        samples: 1000,
+        seed: 0,
+        seeds: 40,
+        alpha: 0.01,
+        warps: vec!["*".into()],
+    };
+    let cases = select(&spec.warps, false).unwrap();
+    let bad = 7;
+    let mut tests = Vec::new();
+    let mut extra = 16 - 8;
+    for c in 0..cases.len() {
+        for s in 0..40u32 {
+            let p = if c == bad {
+                if s < 8 {
+                    0.001 * (s + 1) as f64 / 8.0
+                } else {
+                    (s as f64 - 7.5) / 32.5
+                }
+            } else if s == 0 && extra > 0 {
+                extra -= 1;
+                0.005
+            } else {
+                (s as f64 + 0.5 + c as f64 * 0.01) / 40.0
+            };
+            tests.push(FalseAlarmTest {
+                p_value: Some(p),
+                rejected: p < 0.01,
+                reason: (p < 0.01).then(|| "p-value below alpha".into()),
+            });
+        }
+    }
+    let r = assemble(&spec, tests).unwrap();
+    assert_eq!(r.rejections, 16);
+    assert!(r.consistent, "{:?}", r.interval_99);
+    let name = &cases[bad].name;
+    assert!(
+        r.flagged
+            .iter()
+            .any(|f| f.starts_with(name.as_str()) && f.contains("inflated")),
+        "{:#?}",
+        r.flagged
+    );
+    assert!(
+        r.flagged
+            .iter()
+            .any(|f| f.starts_with(name.as_str()) && f.contains("Anderson-Darling")),
+        "{:#?}",
+        r.flagged
+    );
+    assert!(
+        r.flagged.iter().all(|f| f.starts_with(name.as_str())),
+        "{:#?}",
+        r.flagged
+    );
+    assert_eq!(r.flagged_from, 5);
+}

@@ -1,10 +1,16 @@
 //! The false-alarm study's run: every selected correct warp at many seeds, each test at the
-//! uncorrected level, then the rejection rate's exact interval and the p-values' KS distance.
+//! uncorrected level, then the pooled rejection rate's exact interval and the p-values' KS
+//! distance, and per warp its rejection count (exact binomial upper tail) and its p-values'
+//! Anderson-Darling statistic, so that one warp with an inflated rate cannot hide in the pool.
 
 use super::FalseAlarmSpec;
-use super::measures::{clopper_pearson, ks_uniform};
+use super::measures::{
+    anderson_darling_uniform, binomial_upper_tail, clopper_pearson, detectable_inflation,
+    flagged_count, ks_uniform,
+};
 use super::select::{CaseError, select};
 use crate::stats::chi2::Config;
+use crate::stats::chi2::sidak;
 use crate::study::Error;
 use crate::study::shard::MergeError;
 use rayon::prelude::*;
@@ -21,9 +27,21 @@ pub struct FalseAlarmCase {
     pub rejections: u32,
     /// Kolmogorov-Smirnov distance of the p-values from the uniform distribution.
     pub ks_distance: f64,
+    /// `P(X >= rejections)` for `X ~ Binomial(tests, alpha)`: small when the warp's false-alarm
+    /// rate is inflated.
+    pub p_inflation: f64,
+    /// Anderson-Darling statistic of the warp's p-values against uniform.
+    pub ad_statistic: f64,
+    /// Its p-value (limiting distribution).
+    pub ad_p: f64,
     /// Reasons of the rejections that were not a small p-value (should be empty).
     pub other_failures: Vec<String>,
 }
+
+/// Family-wise level of the per-warp checks: 1 % over all warps, Sidak across warps (their
+/// tests draw independent streams) and Bonferroni over each warp's two checks (the rejection
+/// count and the Anderson-Darling statistic come from the same p-values).
+pub const PER_WARP_FAMILY_ALPHA: f64 = 0.01;
 
 /// Result of the false-alarm study.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -46,6 +64,16 @@ pub struct FalseAlarmResult {
     pub ks_distance: f64,
     /// Critical KS distance at level 0.01.
     pub ks_critical_99: f64,
+    /// Level of each per-warp check: `sidak(PER_WARP_FAMILY_ALPHA, warps) / 2`.
+    pub per_warp_level: f64,
+    /// Rejection count from which a warp is flagged as inflated (its binomial upper tail below
+    /// `per_warp_level`).
+    pub flagged_from: u32,
+    /// The smallest inflation of the false-alarm rate (as a multiple of `alpha`) that these
+    /// seeds flag in one warp with probability at least 0.9; `None` if not even 100x.
+    pub detectable_inflation_90: Option<f64>,
+    /// Warps flagged by either per-warp check, with why.
+    pub flagged: Vec<String>,
 }
 
 /// One test of the study: a warp at one seed (what a shard keeps of its outcome).
@@ -131,23 +159,48 @@ pub fn assemble(
             .filter(|x| x.rejected && x.p_value.is_none_or(|p| p >= spec.alpha))
             .map(|x| x.reason.clone().unwrap_or_default())
             .collect();
+        let rejections = o.iter().filter(|x| x.rejected).count() as u32;
+        let (ad_statistic, ad_p) = anderson_darling_uniform(&p);
         out.push(FalseAlarmCase {
             name: case.name.clone(),
             tests: spec.seeds,
-            rejections: o.iter().filter(|x| x.rejected).count() as u32,
+            rejections,
             ks_distance: ks_uniform(&p),
+            p_inflation: binomial_upper_tail(rejections, spec.seeds, spec.alpha),
+            ad_statistic,
+            ad_p,
             other_failures: other,
         });
     }
     Ok(summarise(spec, out, &all_p))
 }
 
-/// The study's totals over its cases.
+/// The study's totals over its cases, and the per-warp checks.
 fn summarise(spec: &FalseAlarmSpec, cases: Vec<FalseAlarmCase>, all_p: &[f64]) -> FalseAlarmResult {
     let tests: u32 = cases.iter().map(|c| c.tests).sum();
     let rejections: u32 = cases.iter().map(|c| c.rejections).sum();
     let interval_99 = clopper_pearson(rejections, tests, 0.01);
     let ks = ks_uniform(all_p);
+    let level = sidak(PER_WARP_FAMILY_ALPHA, cases.len().max(1)) / 2.0;
+    let flagged = cases
+        .iter()
+        .flat_map(|c| {
+            let mut why = Vec::new();
+            if c.p_inflation < level {
+                why.push(format!(
+                    "{}: {} of {} tests rejected at alpha = {} (binomial P(X >= {}) = {:.2e} < {level:.2e}): its false-alarm rate is inflated",
+                    c.name, c.rejections, c.tests, spec.alpha, c.rejections, c.p_inflation
+                ));
+            }
+            if c.ad_p < level {
+                why.push(format!(
+                    "{}: its p-values are not uniform (Anderson-Darling A^2 = {:.3}, p = {:.2e} < {level:.2e})",
+                    c.name, c.ad_statistic, c.ad_p
+                ));
+            }
+            why
+        })
+        .collect();
     FalseAlarmResult {
         alpha: spec.alpha,
         cases,
@@ -158,5 +211,9 @@ fn summarise(spec: &FalseAlarmSpec, cases: Vec<FalseAlarmCase>, all_p: &[f64]) -
         interval_99,
         ks_distance: ks,
         ks_critical_99: 1.628 / (all_p.len() as f64).sqrt(),
+        per_warp_level: level,
+        flagged_from: flagged_count(spec.seeds, spec.alpha, level),
+        detectable_inflation_90: detectable_inflation(spec.seeds, spec.alpha, level, 0.9),
+        flagged,
     }
 }

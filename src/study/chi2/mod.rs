@@ -93,9 +93,9 @@ impl Kind for Chi2FalseAlarm {
     }
     fn verdict(_: &FalseAlarmSpec, r: &FalseAlarmResult) -> Verdict {
         Verdict {
-            passed: r.consistent,
+            passed: r.consistent && r.flagged.is_empty(),
             summary: format!(
-                "chi-square false alarms: {} / {} = {:.4} at alpha = {}, 99% interval [{:.4}, {:.4}]: {}",
+                "chi-square false alarms: {} / {} = {:.4} at alpha = {}, 99% interval [{:.4}, {:.4}]: {}; per warp: {}",
                 r.rejections,
                 r.tests,
                 r.rate,
@@ -106,6 +106,11 @@ impl Kind for Chi2FalseAlarm {
                     "consistent"
                 } else {
                     "INCONSISTENT"
+                },
+                if r.flagged.is_empty() {
+                    format!("none flagged ({} warps)", r.cases.len())
+                } else {
+                    r.flagged.join("; ")
                 }
             ),
         }

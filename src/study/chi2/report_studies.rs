@@ -18,7 +18,8 @@ pub fn write_false_alarm(
     let mut md = format!(
         "# Chi-square false alarms\n\n{} correct warps x {} seeds, {} samples each, alpha = {} per test.\n\n\
          Rejected {} of {} tests: rate {:.4}, 99 % Clopper-Pearson interval [{:.4}, {:.4}] -> {}.\n\
-         KS distance of all p-values from uniform: {:.4} (1 % critical value {:.4}).\n\n| warp | rejections | KS |\n|---|---|---|\n",
+         KS distance of all p-values from uniform: {:.4} (1 % critical value {:.4}).\n\n\
+         Per warp (so one warp with an inflated rate cannot hide in the pool): its rejection count against Binomial({}, {}) (flagged from {} rejections) and the Anderson-Darling statistic of its p-values, each at level {:.2e} (1 % family-wise: Sidak over the warps, Bonferroni over the two checks). With {} seeds a warp whose false-alarm rate is {} is flagged with probability 0.9. {}\n\n| warp | rejections | P(X >= rejections) | KS | Anderson-Darling A^2 (p) |\n|---|---|---|---|---|\n",
         r.cases.len(),
         spec.seeds,
         spec.samples,
@@ -34,12 +35,26 @@ pub fn write_false_alarm(
             "NOT consistent with alpha"
         },
         r.ks_distance,
-        r.ks_critical_99
+        r.ks_critical_99,
+        spec.seeds,
+        r.alpha,
+        r.flagged_from,
+        r.per_warp_level,
+        spec.seeds,
+        r.detectable_inflation_90
+            .map_or("more than 100x alpha".into(), |x| format!(
+                "{x:.1}x alpha or more"
+            )),
+        if r.flagged.is_empty() {
+            "No warp is flagged.".to_string()
+        } else {
+            format!("Flagged: {}.", r.flagged.join("; "))
+        }
     );
     for c in &r.cases {
         md.push_str(&format!(
-            "| {} | {} / {} | {:.3} |\n",
-            c.name, c.rejections, c.tests, c.ks_distance
+            "| {} | {} / {} | {:.3} | {:.3} | {:.3} ({:.3}) |\n",
+            c.name, c.rejections, c.tests, c.p_inflation, c.ks_distance, c.ad_statistic, c.ad_p
         ));
     }
     write_text(&dir.join("summary.md"), &md)
