@@ -17,27 +17,36 @@
 //! (`w <= 3`) all `2^(4w) <= 4096` keys are tabulated (filled by calling `permute_words` itself),
 //! which also removes the data-dependent cycle-walking branch; for `4 <= w <= 6` (`b <= 61`) each of
 //! the three rounds (which depends on two key words and `x`: `3w` bits) and the closing step are
-//! tabulated instead, and the cycle walk repeats the four lookups. Wider bases call
-//! `permute_words`.
+//! tabulated instead, and the cycle walk repeats the four lookups (one index at a time). Wider
+//! bases call `permute_words`.
+//!
+//! **Why batches of `4 <= w <= 6` bases compute instead of looking up.** The walk's exit test
+//! `x < b` fails for a lane with probability up to 15/32 (base 17), so as a branch it mispredicted
+//! about every other digit and dominated 16D. In batches ([`walk_lanes`]) every lane runs a fixed
+//! number of passes of `permute_words`'s own arithmetic (in 16-bit lanes: vector code, no table
+//! gathers), a lane already below `b` keeping its value by a select, and only the rare lanes still
+//! `>= b` afterwards walk on one by one: the same walk, so the same values.
 //!
 //! **Why batching is exact and faster.** The node at depth `K` depends only on `i mod b^K`, so in
 //! a run of consecutive indices the nodes and partial numerators of the first `K` digits repeat
 //! every `b^K` indices; they are computed once per batch into a table (`b^K <= 4096`, and only when
 //! the batch holds at least `2 b^K` indices). The remaining digits come from an odometer (no
-//! divisions), and [`LANES`] indices are advanced in lockstep so that their independent hash chains
-//! overlap in the pipeline instead of waiting on each other's multiply latency. The lanes are kept
-//! as arrays by digit position, so on AVX2 machines (the loop is compiled for the baseline and for
-//! AVX2, picked at run time) the hashes of all lanes are computed in vector registers; bases 3, 5
-//! and 7 look their permutations up in fixed-size tables (no bounds checks). Base 2 has its own
-//! branch-free loop ([`base2_numerators`]). Only integer operations: every copy gives the same bits.
+//! divisions), and [`LANES`] (32) indices are advanced in lockstep so that their independent hash
+//! chains overlap in the pipeline instead of waiting on each other's multiply latency. The lanes
+//! are kept as arrays by digit position, so on AVX2 machines (the loop is compiled for the
+//! baseline and for AVX2, picked at run time) the hashes of all lanes are computed in vector
+//! registers; bases 3, 5 and 7 look their permutations up in fixed-size tables (no bounds checks).
+//! Base 2 has its own branch-free loop ([`base2_numerators`]). Only integer operations: every
+//! copy gives the same bits.
 
 use super::hash::permute_words;
 use super::radical_inverse::{Base, owen_scramble_u32};
 use crate::rng::{GOLDEN_GAMMA, mix64};
 use std::sync::OnceLock;
 
-/// Indices advanced in lockstep.
-pub const LANES: usize = 8;
+/// Indices advanced in lockstep: enough independent hash chains (four AVX2 vectors of `u64`) to
+/// hide the multiply latency of `mix64` (with 8 lanes 16D ran about 1.4 times slower).
+pub const LANES: usize = 32;
 
 /// Most digits any base `b >= 3` keeps (base 3: 30).
 const MAX_DIGITS: usize = 32;
@@ -289,30 +298,147 @@ impl OwenBatch {
 #[multiversion::multiversion(targets("x86_64+avx2+bmi1+bmi2"))]
 fn lockstep(run: &Run, digits: [u64; MAX_DIGITS], c: usize, out: &mut [u64]) {
     let w = run.perm.w;
+    let perm = run.perm;
+    let one = |d, [node, second]: [u64; 2]| perm.apply_words(d, node, second);
     match (run.b, run.perm.how) {
         (3, How::Whole(t)) => {
             let t: &[u8; 2048] = t.try_into().expect("base-3 table has 8 << 8 entries");
-            run.go(digits, c, out, |a| a * 3, |d, k| whole(t, w, d, k))
-        }
-        (5, How::Whole(t)) => {
-            let t: &[u8; 32768] = t.try_into().expect("base-5 table has 8 << 12 entries");
-            run.go(digits, c, out, |a| a * 5, |d, k| whole(t, w, d, k))
-        }
-        (7, How::Whole(t)) => {
-            let t: &[u8; 32768] = t.try_into().expect("base-7 table has 8 << 12 entries");
-            run.go(digits, c, out, |a| a * 7, |d, k| whole(t, w, d, k))
-        }
-        (b, _) => {
-            let perm = run.perm;
             run.go(
                 digits,
                 c,
                 out,
-                |a| a * b,
-                |d, [node, second]| perm.apply_words(d, node, second),
+                |a| a * 3,
+                lanes_of(|d, k| whole(t, w, d, k)),
+                one,
             )
         }
+        (5, How::Whole(t)) => {
+            let t: &[u8; 32768] = t.try_into().expect("base-5 table has 8 << 12 entries");
+            run.go(
+                digits,
+                c,
+                out,
+                |a| a * 5,
+                lanes_of(|d, k| whole(t, w, d, k)),
+                one,
+            )
+        }
+        (7, How::Whole(t)) => {
+            let t: &[u8; 32768] = t.try_into().expect("base-7 table has 8 << 12 entries");
+            run.go(
+                digits,
+                c,
+                out,
+                |a| a * 7,
+                lanes_of(|d, k| whole(t, w, d, k)),
+                one,
+            )
+        }
+        (b, How::Rounds(..)) => {
+            let passes = fixed_passes(b as u32, w);
+            let b16 = b as u16;
+            match w {
+                4 => run.go(
+                    digits,
+                    c,
+                    out,
+                    |a| a * b,
+                    |d, n, s| walk_lanes::<4>(b16, passes, d, n, s),
+                    one,
+                ),
+                5 => run.go(
+                    digits,
+                    c,
+                    out,
+                    |a| a * b,
+                    |d, n, s| walk_lanes::<5>(b16, passes, d, n, s),
+                    one,
+                ),
+                _ => run.go(
+                    digits,
+                    c,
+                    out,
+                    |a| a * b,
+                    |d, n, s| walk_lanes::<6>(b16, passes, d, n, s),
+                    one,
+                ),
+            }
+        }
+        (b, _) => run.go(digits, c, out, |a| a * b, lanes_of(one), one),
     }
+}
+
+/// A per-lane permutation applied to every lane.
+#[inline(always)]
+fn lanes_of(
+    sigma: impl Fn(u64, [u64; 2]) -> u64,
+) -> impl Fn(&[u64; LANES], &[u64; LANES], &[u64; LANES]) -> [u64; LANES] {
+    move |d, node, second| std::array::from_fn(|l| sigma(d[l], [node[l], second[l]]))
+}
+
+/// Passes of `permute_words`'s cycle walk run unconditionally for all lanes by [`walk_lanes`]:
+/// the fewest after which some of the [`LANES`] lanes still needs another pass with probability
+/// below about 1/3 (a lane is still `>= b` after `p` passes with probability about
+/// `((2^w - b) / 2^w)^p`).
+fn fixed_passes(b: u32, w: u32) -> u32 {
+    let q = ((1u32 << w) - b) as f64 / (1u32 << w) as f64;
+    let mut p = 1;
+    while p < 12 && 3.0 * LANES as f64 * q.powi(p as i32) > 1.0 {
+        p += 1;
+    }
+    p
+}
+
+/// [`NodePerm::apply_words`] of `4 <= W <= 6` bit bases for all lanes, computed (not looked up)
+/// in 16-bit lanes: `permute_words` only multiplies, adds, xors and shifts right values masked to
+/// `W` bits, so the low `W` bits of 16-bit arithmetic are its bits (and 16-bit lanes multiply as
+/// vectors on SSE2 already, `pmullw`). The cycle walk runs `passes` passes for every lane, a lane
+/// that is already below `b` keeping its value (a select, not a branch), and then finishes the
+/// rare lanes still `>= b` one by one: the same walk, so the same values.
+#[inline(always)]
+fn walk_lanes<const W: u32>(
+    b: u16,
+    passes: u32,
+    d: &[u64; LANES],
+    node: &[u64; LANES],
+    second: &[u64; LANES],
+) -> [u64; LANES] {
+    let m: u16 = (1 << W) - 1;
+    let shift = W.div_ceil(2);
+    let last_shift = shift.div_ceil(2).max(1);
+    let k0: [u16; LANES] = std::array::from_fn(|l| node[l] as u16 & m);
+    let k1: [u16; LANES] = std::array::from_fn(|l| (node[l] >> 32) as u16 & m);
+    let k2: [u16; LANES] = std::array::from_fn(|l| second[l] as u16 & m);
+    let k3: [u16; LANES] = std::array::from_fn(|l| (second[l] >> 32) as u16 & m);
+    let pass = |x: u16, l: usize| {
+        let mut x = x;
+        x ^= k0[l];
+        x = x.wrapping_mul(k1[l] | 1) & m;
+        x ^= x >> shift;
+        x ^= k1[l];
+        x = x.wrapping_mul(k2[l] | 1) & m;
+        x ^= x >> shift;
+        x ^= k2[l];
+        x = x.wrapping_mul(k3[l] | 1) & m;
+        x ^= x >> shift;
+        x = x.wrapping_add(k3[l]) & m;
+        x ^ (x >> last_shift)
+    };
+    let mut x: [u16; LANES] = std::array::from_fn(|l| pass(d[l] as u16, l));
+    for _ in 1..passes {
+        for l in 0..LANES {
+            let y = pass(x[l], l);
+            x[l] = if x[l] < b { x[l] } else { y };
+        }
+    }
+    if x.iter().any(|&v| v >= b) {
+        for l in 0..LANES {
+            while x[l] >= b {
+                x[l] = pass(x[l], l);
+            }
+        }
+    }
+    std::array::from_fn(|l| x[l] as u64)
 }
 
 /// The whole-table lookup of [`NodePerm::apply_words`] (`b <= 7`) for a table of fixed size `N`
@@ -349,6 +475,7 @@ impl Run<'_> {
         mut c: usize,
         out: &mut [u64],
         mul_b: impl Fn(u64) -> u64,
+        sigma_lanes: impl Fn(&[u64; LANES], &[u64; LANES], &[u64; LANES]) -> [u64; LANES],
         sigma: impl Fn(u64, [u64; 2]) -> u64,
     ) {
         let (b, nd, depth) = (self.b, self.nd, self.depth);
@@ -392,7 +519,7 @@ impl Run<'_> {
             }
             for (dj, gj) in dig[depth..nd].iter().zip(&gm[depth..nd]) {
                 let second: [u64; LANES] = std::array::from_fn(|l| mix64(node[l] ^ GOLDEN_GAMMA));
-                let s: [u64; LANES] = std::array::from_fn(|l| sigma(dj[l], [node[l], second[l]]));
+                let s = sigma_lanes(dj, &node, &second);
                 for l in 0..LANES {
                     acc[l] = mul_b(acc[l]) + s[l];
                     node[l] = mix64(node[l].wrapping_add(gj[l]));
@@ -457,7 +584,9 @@ mod tests {
     #[test]
     fn batches_match_the_definition() {
         let mut batch = OwenBatch::default();
-        for dim in [1usize, 2, 3, 4, 5, 10, 30, 200, 1023] {
+        // Bases 3, 5, 7 (whole tables), 11, 13, 17, 31, 41, 61 (computed walks of 4, 5, 6 bits),
+        // 127 and wider (`permute_words`).
+        for dim in [1usize, 2, 3, 4, 5, 6, 10, 12, 17, 30, 200, 1023] {
             let base = &bases()[dim];
             for (first, count) in [
                 (0u64, 1usize),
