@@ -262,8 +262,10 @@ impl Halton {
 
 impl Halton {
     /// Fill for `Owen`: dimension by dimension, base 2 by a branch-free loop (vector code on AVX2,
-    /// `owen_halton::base2_numerators`), other bases by [`OwenBatch`] (consecutive indices in lockstep with a shared top of the scrambling
-    /// tree), bit-identical to [`owen_numerator`]. Indices wrap at 2^32 as in `start`.
+    /// `owen_halton::base2_numerators`, which takes `u64` indices, so past 2^32 too), other bases
+    /// by [`OwenBatch`] (consecutive indices in lockstep with a shared top of the scrambling tree),
+    /// bit-identical to [`owen_numerator`]. `fill` calls it only for indices below 2^33, below
+    /// every period, so no index needs reducing.
     fn fill_owen(&mut self, first: u64, d: usize, own: usize, out: &mut [f64]) {
         let count = out.len() / d;
         let mut nums = std::mem::take(&mut self.owen_numerators);
@@ -272,15 +274,7 @@ impl Halton {
         for (k, base) in bases()[..own].iter().enumerate() {
             let key = derive(self.pixel_key, k as u64);
             if base.b == 2 {
-                // The batched base-2 path works on u32 indices; past 2^32 each point takes the
-                // definition's path.
-                if first + nums.len() as u64 <= 1 << 32 {
-                    super::owen_halton::base2_numerators(base, key, first as u32, &mut nums);
-                } else {
-                    for (p, n) in nums.iter_mut().enumerate() {
-                        *n = owen_numerator(base, first + p as u64, key);
-                    }
-                }
+                super::owen_halton::base2_numerators(base, key, first, &mut nums);
             } else {
                 self.owen.numerators(base, key, first, &mut nums);
             }
@@ -380,6 +374,34 @@ mod tests {
             assert!((p.y - y).abs() < 1e-14, "{i}: {} vs {y}", p.y);
         }
     }
+
+    #[test]
+    fn owen_fill_matches_the_definition_across_2_32() {
+        // `fill` (batched numerators) against `start` + `next_1d` (the per-index definition).
+        let mut a = Halton::new(64, HaltonRandomize::Owen, 9).unwrap();
+        let mut b = a.clone();
+        let pixel = UVec2::new(2, 5);
+        for (first, count, dims) in [
+            ((1u64 << 32) - 150, 300usize, 3u32),
+            ((1 << 32) + 1, 100, 17),
+            ((1 << 33) - 200, 200, 2),
+        ] {
+            let mut out = vec![0.0; count * dims as usize];
+            a.fill(pixel, first, dims, &mut out);
+            for (p, point) in out.chunks_exact(dims as usize).enumerate() {
+                b.start(pixel, first + p as u64);
+                for (k, &x) in point.iter().enumerate() {
+                    let y = b.next_1d();
+                    assert_eq!(
+                        x.to_bits(),
+                        y.to_bits(),
+                        "index {} dim {k}",
+                        first + p as u64
+                    );
+                }
+            }
+        }
+    }
 }
 
 /// Pinned values: a hash of the bit patterns of a few thousand Owen-scrambled (and other) Halton
@@ -462,6 +484,10 @@ mod pinned {
                 h = fold(h, owen_numerator(b, i, mix64(x ^ 5)));
             }
         }
-        assert_eq!(h, 11_242_833_925_298_428_900);
+        // Was 11_242_833_925_298_428_900 until base 2's digits below 2^-32 became a nested
+        // scramble past index 2^32 (`owen_low`): 7 of the 8 base-2 indices here are >= 2^32 and
+        // move in those 16 digits only. Checked when changed: the old implementation with just
+        // those 7 entries' low digits replaced by `owen_low` gives this hash; nothing else moved.
+        assert_eq!(h, 14_458_459_203_332_743_773);
     }
 }

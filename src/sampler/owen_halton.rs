@@ -40,7 +40,7 @@
 //! copy gives the same bits.
 
 use super::hash::permute_words;
-use super::radical_inverse::{Base, owen_scramble_u32};
+use super::radical_inverse::{Base, owen_low, owen_low_below_2_32, owen_scramble_u32};
 use crate::rng::{GOLDEN_GAMMA, mix64};
 use std::sync::OnceLock;
 
@@ -193,23 +193,38 @@ impl NodePerm {
     }
 }
 
-/// Base-2 Owen numerators of the indices `first, first + 1, ...` (wrapping at 2^32), exactly the
-/// base-2 branch of [`super::radical_inverse::owen_numerator`]: the 32 leading digits by
-/// [`owen_scramble_u32`] with seed `mix64(key)`, the `n_2 - 32` digits below from
-/// `hash::bits(key ^ C_low, i)`. A plain loop of integer operations with no branch, compiled for
-/// the baseline and, picked at run time, for AVX2 (where it runs as vector code); every copy
-/// computes the same bits.
+/// Base-2 Owen numerators of the indices `first, first + 1, ...` (reduced modulo the period
+/// 2^48), exactly the base-2 branch of [`super::radical_inverse::owen_numerator`]: the 32 leading
+/// digits by [`owen_scramble_u32`] with seed `mix64(key)`, the `n_2 - 32` digits below by
+/// [`owen_low`] (the node's random bits for indices below 2^32, plus the nested scramble of the
+/// index's bits above 32 past it). Plain loops of integer operations with no branch (one loop for
+/// the indices below 2^32, which need no scramble of the bits above, one for the others),
+/// compiled for the baseline and, picked at run time, for AVX2 (where they run as vector code);
+/// every copy computes the same bits.
 #[multiversion::multiversion(targets("x86_64+avx2+bmi1+bmi2"))]
-pub fn base2_numerators(base: &Base, key: u64, first: u32, out: &mut [u64]) {
-    debug_assert!(base.b == 2 && base.digits > 32);
+pub fn base2_numerators(base: &Base, key: u64, first: u64, out: &mut [u64]) {
+    debug_assert!(base.b == 2 && base.digits > 32 && base.digits <= 64);
     let seed = mix64(key) as u32;
     let low_bits = base.digits - 32;
-    let low_key = key ^ 0x6f77_656e;
-    for (p, n) in out.iter_mut().enumerate() {
-        let i = first.wrapping_add(p as u32);
-        let top = owen_scramble_u32(i.reverse_bits(), seed) as u64;
-        let low = super::hash::bits(low_key, i as u64) >> (64 - low_bits);
-        *n = (top << low_bits) | low;
+    let top = |i: u64| (owen_scramble_u32((i as u32).reverse_bits(), seed) as u64) << low_bits;
+    let mut p = 0;
+    while p < out.len() {
+        let i = (first.wrapping_add(p as u64)) & (base.period - 1);
+        // Indices up to the next multiple of 2^32 or the period (at most to the end of `out`).
+        let run = (((i | u32::MAX as u64) - i + 1) as usize).min(out.len() - p);
+        let part = &mut out[p..p + run];
+        if i >> 32 == 0 {
+            for (q, n) in part.iter_mut().enumerate() {
+                let i = i + q as u64;
+                *n = top(i) | owen_low_below_2_32(key, i as u32, low_bits);
+            }
+        } else {
+            for (q, n) in part.iter_mut().enumerate() {
+                let i = i + q as u64;
+                *n = top(i) | owen_low(key, i, low_bits);
+            }
+        }
+        p += run;
     }
 }
 
@@ -566,16 +581,20 @@ mod tests {
     fn base2_numerators_match_the_definition() {
         let base = &bases()[0];
         for (first, count) in [
-            (0u32, 1usize),
+            (0u64, 1usize),
             (0, 1000),
             (77_777, 513),
-            (u32::MAX - 20, 40),
+            (u32::MAX as u64 - 20, 40),
+            ((1 << 32) + 5, 300),
+            ((3 << 32) - 100, 300),
+            ((1 << 38) - 7, 20),
+            ((1 << 48) - 10, 30),
         ] {
-            let key = mix64(first as u64 ^ 3);
+            let key = mix64(first ^ 3);
             let mut out = vec![0u64; count];
             base2_numerators(base, key, first, &mut out);
             for (p, &n) in out.iter().enumerate() {
-                let i = first.wrapping_add(p as u32) as u64;
+                let i = base.reduce(first + p as u64);
                 assert_eq!(n, owen_numerator(base, i, key), "index {i}");
             }
         }

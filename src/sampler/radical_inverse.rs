@@ -24,7 +24,9 @@
 //!   `b^-(digits of i)` and the first point would stay at 0;
 //! - Owen scrambling (nested uniform scrambling, Owen 1995): `sigma_j` also depends on the digits
 //!   `d_0..d_(j-1)` above it: a keyed hash permutation per tree node (see [`owen_numerator`]).
-//!   Base 2 uses the bitwise hash of [`owen_scramble_u32`].
+//!   Base 2 uses the bitwise hash of [`owen_scramble_u32`] for its 32 leading digits and, below
+//!   them, the nested scramble of [`owen_low`] (so the scramble stays nested past index 2^32;
+//!   before, those digits were a plain hash of the index).
 //!
 //! **Speed.** Digits are processed in groups of `G_b` (the largest `G` with `b^G <= 256`) through
 //! tables of `b^G` precomputed group contributions, with division by `b^G` done by a multiply
@@ -455,11 +457,50 @@ pub fn owen_hash_reversed(mut v: u32, seed: u32) -> u32 {
     v
 }
 
+/// Key constant of the base-2 digits below 2^-32 (the `C` of `hash::bits(key ^ C, i mod 2^32)`).
+const LOW_KEY: u64 = 0x6f77_656e;
+
+/// Key constant of the seed of the nested scramble of the base-2 digits below 2^-32.
+const LOW_SEED_KEY: u64 = 0x6c6f_775f_7365_6564;
+
+/// The `low_bits` base-2 digits below 2^-32 of an index whose bits above 32 are all zero (every
+/// index below 2^32): random bits of the tree node, which the 32 leading digits `i mod 2^32`
+/// identify.
+#[inline(always)]
+pub fn owen_low_below_2_32(key: u64, i: u32, low_bits: u32) -> u64 {
+    super::hash::bits(key ^ LOW_KEY, i as u64) >> (64 - low_bits)
+}
+
+/// The `low_bits <= 32` Owen-scrambled base-2 digits below 2^-32 of index `i` (reduced, so
+/// `i < 2^(32 + low_bits)`): digits `33..` of the radical inverse are the reversed bits
+/// `32..32 + low_bits` of `i`, `v = reverse(i >> 32)`.
+///
+/// `low = c ^ S(v) ^ S(0)`, with `c` = [`owen_low_below_2_32`] of `i mod 2^32` (the node's random
+/// bits on the all-zero path: the value for `v = 0`, so nothing below 2^32 moves) and `S` the
+/// nested scramble [`owen_scramble_u32`] of the `low_bits`-digit `v`, seeded by a hash `s` of
+/// `(key, i mod 2^32)`. Why this is a nested uniform scramble: `S` flips digit `k` of `v` by
+/// `g_k(s; v_0..v_(k-1))`, so digit `k` of `low` is `v_k ^ c_k ^ g_k(s; v_<k) ^ g_k(s; 0)`: its flip
+/// depends only on the digits above it (`i mod 2^32` through `c` and `s`, and `v_<k`). On the
+/// all-zero prefix the flip is `c_k`; on any other prefix it is `c_k` xor `g_k` of that prefix xor
+/// `g_k` of the zero prefix, which (with `s` hashed apart from `c`) is as uniform and as independent
+/// across prefixes as the hash's own bits. Before, these digits were a hash of the whole `i`, so
+/// indices past 2^32 sharing leading digits did not keep sharing them (not nested).
+#[inline(always)]
+pub fn owen_low(key: u64, i: u64, low_bits: u32) -> u64 {
+    let lo = i as u32;
+    let c = owen_low_below_2_32(key, lo, low_bits);
+    // reverse(i >> 32) already in the leading `low_bits` bits of a 32-bit fraction.
+    let v = ((i >> 32) as u32).reverse_bits() & !(u32::MAX >> low_bits);
+    let seed = super::hash::bits(key ^ LOW_SEED_KEY, lo as u64) as u32;
+    // The leading `low_bits` output bits of S depend only on the leading input bits (nested).
+    c ^ ((owen_scramble_u32(v, seed) ^ owen_scramble_u32(0, seed)) >> (32 - low_bits)) as u64
+}
+
 /// Owen-scrambled radical-inverse numerator of `i` (reduced) in `base`, keyed by `key`.
 ///
-/// Base 2: [`owen_scramble_u32`] on the 32 leading digits, then random bits from a hash of
-/// `(key, i)` for the digits below 2^-32 (each such tree node is identified by `i` itself, since
-/// the index has no digits there). Other bases: for digit position `j` the node is identified by the
+/// Base 2: [`owen_scramble_u32`] on the 32 leading digits, then the digits below 2^-32 by
+/// [`owen_low`] (random bits of the node `i mod 2^32` for indices below 2^32, nested-scrambled
+/// reversed bits of `i >> 32` above). Other bases: for digit position `j` the node is identified by the
 /// hash chain `h_(j+1) = mix64(h_j + (d_j + 1) gamma)` over the original digits above it, and the
 /// digit is permuted by the keyed permutation [`super::permute`] of `{0..b-1}` with key `h_j` (as pbrt-v4's
 /// `OwenScrambledRadicalInverse` does with `PermutationElement`). Affine permutations `h d + g`
@@ -470,7 +511,11 @@ pub fn owen_numerator(base: &Base, i: u64, key: u64) -> u64 {
     if base.b == 2 {
         let top = owen_scramble_u32((i as u32).reverse_bits(), mix64(key) as u32) as u64;
         let low_bits = base.digits - 32;
-        let low = super::hash::bits(key ^ 0x6f77_656e, i) >> (64 - low_bits);
+        let low = if i >> 32 == 0 {
+            owen_low_below_2_32(key, i as u32, low_bits)
+        } else {
+            owen_low(key, i, low_bits)
+        };
         return (top << low_bits) | low;
     }
     // Node hash of the root; each child is mix64(node + (d + 1) * gamma): two mixes per digit.
@@ -623,6 +668,50 @@ mod tests {
                     );
                 }
             }
+        }
+    }
+
+    #[test]
+    fn base2_owen_is_nested_past_2_32() {
+        // A nested scramble keeps the number of leading digits two points share: pairs of indices
+        // whose radical inverses share exactly `len` leading digits (the reversed index bits:
+        // index bits 0..len equal, bit len different) share exactly `len` after scrambling too.
+        // Lengths 30..n_2 - 1, indices at or past 2^32 (or one of them below it: across 2^32),
+        // up to the Halton index limit 2^38 and up to the period 2^48.
+        let base = base(0);
+        let n = base.digits;
+        let shared = |x: u64, y: u64| ((x ^ y) << (64 - n)).leading_zeros().min(n);
+        let mut x = 11u64;
+        for len in 30..n {
+            for t in 0..400 {
+                x = mix64(x.wrapping_add(len as u64));
+                let key = mix64(x ^ 0x55);
+                let limit = if t % 2 == 0 { 38 } else { n };
+                // Random index with its bits past `len` random, at least 2^32 unless `len < 32`
+                // lets it stay below; `j` flips bit `len` and re-randomises the bits above it.
+                let mut i = mix64(x ^ 1) & ((1u64 << limit) - 1);
+                if t % 3 != 0 {
+                    i |= 1 << 32;
+                }
+                let above = !((2u64 << len) - 1) & ((1u64 << limit) - 1);
+                let j = ((i & ((2u64 << len) - 1)) ^ (1 << len)) | (mix64(x ^ 2) & above);
+                let j = base.reduce(j);
+                let (ri, rj) = (
+                    radical_inverse_numerator(base, i),
+                    radical_inverse_numerator(base, j),
+                );
+                assert_eq!(shared(ri, rj), len, "plain {i} {j}");
+                let (si, sj) = (owen_numerator(base, i, key), owen_numerator(base, j, key));
+                assert_eq!(shared(si, sj), len, "len {len}: indices {i:#x} {j:#x}");
+            }
+        }
+        // Below 2^32 the digits past 2^-32 are the node's random bits, as before.
+        for i in [0u64, 1, 12345, u32::MAX as u64] {
+            let key = mix64(i ^ 9);
+            assert_eq!(
+                owen_numerator(base, i, key) & ((1 << (n - 32)) - 1),
+                super::super::hash::bits(key ^ LOW_KEY, i) >> (64 - (n - 32))
+            );
         }
     }
 
