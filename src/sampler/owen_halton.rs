@@ -441,15 +441,15 @@ fn walk_lanes<const W: u32>(
     };
     let mut x: [u16; LANES] = std::array::from_fn(|l| pass(d[l] as u16, l));
     for _ in 1..passes {
-        for l in 0..LANES {
-            let y = pass(x[l], l);
-            x[l] = if x[l] < b { x[l] } else { y };
+        for (l, xl) in x.iter_mut().enumerate() {
+            let y = pass(*xl, l);
+            *xl = if *xl < b { *xl } else { y };
         }
     }
     if x.iter().any(|&v| v >= b) {
-        for l in 0..LANES {
-            while x[l] >= b {
-                x[l] = pass(x[l], l);
+        for (l, xl) in x.iter_mut().enumerate() {
+            while *xl >= b {
+                *xl = pass(*xl, l);
             }
         }
     }
