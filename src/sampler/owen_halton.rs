@@ -38,6 +38,10 @@
 //! registers; bases 3, 5 and 7 look their permutations up in fixed-size tables (no bounds checks).
 //! Base 2 has its own branch-free loop ([`base2_numerators`]). Only integer operations: every
 //! copy gives the same bits.
+//!
+//! This file is long because the three exact fast paths (whole tables, the lane-wise cycle walk,
+//! base 2) share the lockstep loop and its node layout, and their bit-for-bit tests against the
+//! per-index definition belong beside them.
 
 use super::hash::permute_words;
 use super::radical_inverse::{Base, owen_low, owen_low_below_2_32, owen_scramble_u32};

@@ -308,7 +308,7 @@ mod tests {
     /// edge: `k = a + 1` with probability `f = N I - a`), m = 96 replicates at the gate's N, 4000
     /// series (seed fixed), level 1 %: the exact lattice test holds the level; Student's t on
     /// the same errors (what the check did before) rejects far more often, since a few replicates
-    /// make the whole sample variance.
+    /// make the whole sample variance. (Measured at this seed: 16 exact rejections, 173 by t.)
     #[test]
     fn the_bias_check_holds_its_level_on_a_two_point_count() {
         let f = Integrand::parse("step").unwrap();
@@ -346,7 +346,6 @@ mod tests {
             t_rejects += (dof > 0 && chi2_sf(chi, dof) < alpha) as u32;
         }
         let limit = (alpha * runs as f64 + 3.0 * (alpha * runs as f64).sqrt()) as u32;
-        eprintln!("exact {exact_rejects}, t {t_rejects} of {runs} (limit {limit})");
         assert!(exact_rejects <= limit, "exact: {exact_rejects} of {runs}");
         assert!(t_rejects > 2 * limit, "t: {t_rejects} of {runs}");
     }
