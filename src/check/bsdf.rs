@@ -499,14 +499,16 @@ fn checks_at(
     let mean = pass.sum_w / nf;
     let var = ((pass.sum_w2 / nf - mean * mean) * nf / (nf - 1.0)).max(0.0);
     let se = (var / nf).sqrt();
-    m.furnace = Some(Furnace {
+    let record = Furnace {
         cubature: albedo,
         cubature_error: bound,
         mean_weight: mean,
         standard_error: se,
         weight_range: pass.max_weight.0.max(1.0),
-    });
-    if let Err(f) = furnace(bsdf, albedo, bound, mean, se, &pass, cfg, alpha) {
+    };
+    let verdict = furnace(bsdf, &record, &pass, cfg, alpha);
+    m.furnace = Some(record);
+    if let Err(f) = verdict {
         return Ok(Err(f));
     }
     Ok(Ok(format!(
@@ -807,19 +809,16 @@ fn worst_cell(out: &Outcome) -> Option<DVec3> {
     Some(DVec3::from_param(c))
 }
 
-/// Step 6 (see the module docs).
-#[allow(clippy::too_many_arguments)]
+/// Step 6 (see the module docs) on the furnace's record.
 fn furnace(
     bsdf: &dyn Bsdf,
-    albedo: f64,
-    bound: f64,
-    mean: f64,
-    se: f64,
+    f: &Furnace,
     pass: &Pass,
     cfg: &BsdfConfig,
     alpha: f64,
 ) -> Result<(), Fail> {
-    let tol = cfg.integral_tolerance.max(bound);
+    let (albedo, mean, se, range) = (f.cubature, f.mean_weight, f.standard_error, f.weight_range);
+    let tol = cfg.integral_tolerance.max(f.cubature_error);
     let (wmax, wmax_at) = pass.max_weight;
     if !(albedo <= 1.0 + tol) {
         return Err(Fail(
@@ -838,8 +837,6 @@ fn furnace(
             ),
         ));
     }
-    let range = wmax.max(1.0);
-    debug_assert_eq!(range, pass.max_weight.0.max(1.0));
     let spread = mean_weight_bound(se, cfg.checks, range, alpha);
     if !((mean - albedo).abs() <= spread + tol) {
         return Err(Fail(

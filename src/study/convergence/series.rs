@@ -95,10 +95,9 @@ fn replicates_differ(spec: &super::Spec, errors: &Errors, si: usize, s: &StudySa
     };
     let reps = spec.replicates.min(64);
     // The measurement built this set at this (N, seed) already, so it builds again.
-    let Ok(proto) = s.build(n, super::measure::set_seed(spec, si, s, n)) else {
+    let Ok(mut set) = s.build(n, super::measure::set_seed(spec, si, s, n)) else {
         return true;
     };
-    let mut set = proto.box_clone();
     let mut buf = vec![0.0; n as usize * 2];
     let mut hashes: Vec<u64> = (0..reps)
         .map(|r| {
