@@ -3,7 +3,7 @@
 
 use mcverify::stats::chi2::{Config, sidak};
 use mcverify::study::catalog;
-use mcverify::study::chi2::{FalseAlarmSpec, Spec, run, run_false_alarm, select};
+use mcverify::study::chi2::{FalseAlarmSpec, Spec, alpha_per_test, run, run_false_alarm, select};
 
 /// Every correct warp is accepted and every planted bug rejected at the default N (10^6), one seed,
 /// family-wise false-alarm rate 1 % (Sidak over the run): so this test fails spuriously with
@@ -37,14 +37,15 @@ fn the_gate_passes_at_default_settings() {
 }
 
 /// Each planted bug is rejected at every one of 100 seeds at the default N, by the same code path
-/// as the gate (the bug's own Sidak-corrected level for a suite of the registry's size).
+/// as the gate, at the gate's own per-test level. The subtle bugs are left to the power study
+/// (`experiments/chi2-subtle-power.toml`), which tests them at 300 seeds (these 100 among them) at
+/// the N the gate uses.
 #[test]
 fn planted_bugs_are_rejected_at_100_seeds() {
-    let tests = catalog::suite().len();
-    let alpha = sidak(0.01, tests);
+    let alpha = alpha_per_test(&Spec::default()).unwrap();
     let planted = catalog::planted_cases();
     let mut misses = Vec::new();
-    for case in &planted {
+    for case in planted.iter().filter(|c| c.gate_samples.is_none()) {
         for seed in 0..100 {
             let cfg = Config {
                 seed,
@@ -62,6 +63,25 @@ fn planted_bugs_are_rejected_at_100_seeds() {
         }
     }
     assert!(misses.is_empty(), "{misses:#?}");
+}
+
+/// The gate tests a subtle planted bug with at least its gate N, whatever `samples` says (below
+/// it the bug's power is not known), and the other cases with `samples`.
+#[test]
+fn the_gate_tests_a_subtle_bug_at_its_gate_n() {
+    let id = "planted_spherical_triangle_skew";
+    let gate_n = mcverify::warp::planted::gate_samples(id).unwrap();
+    let r = run(&Spec {
+        samples: 1000,
+        warps: vec![id.into(), "tent_1d".into()],
+        ..Spec::default()
+    })
+    .unwrap();
+    let by_id = |i: &str| r.cases.iter().find(|c| c.id == i).unwrap();
+    assert_eq!(by_id(id).outcome.samples, gate_n);
+    assert_eq!(by_id("tent_1d").outcome.samples, 1000);
+    assert!(!by_id(id).outcome.accepted, "{}", by_id(id).outcome.reason);
+    assert!(mcverify::warp::planted::gate_samples("tent_1d").is_none());
 }
 
 /// Each planted bug is rejected for the reason its defect implies, by the check that should see
@@ -102,8 +122,18 @@ fn every_planted_bug_is_rejected_for_its_own_reason() {
             "planted_cosine_wrong_inverse",
             "the inverse misses its round trip",
         ),
+        // The subtle bugs: the claimed density is the correct one and there is no inverse, so
+        // only the statistic sees them (at the N the gate tests them with).
+        ("planted_concentric_octant_skew", STATISTIC),
+        ("planted_cosine_azimuthal_wobble", STATISTIC),
+        ("planted_cone_sampled_narrower", STATISTIC),
+        ("planted_spherical_triangle_skew", STATISTIC),
+        ("planted_narrow_cone_radial_skew", STATISTIC),
+        ("planted_ggx_alpha_0p8pct_no_inverse", STATISTIC),
+        ("planted_ggx_tail_mirror_shift", STATISTIC),
+        ("planted_exponential_rate_2pct", STATISTIC),
     ];
-    let alpha = sidak(0.01, catalog::suite().len());
+    let alpha = alpha_per_test(&Spec::default()).unwrap();
     let planted = catalog::planted_cases();
     assert_eq!(
         planted.len(),
@@ -121,6 +151,9 @@ fn every_planted_bug_is_rejected_for_its_own_reason() {
                 seed,
                 alpha,
                 keep_points: 0,
+                samples: Config::default()
+                    .samples
+                    .max(case.gate_samples.unwrap_or(0)),
                 ..Config::default()
             };
             let o = case.run(&cfg).unwrap();

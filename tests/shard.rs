@@ -41,7 +41,8 @@ fn scratch(name: &str) -> PathBuf {
 /// images have 1 to 7 blocks of 16 samples per pixel (61 units), so shards split inside images,
 /// the Mitsuba comparison image included (at 24 spp it disagrees: the gate's exit 1 must survive
 /// the merge too). The BSDF gate's units are (model, direction) then (planted bug, detection rung,
-/// seed); a chi-square gate matching BSDFs has its warps' blocks, then the BSDF units.
+/// seed); a chi-square gate matching BSDFs has its warps' blocks, then the BSDF units. A subtle
+/// planted bug is tested at its own gate N, so its case has more blocks than the others.
 const SPECS: &[(&str, &str)] = &[
     (
         "chi2",
@@ -63,6 +64,10 @@ const SPECS: &[(&str, &str)] = &[
     (
         "bsdf",
         "kind = \"bsdf\"\nmodels = [\"lambertian*\", \"rough_conductor(ggx, alpha=0.3*\", \"planted_weight*\", \"planted_energy*\"]\nsamples = 3000\nchecks = 500\nseed = 2\n[detection]\nladder = [50, 500]\nseeds = 2\n",
+    ),
+    (
+        "chi2_gate_n",
+        "kind = \"chi2\"\nsamples = 300000\nseed = 8\nwarps = [\"tent_1d\", \"planted_ggx_alpha_0p8pct_no_inverse\"]\n",
     ),
     (
         "chi2_bsdf",

@@ -8,6 +8,7 @@ use glam::{DVec2, DVec3};
 
 mod envmap;
 pub use envmap::{EnvMapBug, EnvMapDefect, envmap_bugs};
+pub use subtle::gate_samples;
 
 /// A warp assembled from a sampler and a (wrong) claimed density. Generic over both closures, so a
 /// planted bug is sampled exactly as fast as a real warp (monomorphised, vectorisable).
@@ -149,11 +150,15 @@ macro_rules! visit {
 
 const SQUARE_M1: (DVec2, DVec2) = (DVec2::splat(-1.0), DVec2::splat(1.0));
 
+// Declared after `visit!` so the macro is in scope there.
+mod subtle;
+
 /// Visit every planted bug, in registry order.
 pub fn visit_all(v: &mut impl Visitor) {
     planar(v);
     spherical(v);
     line(v);
+    subtle::visit(v);
 }
 
 fn planar(v: &mut impl Visitor) {

@@ -21,12 +21,12 @@ pub mod suite;
 
 pub use false_alarm::{FalseAlarmCase, FalseAlarmResult, run_false_alarm};
 pub use measures::{clopper_pearson, ks_uniform};
-pub use power::{PowerCase, PowerPoint, PowerResult, run_power};
+pub use power::{GATE_POWER, POWER_CONFIDENCE, PowerCase, PowerPoint, PowerResult, run_power};
 pub use select::{CaseError, select};
 pub use spec::{
     FalseAlarmSpec, MAX_LADDER, MAX_SAMPLES, MAX_SEEDS, MAX_TOTAL_SAMPLES, PowerSpec, Spec,
 };
-pub use suite::{CaseResult, SuiteResult, run};
+pub use suite::{CaseResult, SuiteResult, alpha_per_test, run};
 
 use super::experiment::verdict_text;
 use super::shard::Sharded;
@@ -140,13 +140,18 @@ impl Kind for Chi2Power {
             .filter(|c| c.certain_at.is_none())
             .map(|c| c.name.as_str())
             .collect();
+        let short: Vec<String> = r.cases.iter().filter_map(|c| c.gate_shortfall()).collect();
         Verdict {
-            passed: true,
-            summary: format!(
-                "chi-square power: {} planted bugs; not certain within the ladder: {:?}",
-                r.cases.len(),
-                uncertain
-            ),
+            passed: short.is_empty(),
+            summary: if short.is_empty() {
+                format!(
+                    "chi-square power: {} planted bugs; not certain within the ladder: {:?}",
+                    r.cases.len(),
+                    uncertain
+                )
+            } else {
+                format!("chi-square power: {}", short.join("; "))
+            },
         }
     }
 }

@@ -1,6 +1,9 @@
 //! Files of the chi-square false-alarm and power studies.
 
-use super::{FalseAlarmResult, FalseAlarmSpec, PowerResult, PowerSpec};
+use super::power::GATE_SEEDS;
+use super::{
+    FalseAlarmResult, FalseAlarmSpec, GATE_POWER, POWER_CONFIDENCE, PowerResult, PowerSpec,
+};
 use crate::output::plot::{LinePlot, Series, SeriesStyle};
 use crate::output::{Envelope, OutputError, write_json, write_text};
 use std::path::Path;
@@ -67,26 +70,41 @@ pub fn write_power(dir: &Path, spec: &PowerSpec, r: &PowerResult) -> Result<(), 
         &Envelope::new("chi2_power", spec.seed, spec, r),
     )?;
     let mut md = format!(
-        "# Chi-square power against the planted bugs\n\n{} seeds per point, alpha = {:.4e} per test.\n\n| bug | ",
-        spec.seeds, r.alpha
+        "# Chi-square power against the planted bugs\n\n{} seeds per point, alpha = {:.4e} per test. \
+         Each cell: detections / seeds (one-sided {:.0} % Clopper-Pearson lower bound on the power). \
+         `gate at`: the smallest N whose bound is at least {GATE_POWER} (needs >= {GATE_SEEDS} seeds); \
+         `gate N`: the N the gate tests a subtle bug with.\n\n| bug | ",
+        spec.seeds,
+        r.alpha,
+        100.0 * POWER_CONFIDENCE
     );
     for n in &spec.samples {
         md.push_str(&format!("N = {n} | "));
     }
-    md.push_str("certain at |\n|---|");
+    md.push_str("certain at | gate at | gate N |\n|---|");
     for _ in &spec.samples {
         md.push_str("---|");
     }
-    md.push_str("---|\n");
+    md.push_str("---|---|---|\n");
+    let or_dash = |n: Option<u64>, none: &str| n.map_or(none.to_string(), |n| n.to_string());
     for c in &r.cases {
         md.push_str(&format!("| {} | ", c.name));
         for p in &c.points {
-            md.push_str(&format!("{}/{} | ", p.detections, p.seeds));
+            md.push_str(&format!(
+                "{}/{} ({:.3}) | ",
+                p.detections, p.seeds, p.power_lower
+            ));
         }
         md.push_str(&format!(
-            "{} |\n",
-            c.certain_at.map_or("> ladder".into(), |n| n.to_string())
+            "{} | {} | {} |\n",
+            or_dash(c.certain_at, "> ladder"),
+            or_dash(c.gate_at, "-"),
+            or_dash(c.gate_samples, "-")
         ));
+    }
+    let short: Vec<String> = r.cases.iter().filter_map(|c| c.gate_shortfall()).collect();
+    if !short.is_empty() {
+        md.push_str(&format!("\n**Gate N not backed:** {}\n", short.join("; ")));
     }
     write_text(&dir.join("summary.md"), &md)?;
     let mut plot = LinePlot::new(

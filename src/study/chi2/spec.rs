@@ -91,8 +91,11 @@ pub struct PowerSpec {
     pub seed: u64,
     /// Seeds per (bug, N).
     pub seeds: u32,
-    /// Per-test level (use the gate's Sidak-corrected level to measure the gate's own power).
-    pub alpha: f64,
+    /// Per-test level. Absent: the chi-square gate's own per-test level (`mcverify chi2` at its
+    /// defaults, Sidak over every correct test of the registry), so the power measured is the
+    /// gate's and follows the registry as it grows.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub alpha: Option<f64>,
     /// Planted bugs to study.
     #[serde(default = "all")]
     pub warps: Vec<String>,
@@ -179,7 +182,7 @@ impl PowerSpec {
             ));
         }
         for &n in &self.samples {
-            validate_common(n, self.alpha)?;
+            validate_common(n, self.alpha.unwrap_or(0.5))?;
         }
         validate_seeds(self.seeds)?;
         let total = self

@@ -132,6 +132,11 @@ fn setup(spec: &Spec) -> Result<Setup, SpecError> {
     })
 }
 
+/// The per-test level the gate `spec` tests each case at (Sidak over its correct tests).
+pub fn alpha_per_test(spec: &Spec) -> Result<f64, SpecError> {
+    Ok(setup(spec)?.alpha_per_test)
+}
+
 /// The BSDF part's error as the suite's (its units fail only on settings).
 fn spec_error(e: crate::study::Error) -> SpecError {
     match e {
@@ -154,7 +159,9 @@ pub fn run(spec: &Spec) -> Result<SuiteResult, SpecError> {
             st.cases
                 .par_iter()
                 .map(|c| {
-                    let outcome = c.run(&st.cfg).map_err(|e| resolution_error(spec, e))?;
+                    let outcome = c
+                        .run(&case_cfg(spec, &st.cfg, c))
+                        .map_err(|e| resolution_error(spec, e))?;
                     Ok(case_result(c, outcome))
                 })
                 .collect()
@@ -206,9 +213,23 @@ fn summarise(
     }
 }
 
-/// Blocks of [`SHARD_BLOCK`] samples per case (the last one possibly short).
-fn blocks(spec: &Spec) -> u64 {
-    spec.samples.div_ceil(SHARD_BLOCK).max(1)
+/// The samples the gate tests `case` with: the spec's, or a subtle planted bug's gate N if that is
+/// larger (below it the bug's power is not known to be 0.99).
+fn case_samples(spec: &Spec, case: &Case) -> u64 {
+    spec.samples.max(case.gate_samples.unwrap_or(0))
+}
+
+/// The test settings of `case`: `cfg` with the case's samples.
+fn case_cfg(spec: &Spec, cfg: &Config, case: &Case) -> Config {
+    Config {
+        samples: case_samples(spec, case),
+        ..cfg.clone()
+    }
+}
+
+/// Blocks of [`SHARD_BLOCK`] samples of `case` (the last one possibly short).
+fn blocks(spec: &Spec, case: &Case) -> u64 {
+    case_samples(spec, case).div_ceil(SHARD_BLOCK).max(1)
 }
 
 /// The suite's units for sharding: every case's samples in blocks of [`SHARD_BLOCK`], case-major,
@@ -219,7 +240,7 @@ pub fn units_total(spec: &Spec) -> Result<u64, SpecError> {
 }
 
 fn warp_units(spec: &Spec, st: &Setup) -> u64 {
-    st.cases.len() as u64 * blocks(spec)
+    st.cases.iter().map(|c| blocks(spec, c)).sum()
 }
 
 /// A shard's records: the warp cases' counts and the BSDF units' records.
@@ -258,21 +279,26 @@ pub fn run_units(spec: &Spec, range: Range<u64>) -> Result<Partial, crate::study
 
 /// The counts of the warp units `range`, one record per case the range touches.
 fn count_units(spec: &Spec, st: &Setup, range: Range<u64>) -> Result<Vec<CaseCounts>, SpecError> {
-    let (cases, cfg) = (&st.cases, &st.cfg);
-    let per = blocks(spec);
-    let touched: Vec<(usize, Range<u64>)> = (0..cases.len())
-        .filter_map(|c| {
-            let (lo, hi) = (c as u64 * per, (c as u64 + 1) * per);
-            let (a, b) = (range.start.max(lo), range.end.min(hi));
-            (a < b).then_some((c, a - lo..b - lo))
-        })
-        .collect();
-    let samples = |b: u64| (b * SHARD_BLOCK).min(spec.samples);
+    let cases = &st.cases;
+    // Case c's blocks are the units lo..hi, case-major.
+    let mut lo = 0;
+    let mut touched: Vec<(usize, Range<u64>)> = Vec::new();
+    for (c, case) in cases.iter().enumerate() {
+        let hi = lo + blocks(spec, case);
+        let (a, b) = (range.start.max(lo), range.end.min(hi));
+        if a < b {
+            touched.push((c, a - lo..b - lo));
+        }
+        lo = hi;
+    }
     touched
         .par_iter()
         .map(|(c, r)| {
-            let counts = cases[*c]
-                .count(cfg, samples(r.start)..samples(r.end))
+            let case = &cases[*c];
+            let cfg = case_cfg(spec, &st.cfg, case);
+            let samples = |b: u64| (b * SHARD_BLOCK).min(cfg.samples);
+            let counts = case
+                .count(&cfg, samples(r.start)..samples(r.end))
                 .map_err(|e| resolution_error(spec, e))?;
             Ok(CaseCounts {
                 case: *c as u32,
@@ -308,13 +334,13 @@ pub fn assemble(
             slot.1.add(r.counts);
         }
     }
-    if let Some(c) = sums.iter().position(|s| s.0 != blocks(spec)) {
+    if let Some(c) = (0..cases.len()).find(|&c| sums[c].0 != blocks(spec, &cases[c])) {
         return Err(missing(format!(
             "case {} ({}) has counts for {} of its {} blocks",
             c,
             cases[c].name,
             sums[c].0,
-            blocks(spec)
+            blocks(spec, &cases[c])
         )));
     }
     let results: Vec<Result<CaseResult, SpecError>> = cases
@@ -322,7 +348,7 @@ pub fn assemble(
         .zip(&sums)
         .map(|(c, (_, counts))| {
             let outcome = c
-                .finish(cfg, counts)
+                .finish(&case_cfg(spec, cfg, c), counts)
                 .map_err(|e| resolution_error(spec, e))?;
             Ok(case_result(c, outcome))
         })

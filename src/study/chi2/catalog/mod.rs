@@ -30,6 +30,9 @@ pub struct Case {
     pub defect: Option<&'static str>,
     /// Histogram resolution, if not the domain's default.
     pub resolution: Option<[u32; 2]>,
+    /// For the subtle planted bugs: the fewest samples the gate tests it with
+    /// ([`planted::gate_samples`]).
+    pub gate_samples: Option<u64>,
     run: RunFn,
     cache: IntegralCache,
 }
@@ -83,6 +86,7 @@ where
         planted: false,
         defect: None,
         resolution,
+        gate_samples: None,
         run: Box::new(move |cfg, cache, part| test_warp_part(&w, cfg, Some(cache), part)),
         cache: IntegralCache::default(),
     }
@@ -104,6 +108,7 @@ where
         planted: true,
         defect: Some(defect),
         resolution,
+        gate_samples: planted::gate_samples(id),
         run: Box::new(move |cfg, cache, part| test_warp_part(&w, cfg, Some(cache), part)),
         cache: IntegralCache::default(),
     }

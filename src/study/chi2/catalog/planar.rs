@@ -19,6 +19,7 @@ fn rejection_disk_case() -> Case {
         planted: false,
         defect: None,
         resolution: None,
+        gate_samples: None,
         run: Box::new(move |cfg, cache, part| {
             let src = StreamSource::new(
                 case_key(cfg.seed, &run_name),
