@@ -65,6 +65,7 @@ fn parse(xml: &str, dir: &Path) -> Result<SceneDesc, RenderError> {
     SceneDesc::parse(xml, &dir.join("scene.xml"), &[])
 }
 
+mod ao_shading;
 mod binary;
 mod light_chi2;
 mod parsing;
