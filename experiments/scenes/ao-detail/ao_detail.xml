@@ -2,7 +2,8 @@
 <!-- Ambient-occlusion scene with fine geometric detail: a relief tile (ridges, pits, 40 thin
      pillars; binary PLY, angle-weighted vertex normals) with a sphere and a cube standing on it.
      White diffuse everywhere and a constant environment of radiance 1, so Mitsuba 3's `direct`
-     integrator computes exactly mcverify's unbounded AO. -->
+     integrator computes mcverify's unbounded AO except where a vertex normal faces away from the
+     camera (its one-sided BSDF is black there): see README.md next to this file. -->
 <scene version="3.0.0">
     <default name="res" value="256"/>
     <default name="spp" value="64"/>
