@@ -294,3 +294,40 @@ fn the_gate_fails_a_sampler_that_ignores_its_seed() {
         r.failures
     );
 }
+
+/// Owen and XOR scrambling are told apart by the variance-ratio test at the ladder's largest N
+/// (exponential_6d: their MSEs differ about 5x at 2^14), and an "Owen" sampler that is XOR in
+/// disguise (another stream of the same scrambling) is not: that comparison is a null case, a
+/// false alarm with probability alpha = 1 % at this fixed seed.
+#[test]
+fn owen_and_xor_are_told_apart_by_their_variance_ratio() {
+    let mut s = Spec::gate();
+    s.integrands = vec!["exponential_6d".parse().unwrap()];
+    s.n = vec![1024, 16384];
+    s.fit_min_n = 1024;
+    let xor = SamplerKind::Sobol {
+        randomize: SobolRandomize::Xor,
+    };
+    let owen = SamplerKind::Sobol {
+        randomize: SobolRandomize::Owen,
+    };
+    let real = [
+        StudySampler::from_spec(&owen.to_spec()).unwrap(),
+        StudySampler::from_spec(&xor.to_spec()).unwrap(),
+    ];
+    let r = run_with(&s, &real, &s.parsed_integrands()).unwrap();
+    let [c] = r.scrambles.as_slice() else {
+        panic!("one comparison: {:?}", r.scrambles)
+    };
+    assert_eq!((c.n, c.dims, c.replicates), (16384, 6, 96));
+    assert!(c.lower.is_some() && c.p_value < c.alpha, "{c:?}");
+    let disguised = StudySampler::custom("sobol-owen (really xor)", owen, move |n, seed| {
+        xor.build(n, seed ^ 0x5eed).unwrap()
+    });
+    let fake = [disguised, StudySampler::from_spec(&xor.to_spec()).unwrap()];
+    let r = run_with(&s, &fake, &s.parsed_integrands()).unwrap();
+    let [c] = r.scrambles.as_slice() else {
+        panic!("one comparison: {:?}", r.scrambles)
+    };
+    assert!(c.lower.is_none() && c.p_value >= c.alpha, "{c:?}");
+}

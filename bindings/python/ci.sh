@@ -15,3 +15,5 @@ echo "== pytest bindings/python/tests"
 # Run from outside the source tree so that the installed package, not python/mcverify, is tested.
 cd target
 "../$venv/bin/python" -m pytest -q -p no:cacheprovider ../bindings/python/tests
+echo "== pytest scripts/tests (the Mitsuba reference script's guards, without Mitsuba)"
+"../$venv/bin/python" -m pytest -q -p no:cacheprovider ../scripts/tests

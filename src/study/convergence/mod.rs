@@ -10,8 +10,8 @@
 //! The module holds the kind ([`Convergence`]) and the run's outline ([`run_with`]); each step is
 //! its own file: [`spec`] (fields, names, limits), [`sampler`] (point sets), [`measure`] (the
 //! replicate errors), [`records`] (per-cell statistics), [`series`] (slope fits and bias checks,
-//! against [`theory`]), [`exact`] (the binomial check), [`result`] (what comes out) and
-//! [`report`] (the files).
+//! against [`theory`]), [`exact`] (the binomial check), [`scrambles`] (Owen vs XOR at fixed N),
+//! [`result`] (what comes out) and [`report`] (the files).
 
 pub mod exact;
 pub mod measure;
@@ -19,6 +19,7 @@ pub mod records;
 pub mod report;
 pub mod result;
 pub mod sampler;
+pub mod scrambles;
 pub mod series;
 pub mod spec;
 pub mod theory;
@@ -97,12 +98,14 @@ fn analyse(
         None => Vec::new(),
     };
     let variance_per_sample = records::variance_per_sample(errors, integrands, independent, m);
+    let scrambles = scrambles::compare(errors, samplers, integrands, &spec.n);
     Ok(ConvergenceResult {
         passed: failures.is_empty(),
         records,
         series,
         exact_checks,
         variance_per_sample,
+        scrambles,
         bias_alpha,
         failures,
     })

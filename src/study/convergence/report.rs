@@ -125,6 +125,7 @@ fn summary(spec: &Spec, r: &ConvergenceResult, integrands: &[String]) -> String 
     slope_table(&mut md, r);
     unheld_section(&mut md, spec, r);
     reduction_table(&mut md, spec, r, integrands);
+    scramble_section(&mut md, r);
     if !r.variance_per_sample.is_empty() {
         md.push_str("\n## Variance per sample of each estimator (independent sampler)\n\n| integrand / estimator | variance per sample |\n|---|---|\n");
         for v in &r.variance_per_sample {
@@ -196,6 +197,29 @@ fn unheld_section(md: &mut String, spec: &Spec, r: &ConvergenceResult) {
 }
 
 /// The MSE ratios to the independent sampler at the largest N, integrands x samplers.
+/// Owen against XOR scrambling at the largest N (see `scrambles`): measured, not held.
+fn scramble_section(md: &mut String, r: &ConvergenceResult) {
+    if r.scrambles.is_empty() {
+        return;
+    }
+    md.push_str("\n## Owen vs XOR scrambling of Sobol at fixed N (variance-ratio F test, reported, not held)\n\n| integrand | N | MSE Owen | MSE XOR | XOR / Owen | p (two-sided) | lower at this N |\n|---|---|---|---|---|---|---|\n");
+    for c in &r.scrambles {
+        md.push_str(&format!(
+            "| {} ({}D) | {} | {:.3e} | {:.3e} | {:.3} | {:.2e} | {} |\n",
+            c.integrand,
+            c.dims,
+            c.n,
+            c.mse_owen,
+            c.mse_xor,
+            c.ratio,
+            c.p_value,
+            c.lower
+                .clone()
+                .unwrap_or_else(|| format!("not told apart at {:.1e}", c.alpha))
+        ));
+    }
+}
+
 fn reduction_table(md: &mut String, spec: &Spec, r: &ConvergenceResult, integrands: &[String]) {
     md.push_str("\n## Variance reduction at the largest N (MSE of independent / MSE of sampler)\n\n| integrand |");
     let samplers = first_seen(r.series.iter().map(|s| &s.sampler));

@@ -97,6 +97,9 @@ pub struct ConvergenceResult {
     pub exact_checks: Vec<ExactCheck>,
     /// Per-sample variances of the independent sampler, per integrand.
     pub variance_per_sample: Vec<VarianceReduction>,
+    /// Owen- against XOR-scrambled Sobol at the largest N on each integrand of 6 or more
+    /// dimensions, when both are in the study (reported, not gated).
+    pub scrambles: Vec<super::scrambles::ScrambleComparison>,
     /// Level of each bias check (Sidak over the series, family-wise 1 %).
     pub bias_alpha: f64,
     /// Names of failed series (slope out of band or biased) and failed exact checks.
