@@ -48,9 +48,10 @@ pub struct RenderArgs {
     /// Samples per pixel of the reference: its per-pixel variance is taken as ours x spp / this.
     #[arg(long, requires = "reference")]
     pub reference_spp: Option<u64>,
-    /// Gate: fail (exit 1) if a channel mean differs from the reference by more than this fraction.
-    #[arg(long, default_value_t = 0.005)]
-    pub max_mean_rel_diff: f64,
+    /// Extra gate besides the statistical check: fail (exit 1) if a channel mean differs from the
+    /// reference by more than this fraction (none by default).
+    #[arg(long)]
+    pub max_mean_rel_diff: Option<f64>,
     /// Render only shard m of n of every pixel's samples (`m/n`; `auto` from a Slurm job array,
     /// `auto/N` from a Kubernetes Indexed Job) into a partial file; `mcverify merge` then writes
     /// the image (named like `--output`) bit-identical to the unsharded render's.
@@ -205,21 +206,49 @@ fn compare(
     let ref_spp = a
         .reference_spp
         .context("--reference needs --reference-spp")?;
-    let scale = spp as f64 / ref_spp as f64;
-    let ref_var = Image {
-        width: reference.width,
-        height: reference.height,
-        data: out.variance.data.iter().map(|v| *v * scale).collect(),
-    };
-    let ag = film::agreement(&out.image, &out.variance, &reference, &ref_var);
-    println!("{}", serde_json::to_string_pretty(&ag)?);
-    let worst = ag.mean_rel_diff.iter().fold(0.0f64, |m, d| m.max(d.abs()));
-    if worst > a.max_mean_rel_diff {
+    if a.sampler.as_deref().is_some_and(|s| s != "independent") {
         eprintln!(
-            "gate failed: channel mean differs by {:.3} % > {:.3} %",
-            worst * 100.0,
-            a.max_mean_rel_diff * 100.0
+            "note: the check takes the sample variance over spp as the variance of a pixel mean, which holds for the independent sampler only"
         );
+    }
+    // The reference has no variance file: its variance is ours scaled by the spp ratio.
+    let ag = film::agreement(
+        &out.estimate(),
+        &film::Other::Scaled {
+            image: &reference,
+            factor: spp as f64 / ref_spp as f64,
+        },
+    );
+    println!("{}", serde_json::to_string_pretty(&ag)?);
+    let mut failures = ag.failures();
+    let worst = ag.mean_rel_diff.iter().fold(0.0f64, |m, d| m.max(d.abs()));
+    if let Some(max) = a.max_mean_rel_diff
+        && !(worst <= max)
+    {
+        failures.push(format!(
+            "channel mean differs by {:.3} % > --max-mean-rel-diff {:.3} %",
+            worst * 100.0,
+            max * 100.0
+        ));
+    }
+    eprintln!(
+        "agreement over {} pixels ({}..{} dof; family false-alarm rate {:.0e}): mean z^2 {:.4} in [{:.4}, {:.4}], bias z {:+.2}, worst tile p {:.1e}, {} |z| > 4 ({:.2} expected)",
+        ag.n,
+        ag.dof[0],
+        ag.dof[1],
+        ag.alpha,
+        ag.z2_mean,
+        ag.z2_bounds[0],
+        ag.z2_bounds[1],
+        ag.bias_z,
+        ag.worst_tile.as_ref().map_or(f64::NAN, |t| t.p()),
+        ag.outliers,
+        ag.outliers_expected
+    );
+    if !failures.is_empty() {
+        for f in &failures {
+            eprintln!("gate failed: {f}");
+        }
         return Ok(Status::GateFailed);
     }
     Ok(Status::Pass)

@@ -1,10 +1,13 @@
-//! Images: linear RGB in f64, written as float EXR (`exr`) or sRGB PNG (`png`), and the statistics
-//! that compare images (RMSE, relative MSE, agreement z-scores).
+//! Images: linear RGB in f64, written as float EXR (`exr`) or sRGB PNG (`png`), and the error
+//! statistics of an image against a reference (RMSE, relative MSE); the agreement check of two
+//! estimates is in [`super::agreement`] (re-exported here).
 
 use super::RenderError;
 use glam::DVec3;
 use serde::Serialize;
 use std::path::Path;
+
+pub use super::agreement::{Agreement, Estimate, Other, agreement};
 
 /// A linear RGB image, row-major from the top-left pixel.
 #[derive(Debug, Clone, PartialEq)]
@@ -207,131 +210,6 @@ pub fn error_stats(a: &Image, reference: &Image, ref_var: Option<&Image>) -> Err
         },
         rel_mse: rel / n,
         rel_mse_se: sem(rel, rel2),
-    }
-}
-
-/// How two independent estimates of the same image agree.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Agreement {
-    /// Per-channel mean of image a.
-    pub mean_a: [f64; 3],
-    /// Per-channel mean of image b.
-    pub mean_b: [f64; 3],
-    /// Per-channel `mean_a / mean_b - 1`.
-    pub mean_rel_diff: [f64; 3],
-    /// Standard error of `mean_rel_diff` implied by the variances.
-    pub mean_rel_sigma: [f64; 3],
-    /// Number of (pixel, channel) values compared by z-score.
-    pub n: usize,
-    /// Mean of z, `z = (a - b) / sqrt(var_a + var_b + floor)`.
-    pub z_mean: f64,
-    /// Mean of z^2 (1 for Gaussian noise; sensitive to a few pixels whose variance estimate is
-    /// too small, see `median_abs_z`).
-    pub z2_mean: f64,
-    /// Median of |z| (0.674 for Gaussian noise; robust to outliers).
-    pub median_abs_z: f64,
-    /// Fraction with |z| > 3 (0.0027 for Gaussian noise).
-    pub frac_abs_z_gt_3: f64,
-    /// Fraction with |z| > 4 (6.3e-5 for Gaussian noise).
-    pub frac_abs_z_gt_4: f64,
-    /// Values left out because image a's own variance estimate is zero (every sample of the pixel
-    /// gave the same value: fully lit, fully shadowed or seeing the light): their z is undefined.
-    pub zero_variance_values: usize,
-    /// Largest |a - b| among those values.
-    pub zero_variance_max_abs_diff: f64,
-}
-
-impl Agreement {
-    /// What disagrees, judged as for two independent estimates of one image: channel means within
-    /// 0.5 %, and per-pixel z-scores consistent with noise. For ~10^4 Gaussian z-scores the mean
-    /// of z^2 has sd 0.014 and the median |z| sd ~0.01: the bounds are > 10 sd wide and allow for
-    /// the heavier tails of means of a few hundred samples. Empty when they agree.
-    pub fn failures(&self) -> Vec<String> {
-        let mut f = Vec::new();
-        for (c, d) in self.mean_rel_diff.iter().enumerate() {
-            if !(d.abs() < 0.005) {
-                f.push(format!("channel {c} mean differs by {:.3} %", 100.0 * d));
-            }
-        }
-        if !(0.8..1.3).contains(&self.z2_mean) {
-            f.push(format!("mean z^2 {:.3} outside [0.8, 1.3)", self.z2_mean));
-        }
-        if !(0.6..0.75).contains(&self.median_abs_z) {
-            f.push(format!(
-                "median |z| {:.3} outside [0.6, 0.75)",
-                self.median_abs_z
-            ));
-        }
-        if !(self.frac_abs_z_gt_4 < 0.003) {
-            f.push(format!(
-                "{:.4} of values with |z| > 4",
-                self.frac_abs_z_gt_4
-            ));
-        }
-        if !(self.zero_variance_max_abs_diff < 0.02) {
-            f.push(format!(
-                "zero-variance pixels differ by up to {:.4}",
-                self.zero_variance_max_abs_diff
-            ));
-        }
-        f
-    }
-}
-
-/// Relative round-off floor added to the variance in [`agreement`]: f32 accumulation over many
-/// samples (Mitsuba's films are f32) differs from an f64 sum by ~1e-6 relative.
-pub const AGREEMENT_REL_FLOOR: f64 = 1e-5;
-/// Absolute floor (f32 round-off of values near zero).
-pub const AGREEMENT_ABS_FLOOR: f64 = 1e-6;
-
-/// Compare two estimates with per-pixel variances of their means.
-pub fn agreement(a: &Image, var_a: &Image, b: &Image, var_b: &Image) -> Agreement {
-    assert_eq!((a.width, a.height), (b.width, b.height), "image sizes");
-    let (ma, mb) = (a.mean(), b.mean());
-    let np = a.data.len() as f64;
-    let vmean = (var_a.mean() + var_b.mean()) / np;
-    let (mut zs, mut zv0, mut zmax0) = (Vec::with_capacity(3 * a.data.len()), 0usize, 0.0f64);
-    for i in 0..a.data.len() {
-        for c in 0..3 {
-            let (x, y) = (a.data[i][c], b.data[i][c]);
-            let d = x - y;
-            if var_a.data[i][c] > 0.0 {
-                let fl = (AGREEMENT_REL_FLOOR * x.abs().max(y.abs())).powi(2)
-                    + AGREEMENT_ABS_FLOOR * AGREEMENT_ABS_FLOOR;
-                zs.push(d / (var_a.data[i][c] + var_b.data[i][c] + fl).sqrt());
-            } else {
-                zv0 += 1;
-                zmax0 = zmax0.max(d.abs());
-            }
-        }
-    }
-    let n = zs.len();
-    let nf = n.max(1) as f64;
-    let mean_z = zs.iter().sum::<f64>() / nf;
-    let z2 = zs.iter().map(|z| z * z).sum::<f64>() / nf;
-    let g3 = zs.iter().filter(|z| z.abs() > 3.0).count() as f64 / nf;
-    let g4 = zs.iter().filter(|z| z.abs() > 4.0).count() as f64 / nf;
-    let mut abs: Vec<f64> = zs.iter().map(|z| z.abs()).collect();
-    abs.sort_by(f64::total_cmp);
-    let median = if abs.is_empty() {
-        0.0
-    } else {
-        abs[abs.len() / 2]
-    };
-    let arr = |v: DVec3| v.to_array();
-    Agreement {
-        mean_a: arr(ma),
-        mean_b: arr(mb),
-        mean_rel_diff: arr(ma / mb - DVec3::ONE),
-        mean_rel_sigma: arr(DVec3::new(vmean.x.sqrt(), vmean.y.sqrt(), vmean.z.sqrt()) / mb),
-        n,
-        z_mean: mean_z,
-        z2_mean: z2,
-        median_abs_z: median,
-        frac_abs_z_gt_3: g3,
-        frac_abs_z_gt_4: g4,
-        zero_variance_values: zv0,
-        zero_variance_max_abs_diff: zmax0,
     }
 }
 

@@ -9,17 +9,22 @@
 //!   BVH of [`bvh`], the only file that sees `obvhs`);
 //! - [`integrator`]: estimate the pixel integrals with any [`crate::sampler::Sampler`]: jittered box
 //!   filter over each pixel, [`integrator::ao`] and [`integrator::direct`] per sample;
-//! - [`film`]: linear float EXR and sRGB PNG, and the image statistics (RMSE, agreement z-scores).
+//! - [`film`]: linear float EXR and sRGB PNG, and the image error statistics (RMSE);
+//! - [`agreement`]: whether two estimates of one image agree (luminance z-scores against their t
+//!   reference, gates with a family-wise false-alarm rate);
+//! - [`planted`]: deliberate renderer bugs, off by default, that the agreement check must catch.
 //!
 //! Units and conventions follow Mitsuba 3: radiance in linear RGB, directions unit vectors, solid
 //! angle in steradians, one-sided diffuse BSDFs (black seen from behind) and area emitters that emit
 //! on the front side only (the side the shading normal points to).
 
+pub mod agreement;
 pub mod bvh;
 pub mod camera;
 pub mod film;
 pub mod integrator;
 pub mod mesh;
+pub mod planted;
 pub mod ply;
 pub mod samplers;
 pub mod scene;

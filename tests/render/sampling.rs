@@ -150,13 +150,13 @@ fn ao_agrees_with_mitsuba_reference() {
 
 fn check_against(out: &integrator::RenderOutput, reference: &str, spp: u64, ref_spp: u64) {
     let r = Image::read_exr(&root().join(reference)).unwrap();
-    let scale = spp as f64 / ref_spp as f64;
-    let rv = Image {
-        width: r.width,
-        height: r.height,
-        data: out.variance.data.iter().map(|v| *v * scale).collect(),
-    };
-    let ag = film::agreement(&out.image, &out.variance, &r, &rv);
+    let ag = film::agreement(
+        &out.estimate(),
+        &film::Other::Scaled {
+            image: &r,
+            factor: spp as f64 / ref_spp as f64,
+        },
+    );
     // The same judgement the render study's `[mitsuba]` check makes.
     assert!(ag.failures().is_empty(), "{:?}: {ag:?}", ag.failures());
 }

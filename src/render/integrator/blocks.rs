@@ -37,13 +37,25 @@ pub struct Node {
     pub index: u32,
 }
 
-/// The sums of one pixel over some samples: `s1 = sum v`, `s2 = sum v^2` (component-wise).
+/// The sums of one pixel over some samples: `s1 = sum v`, `s2 = sum v^2` (component-wise) and
+/// `sy2 = sum Y(v)^2` with the luminance `Y` of [`luminance`]: the channels of one sample are
+/// correlated, so `Var(Y)` needs the channels' covariance, which `s1` and `s2` alone do not give;
+/// `sum Y^2` is the one extra number per pixel that does (`sum Y` is `Y(s1)`, `Y` being linear).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Sums {
     /// Sum of the sample values.
     pub s1: DVec3,
     /// Sum of their squares.
     pub s2: DVec3,
+    /// Sum of the squares of their luminances.
+    pub sy2: f64,
+}
+
+/// Luminance of linear Rec. 709 / sRGB primaries, `Y = 0.2126 R + 0.7152 G + 0.0722 B`
+/// (ITU-R BT.709; the weights sum to 1, so a grey value is its own luminance).
+#[inline(always)]
+pub fn luminance(v: DVec3) -> f64 {
+    0.2126 * v.x + 0.7152 * v.y + 0.0722 * v.z
 }
 
 impl Sums {
@@ -53,6 +65,7 @@ impl Sums {
         Sums {
             s1: self.s1 + right.s1,
             s2: self.s2 + right.s2,
+            sy2: self.sy2 + right.sy2,
         }
     }
 }
@@ -69,6 +82,17 @@ impl Sums {
             DVec3::ZERO
         };
         (m, v)
+    }
+
+    /// The variance of the pixel's mean luminance over `spp` samples (unbiased sample variance
+    /// of `Y` over `spp`; zero for one sample): `(sum Y^2 - (sum Y)^2 / n) / (n (n - 1))`.
+    pub fn luminance_variance(&self, spp: u32) -> f64 {
+        let nf = spp as f64;
+        if spp < 2 {
+            return 0.0;
+        }
+        let my = luminance(self.s1) / nf;
+        ((self.sy2 / nf - my * my) * (nf / (nf - 1.0))).max(0.0) / nf
     }
 }
 
@@ -171,12 +195,16 @@ impl Merger {
         let root = self.fold.finish(&add_pixels)?;
         let (w, h) = (self.width, self.height);
         let (mut image, mut variance) = (Image::new(w, h), Image::new(w, h));
+        let mut luminance_variance = vec![0.0; root.len()];
         for (i, s) in root.iter().enumerate() {
             (image.data[i], variance.data[i]) = s.mean_variance(self.spp);
+            luminance_variance[i] = s.luminance_variance(self.spp);
         }
         Ok(RenderOutput {
             image,
             variance,
+            luminance_variance,
+            variance_dof: self.spp.saturating_sub(1) as f64,
             stats: RenderStats {
                 camera_samples: w as u64 * h as u64 * self.spp as u64,
                 rays: self.rays,
@@ -188,7 +216,7 @@ impl Merger {
 }
 
 /// The serialised form: sums as hexadecimal IEEE bit patterns (16 digits per double, three
-/// channels of `s1` then three of `s2` per pixel), so they read back bit for bit and
+/// channels of `s1`, three of `s2`, then `sy2` per pixel), so they read back bit for bit and
 /// compactly.
 #[derive(serde::Serialize, serde::Deserialize)]
 struct BlocksRepr {
@@ -209,30 +237,37 @@ struct NodeRepr {
 
 fn to_hex(sums: &[Sums]) -> String {
     use std::fmt::Write;
-    let mut s = String::with_capacity(sums.len() * 96);
+    let mut s = String::with_capacity(sums.len() * HEX_PER_PIXEL);
     for p in sums {
-        for v in p.s1.to_array().into_iter().chain(p.s2.to_array()) {
+        for v in p.s1.to_array().into_iter().chain(p.s2.to_array()).chain([p.sy2]) {
             write!(s, "{:016x}", v.to_bits()).expect("writing to a String cannot fail");
         }
     }
     s
 }
 
+/// Hex digits per pixel: seven doubles of 16 digits.
+const HEX_PER_PIXEL: usize = 7 * 16;
+
 fn from_hex(s: &str) -> Result<Vec<Sums>, String> {
-    if !s.len().is_multiple_of(96) || !s.is_ascii() {
-        return Err(format!("sums of {} characters, not 96 per pixel", s.len()));
+    if !s.len().is_multiple_of(HEX_PER_PIXEL) || !s.is_ascii() {
+        return Err(format!(
+            "sums of {} characters, not {HEX_PER_PIXEL} per pixel",
+            s.len()
+        ));
     }
     let word = |i: usize| -> Result<f64, String> {
         u64::from_str_radix(&s[i * 16..(i + 1) * 16], 16)
             .map(f64::from_bits)
             .map_err(|e| format!("sums: {e}"))
     };
-    (0..s.len() / 96)
+    (0..s.len() / HEX_PER_PIXEL)
         .map(|p| {
-            let w: Vec<f64> = (0..6).map(|k| word(p * 6 + k)).collect::<Result<_, _>>()?;
+            let w: Vec<f64> = (0..7).map(|k| word(p * 7 + k)).collect::<Result<_, _>>()?;
             Ok(Sums {
                 s1: DVec3::new(w[0], w[1], w[2]),
                 s2: DVec3::new(w[3], w[4], w[5]),
+                sy2: w[6],
             })
         })
         .collect()
@@ -482,6 +517,7 @@ mod tests {
         Sums {
             s1: DVec3::splat(v),
             s2: DVec3::new(v * v, v, 1.0 + v),
+            sy2: v * v + 1e-17,
         }
     }
 

@@ -292,8 +292,27 @@ pub struct RenderOutput {
     pub image: Image,
     /// Estimated variance of each pixel's mean (sample variance / spp; zero when spp = 1).
     pub variance: Image,
+    /// Estimated variance of each pixel's mean luminance ([`blocks::luminance`]), from the
+    /// samples' own luminances (so the channels' covariance is in it), row-major.
+    pub luminance_variance: Vec<f64>,
+    /// Degrees of freedom of those variance estimates: `spp - 1` (a sample variance of `spp`
+    /// independent samples; right for the independent sampler only, since stratified and
+    /// quasi-Monte Carlo samples are not independent).
+    pub variance_dof: f64,
     /// Counts.
     pub stats: RenderStats,
+}
+
+impl RenderOutput {
+    /// The image with its variances, as [`crate::render::agreement`] takes it.
+    pub fn estimate(&self) -> crate::render::agreement::Estimate<'_> {
+        crate::render::agreement::Estimate {
+            image: &self.image,
+            variance: &self.variance,
+            luminance_variance: &self.luminance_variance,
+            dof: self.variance_dof,
+        }
+    }
 }
 
 const TILE: u32 = 16;
@@ -433,6 +452,8 @@ fn render_tile<S: Sampler>(
                         if v.is_finite() {
                             s.s1 += v;
                             s.s2 += v * v;
+                            let y = blocks::luminance(v);
+                            s.sy2 += y * y;
                         } else {
                             bad += 1;
                         }

@@ -29,14 +29,15 @@ pub(super) fn check(
     }
     let it = spec.integrator_for(m.strategy).map_err(StudyError::Spec)?;
     let out = render()?;
-    // Mitsuba's image has no variance file: its per-pixel variance is ours scaled by the spp ratio.
-    let scale = m.spp as f64 / m.reference_spp as f64;
-    let ref_var = Image {
-        width: out.variance.width,
-        height: out.variance.height,
-        data: out.variance.data.iter().map(|v| *v * scale).collect(),
-    };
-    let agreement = film::agreement(&out.image, &out.variance, &reference, &ref_var);
+    // Mitsuba's image has no variance file: its per-pixel variance is ours scaled by the spp ratio
+    // (the same estimator), so the z-scores have our variance's spp - 1 degrees of freedom.
+    let agreement = film::agreement(
+        &out.estimate(),
+        &film::Other::Scaled {
+            image: &reference,
+            factor: m.spp as f64 / m.reference_spp as f64,
+        },
+    );
     let failures = agreement.failures();
     Ok(MitsubaCheck {
         strategy: it.label(),

@@ -112,14 +112,20 @@ impl super::Kind for Render {
         let mitsuba = outcome.mitsuba.as_ref().map_or(String::new(), |m| {
             let a = &m.agreement;
             format!(
-                "; vs Mitsuba 3 ({} {} spp): channel mean diffs {:+.2e} {:+.2e} {:+.2e}, mean z^2 {:.3}, median |z| {:.3}: {}",
+                "; vs Mitsuba 3 ({} {} spp, {} pixels, false-alarm rate {:.0e}): channel mean diffs {:+.2e} {:+.2e} {:+.2e}, mean z^2 {:.4} in [{:.4}, {:.4}], bias z {:+.2}, worst tile p {:.1e}, {} |z| > 4: {}",
                 m.strategy,
                 m.spp,
+                a.n,
+                a.alpha,
                 a.mean_rel_diff[0],
                 a.mean_rel_diff[1],
                 a.mean_rel_diff[2],
                 a.z2_mean,
-                a.median_abs_z,
+                a.z2_bounds[0],
+                a.z2_bounds[1],
+                a.bias_z,
+                a.worst_tile.as_ref().map_or(f64::NAN, |t| t.p()),
+                a.outliers,
                 if m.passed {
                     "AGREE".to_string()
                 } else {

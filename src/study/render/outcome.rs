@@ -46,7 +46,8 @@ pub struct MitsubaCheck {
     pub strategy: String,
     /// Our spp.
     pub spp: u32,
-    /// The statistics ([`film::agreement`]: a = ours, b = Mitsuba).
+    /// The statistics ([`film::agreement`]: a = ours, b = Mitsuba, whose variance is ours
+    /// scaled by the spp ratio; family-wise false-alarm rate `agreement.alpha`).
     pub agreement: film::Agreement,
     /// What disagrees (empty: they agree).
     pub failures: Vec<String>,

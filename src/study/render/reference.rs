@@ -124,6 +124,8 @@ mod tests {
         RenderOutput {
             image,
             variance,
+            luminance_variance: vec![var; 2],
+            variance_dof: 1.0,
             stats: RenderStats {
                 camera_samples: 0,
                 rays: 0,
