@@ -23,6 +23,7 @@ use super::RenderError;
 use super::bvh::{Accel, Hit, Ray};
 use super::camera::Camera;
 use super::mesh::TriMesh;
+use super::planted::Planted;
 use super::scene::{Bsdf, Geometry, SceneDesc};
 use crate::math::{FRAC_1_PI, Frame, INV_4PI, TAU};
 use crate::warp;
@@ -148,11 +149,18 @@ pub struct World {
     pub bvh_build_time: Duration,
     /// Zero-area triangles dropped while loading.
     pub dropped_degenerate: usize,
+    /// The planted bug, if any (never by [`World::new`]).
+    pub planted: Option<Planted>,
 }
 
 impl World {
     /// Flatten a parsed scene and build its BVH.
     pub fn new(desc: &SceneDesc) -> World {
+        World::with_planted(desc, None)
+    }
+
+    /// [`World::new`] with a planted bug ([`Planted`]; `None` is the correct renderer).
+    pub fn with_planted(desc: &SceneDesc, planted: Option<Planted>) -> World {
         let mut tris = Vec::new();
         let mut tri_normals = Vec::new();
         let mut spheres = Vec::new();
@@ -194,10 +202,22 @@ impl World {
         if let Some(radiance) = desc.environment {
             emitters.push(Emitter::Constant { radiance });
         }
-        let verts: Vec<[DVec3; 3]> = tris
+        let mut verts: Vec<[DVec3; 3]> = tris
             .iter()
             .map(|t| [t.p0, t.p0 + t.e1, t.p0 + t.e2])
             .collect();
+        if planted == Some(Planted::BvhDrop) {
+            let area = |t: &TriData| t.e1.cross(t.e2).length();
+            let lit = |t: &TriData| shapes[t.shape as usize].emitter != u32::MAX;
+            if let Some((k, t)) = tris
+                .iter()
+                .enumerate()
+                .filter(|(_, t)| !lit(t))
+                .max_by(|a, b| area(a.1).total_cmp(&area(b.1)))
+            {
+                verts[k] = [t.p0; 3];
+            }
+        }
         let sph: Vec<(DVec3, f64)> = spheres.iter().map(|s| (s.center, s.radius)).collect();
         let (accel, bvh_build_time) = Accel::build(&verts, &sph);
         let nt = tris.len() as u32;
@@ -223,6 +243,7 @@ impl World {
             camera: Camera::new(&desc.camera, &desc.film),
             bvh_build_time,
             dropped_degenerate: dropped,
+            planted,
         }
     }
 
@@ -490,6 +511,7 @@ impl World {
     ) -> Option<LightSample> {
         let i = cdf.partition_point(|&c| c <= u_rem).min(cdf.len() - 1);
         let t = &self.tris[tris[i] as usize];
+        let planted = self.planted_light_factor(tris[i]);
         let b = warp::square_to_uniform_triangle(u);
         let y = t.p0 + t.e1 * b.y + t.e2 * b.z;
         let d = y - x;
@@ -506,7 +528,7 @@ impl World {
             y,
             infinite: false,
             radiance,
-            pdf: sel * r2 / (area * cos_y),
+            pdf: planted * sel * r2 / (area * self.planted_cos(cos_y)),
         })
     }
 
@@ -563,7 +585,7 @@ impl World {
             Emitter::Mesh { area, .. } => {
                 let cos_y = s.ng.dot(wi).abs();
                 if cos_y > 0.0 {
-                    sel * (s.p - x).length_squared() / (area * cos_y)
+                    sel * (s.p - x).length_squared() / (area * self.planted_cos(cos_y))
                 } else {
                     0.0
                 }
@@ -578,6 +600,30 @@ impl World {
                 sel / (TAU * sin2 / (1.0 + (1.0 - sin2).sqrt()))
             }
             Emitter::Constant { .. } => 0.0,
+        }
+    }
+
+    /// The planted light-pdf factor for triangle `tri` of a mesh emitter: 1.05 for the first
+    /// triangle of the first mesh emitter under [`Planted::LightPdf`], else 1.
+    #[inline(always)]
+    fn planted_light_factor(&self, tri: u32) -> f64 {
+        if self.planted != Some(Planted::LightPdf) {
+            return 1.0;
+        }
+        let first = self.emitters.iter().find_map(|e| match e {
+            Emitter::Mesh { tris, .. } => tris.first().copied(),
+            _ => None,
+        });
+        if first == Some(tri) { 1.05 } else { 1.0 }
+    }
+
+    /// `cos_y`, or 1 under [`Planted::LightCosine`] (the forgotten cosine at the light).
+    #[inline(always)]
+    fn planted_cos(&self, cos_y: f64) -> f64 {
+        if self.planted == Some(Planted::LightCosine) {
+            1.0
+        } else {
+            cos_y
         }
     }
 

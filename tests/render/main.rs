@@ -68,4 +68,5 @@ fn parse(xml: &str, dir: &Path) -> Result<SceneDesc, RenderError> {
 mod binary;
 mod light_chi2;
 mod parsing;
+mod planted;
 mod sampling;

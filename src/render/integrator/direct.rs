@@ -15,6 +15,7 @@
 use super::{DirectStrategy, Heuristic};
 use crate::math::{FRAC_1_PI, INV_2PI};
 use crate::render::bvh::Ray;
+use crate::render::planted::Planted;
 use crate::render::world::{Shading, Surface, World};
 use crate::sampler::Sampler;
 use crate::warp;
@@ -117,8 +118,16 @@ pub fn sample<S: Sampler>(
             }
         }
         DirectStrategy::Mis(h) => {
+            // The planted MIS bug weighs the light sample by the balance heuristic and the BSDF
+            // sample by the power heuristic, so the weights no longer sum to one.
+            let planted = world.planted == Some(Planted::MisWeights);
+            let (hl, hb) = if planted {
+                (Heuristic::Balance, Heuristic::Power)
+            } else {
+                (h, h)
+            };
             if let Some((c, pdf_l, pdf_b)) = light_sample(world, &s, &sh, sampler, rays) {
-                l += c * (weight(h, pdf_l, pdf_b) / pdf_l);
+                l += c * (weight(hl, pdf_l, pdf_b) / pdf_l);
             }
             let local = warp::square_to_cosine_hemisphere(sampler.next_2d());
             let pdf_b = warp::square_to_cosine_hemisphere_pdf(local);
@@ -127,7 +136,7 @@ pub fn sample<S: Sampler>(
                 let (li, pdf_l) = trace_light(world, &s, wi, rays);
                 if li != DVec3::ZERO {
                     // f cos / p = albedo for cosine sampling of a diffuse BSDF.
-                    l += sh.albedo * li * weight(h, pdf_b, pdf_l);
+                    l += sh.albedo * li * weight(hb, pdf_b, pdf_l);
                 }
             }
         }
