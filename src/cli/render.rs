@@ -57,6 +57,10 @@ pub struct RenderArgs {
     /// the image (named like `--output`) bit-identical to the unsharded render's.
     #[arg(long, value_name = "m/n|auto", conflicts_with_all = ["reference", "variance_out"])]
     pub shard: Option<mcverify::study::shard::ShardArg>,
+    /// Render with a planted bug (light-pdf, light-cosine, mis-weights, bvh-drop), to see the
+    /// `--reference` check reject it.
+    #[arg(long, conflicts_with = "shard")]
+    pub planted: Option<String>,
     /// Directory for the partial file of `--shard` (default: `<output>.parts`).
     #[arg(long, requires = "shard")]
     pub parts: Option<PathBuf>,
@@ -94,7 +98,13 @@ pub fn run(a: RenderArgs) -> Result<Status> {
             }
         )
     })?;
-    let world = World::new(&desc);
+    let planted = a
+        .planted
+        .as_deref()
+        .map(str::parse::<mcverify::render::planted::Planted>)
+        .transpose()
+        .map_err(|e| anyhow::anyhow!("--planted: {e}"))?;
+    let world = World::with_planted(&desc, planted);
     if matches!(integ, Integrator::Direct { .. }) {
         world.require_emitter(&a.scene)?;
     }

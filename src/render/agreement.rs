@@ -196,7 +196,10 @@ fn t2_moments(nu: f64) -> (f64, f64) {
         return (1.0, 2.0);
     }
     let e = nu / (nu - 2.0);
-    (e, 2.0 * nu * nu * (nu - 1.0) / ((nu - 2.0) * (nu - 2.0) * (nu - 4.0)))
+    (
+        e,
+        2.0 * nu * nu * (nu - 1.0) / ((nu - 2.0) * (nu - 2.0) * (nu - 4.0)),
+    )
 }
 
 /// `P(|t_nu| > x)`.
@@ -329,7 +332,12 @@ pub fn agreement(a: &Estimate, b: &Other) -> Agreement {
             let bz = s1 / se.sqrt();
             TileStat {
                 tile: [cx, cy],
-                pixels: [lo(cx, w, tx), lo(cx + 1, w, tx), lo(cy, h, ty), lo(cy + 1, h, ty)],
+                pixels: [
+                    lo(cx, w, tx),
+                    lo(cx + 1, w, tx),
+                    lo(cy, h, ty),
+                    lo(cy + 1, h, ty),
+                ],
                 n: tn,
                 z2_sum: s2,
                 z2_expected: se,
@@ -343,8 +351,7 @@ pub fn agreement(a: &Estimate, b: &Other) -> Agreement {
     let outliers_p = if outliers == 0 {
         1.0
     } else {
-        Poisson::new(outliers_expected.max(1e-300))
-            .map_or(f64::NAN, |p| p.sf(outliers as u64 - 1))
+        Poisson::new(outliers_expected.max(1e-300)).map_or(f64::NAN, |p| p.sf(outliers as u64 - 1))
     };
     let mut abs: Vec<f64> = zs.iter().map(|z| z.abs()).collect();
     abs.sort_by(f64::total_cmp);
@@ -612,7 +619,10 @@ mod tests {
         assert!(rejected <= 3, "{rejected} of 200 null pairs rejected");
         for (what, k) in [("(a)", low_a), ("(b)", low_b)] {
             let p = crate::stats::binomial_two_sided(k, 200, 0.1).unwrap();
-            assert!(p > 1e-3, "gate {what}: {k} of 200 p-values below 0.1 (p = {p:.1e})");
+            assert!(
+                p > 1e-3,
+                "gate {what}: {k} of 200 p-values below 0.1 (p = {p:.1e})"
+            );
         }
     }
 
@@ -639,7 +649,10 @@ mod tests {
             },
         );
         let f = ag.failures();
-        let tile = f.iter().find(|s| s.starts_with("(c) tile")).expect("tile gate");
+        let tile = f
+            .iter()
+            .find(|s| s.starts_with("(c) tile"))
+            .expect("tile gate");
         let t = ag.worst_tile.as_ref().unwrap();
         assert!(
             (1..=3).contains(&t.tile[0]) && (1..=3).contains(&t.tile[1]),

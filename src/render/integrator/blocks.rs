@@ -239,7 +239,12 @@ fn to_hex(sums: &[Sums]) -> String {
     use std::fmt::Write;
     let mut s = String::with_capacity(sums.len() * HEX_PER_PIXEL);
     for p in sums {
-        for v in p.s1.to_array().into_iter().chain(p.s2.to_array()).chain([p.sy2]) {
+        for v in
+            p.s1.to_array()
+                .into_iter()
+                .chain(p.s2.to_array())
+                .chain([p.sy2])
+        {
             write!(s, "{:016x}", v.to_bits()).expect("writing to a String cannot fail");
         }
     }
