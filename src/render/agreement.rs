@@ -24,9 +24,10 @@
 //! independent gates and conservative here, where they are positively dependent):
 //! - (a) `mean z^2`, two-sided, against the scaled chi-square `g chi^2_h` matching the mean and
 //!   variance of `sum z^2` (Satterthwaite): a variance estimate that is off, or noise not like noise;
-//! - (b) the global bias `sum z / sqrt(sum E[z^2])`, two-sided normal;
+//! - (b) the global bias `sum (Y_a - Y_b) / sqrt(sum (v_a + v_b))`, two-sided normal (not the
+//!   sum of z, whose mean is not zero for skewed samples);
 //! - (c) per tile of an 8 x 8 grid of tiles: `sum z^2` over the tile (upper tail, scaled chi-square)
-//!   and its bias `sum z / sqrt(sum E[z^2])` (two-sided normal), Sidak over the `2 T` tests, so that
+//!   and its bias `sum (Y_a - Y_b) / sqrt(sum (v_a + v_b))` (two-sided normal), Sidak over the `2 T` tests, so that
 //!   a bias in one region fails even when it is diluted over the image; the reason names the tile;
 //! - (d) the count of pixels with `|z| > 4` against Poisson with mean `sum P(|t_nu| > 4)` (upper
 //!   tail): a few pixels far off (a missing triangle) that (a) would average away;
@@ -114,7 +115,7 @@ pub struct TileStat {
     pub z2_expected: f64,
     /// Upper-tail p-value of `z2_sum` (scaled chi-square).
     pub z2_p: f64,
-    /// `sum z / sqrt(sum E[z^2])`.
+    /// `sum (Y_a - Y_b) / sqrt(sum (v_a + v_b))` over the tile.
     pub bias_z: f64,
     /// Its two-sided normal p-value.
     pub bias_p: f64,
@@ -153,7 +154,7 @@ pub struct Agreement {
     pub mean_z_bound: f64,
     /// Mean of z.
     pub z_mean: f64,
-    /// `sum z / sqrt(sum E[z^2])`, the global bias in units of its null sd (gate b).
+    /// `sum (Y_a - Y_b) / sqrt(sum (v_a + v_b))`, the global bias in units of its null sd (gate b).
     pub bias_z: f64,
     /// Bound on `|bias_z|`.
     pub bias_z_bound: f64,
@@ -233,8 +234,9 @@ pub fn agreement(a: &Estimate, b: &Other) -> Agreement {
     let gate_alpha = sidak(FAMILY_ALPHA, GATES);
     let (tx, ty) = (TILES.min(w).max(1), TILES.min(h).max(1));
     let ntiles = (tx * ty) as usize;
-    // Per tile: n, sum z, sum z^2, sum E, sum Var.
-    let mut tiles = vec![(0usize, 0.0f64, 0.0f64, 0.0f64, 0.0f64); ntiles];
+    // Per tile: n, sum z, sum z^2, sum E, sum Var, sum d, sum variance.
+    let mut tiles = vec![(0usize, 0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64); ntiles];
+    let (mut sum_d, mut sum_var) = (0.0, 0.0);
     let mut zs = Vec::with_capacity(npix);
     let (mut sum_e, mut sum_v, mut outliers_expected) = (0.0, 0.0, 0.0);
     let (mut dof_min, mut dof_max) = (f64::INFINITY, 0.0f64);
@@ -292,6 +294,10 @@ pub fn agreement(a: &Estimate, b: &Other) -> Agreement {
         t.2 += z * z;
         t.3 += e;
         t.4 += v;
+        t.5 += ya - yb;
+        t.6 += va + vb + fl;
+        sum_d += ya - yb;
+        sum_var += va + vb + fl;
         zs.push(z);
     }
     let n = zs.len();
@@ -304,8 +310,12 @@ pub fn agreement(a: &Estimate, b: &Other) -> Agreement {
     let q = |alpha: f64| normal.inverse_cdf(1.0 - alpha / 2.0);
     let sum_z: f64 = zs.iter().sum();
     let sum_z2: f64 = zs.iter().map(|z| z * z).sum();
-    let bias_z = if sum_e > 0.0 {
-        sum_z / sum_e.sqrt()
+    // The bias is the summed difference over its summed variance, not the sum of z: with skewed
+    // samples a pixel's mean and sample variance are correlated, so E[z] != 0 (about
+    // -skewness / (2 sqrt(spp))), which adds up over thousands of pixels; sum d has mean 0 whatever
+    // the samples' shape, and sum v, a sum over many pixels, is nearly exact.
+    let bias_z = if sum_var > 0.0 {
+        sum_d / sum_var.sqrt()
     } else {
         0.0
     };
@@ -324,12 +334,12 @@ pub fn agreement(a: &Estimate, b: &Other) -> Agreement {
         .iter()
         .enumerate()
         .filter(|(_, t)| t.0 > 0)
-        .map(|(k, &(tn, s1, s2, se, sv))| {
+        .map(|(k, &(tn, _, s2, se, sv, sd, svar))| {
             let (cx, cy) = (k as u32 % tx, k as u32 / tx);
             // The tile's pixels: the x with x * tx / w == cx, i.e. x in [ceil(cx w / tx), ...).
             let lo = |c: u32, size: u32, t: u32| (c * size).div_ceil(t);
             let z2_p = scaled_chi2(se, sv).map_or(f64::NAN, |(g, c)| c.sf(s2 / g));
-            let bz = s1 / se.sqrt();
+            let bz = sd / svar.sqrt();
             TileStat {
                 tile: [cx, cy],
                 pixels: [
@@ -415,7 +425,7 @@ impl Agreement {
         }
         if !(self.bias_z.abs() <= self.bias_z_bound) {
             f.push(format!(
-                "(b) global bias: sum z / sqrt(sum E z^2) = {:.2} outside +-{:.2} (mean z {:+.4}, level {:.1e})",
+                "(b) global bias: sum dY / sqrt(sum var) = {:.2} outside +-{:.2} (mean z {:+.4}, level {:.1e})",
                 self.bias_z, self.bias_z_bound, self.z_mean, self.gate_alpha
             ));
         }
