@@ -69,4 +69,5 @@ mod ao_shading;
 mod binary;
 mod light_chi2;
 mod parsing;
+mod planted;
 mod sampling;
