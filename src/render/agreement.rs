@@ -100,6 +100,18 @@ impl<'a> Other<'a> {
     }
 }
 
+/// One tile's running sums (gate c): pixels with a z, `sum z^2`, `sum E[z^2]`, `sum Var(z^2)`,
+/// `sum (Y_a - Y_b)` and `sum (v_a + v_b)`.
+#[derive(Debug, Clone, Copy, Default)]
+struct TileSums {
+    n: usize,
+    z2: f64,
+    e: f64,
+    v: f64,
+    d: f64,
+    var: f64,
+}
+
 /// The statistics of one tile (gate c).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct TileStat {
@@ -234,8 +246,7 @@ pub fn agreement(a: &Estimate, b: &Other) -> Agreement {
     let gate_alpha = sidak(FAMILY_ALPHA, GATES);
     let (tx, ty) = (TILES.min(w).max(1), TILES.min(h).max(1));
     let ntiles = (tx * ty) as usize;
-    // Per tile: n, sum z, sum z^2, sum E, sum Var, sum d, sum variance.
-    let mut tiles = vec![(0usize, 0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64); ntiles];
+    let mut tiles = vec![TileSums::default(); ntiles];
     let (mut sum_d, mut sum_var) = (0.0, 0.0);
     let mut zs = Vec::with_capacity(npix);
     let (mut sum_e, mut sum_v, mut outliers_expected) = (0.0, 0.0, 0.0);
@@ -289,13 +300,12 @@ pub fn agreement(a: &Estimate, b: &Other) -> Agreement {
         sum_v += v;
         let (x, y) = ((i as u32) % w, (i as u32) / w);
         let t = &mut tiles[((y * ty / h) * tx + x * tx / w) as usize];
-        t.0 += 1;
-        t.1 += z;
-        t.2 += z * z;
-        t.3 += e;
-        t.4 += v;
-        t.5 += ya - yb;
-        t.6 += va + vb + fl;
+        t.n += 1;
+        t.z2 += z * z;
+        t.e += e;
+        t.v += v;
+        t.d += ya - yb;
+        t.var += va + vb + fl;
         sum_d += ya - yb;
         sum_var += va + vb + fl;
         zs.push(z);
@@ -333,13 +343,13 @@ pub fn agreement(a: &Estimate, b: &Other) -> Agreement {
     let worst_tile = tiles
         .iter()
         .enumerate()
-        .filter(|(_, t)| t.0 > 0)
-        .map(|(k, &(tn, _, s2, se, sv, sd, svar))| {
+        .filter(|(_, t)| t.n > 0)
+        .map(|(k, t)| {
             let (cx, cy) = (k as u32 % tx, k as u32 / tx);
             // The tile's pixels: the x with x * tx / w == cx, i.e. x in [ceil(cx w / tx), ...).
             let lo = |c: u32, size: u32, t: u32| (c * size).div_ceil(t);
-            let z2_p = scaled_chi2(se, sv).map_or(f64::NAN, |(g, c)| c.sf(s2 / g));
-            let bz = sd / svar.sqrt();
+            let z2_p = scaled_chi2(t.e, t.v).map_or(f64::NAN, |(g, c)| c.sf(t.z2 / g));
+            let bz = t.d / t.var.sqrt();
             TileStat {
                 tile: [cx, cy],
                 pixels: [
@@ -348,9 +358,9 @@ pub fn agreement(a: &Estimate, b: &Other) -> Agreement {
                     lo(cy, h, ty),
                     lo(cy + 1, h, ty),
                 ],
-                n: tn,
-                z2_sum: s2,
-                z2_expected: se,
+                n: t.n,
+                z2_sum: t.z2,
+                z2_expected: t.e,
                 z2_p,
                 bias_z: bz,
                 bias_p: normal_p(bz),

@@ -51,12 +51,8 @@ pub struct Sums {
     pub sy2: f64,
 }
 
-/// Luminance of linear Rec. 709 / sRGB primaries, `Y = 0.2126 R + 0.7152 G + 0.0722 B`
-/// (ITU-R BT.709; the weights sum to 1, so a grey value is its own luminance).
-#[inline(always)]
-pub fn luminance(v: DVec3) -> f64 {
-    0.2126 * v.x + 0.7152 * v.y + 0.0722 * v.z
-}
+/// Luminance of linear Rec. 709 RGB (the environment map's weight, one definition for both).
+pub use crate::warp::luminance;
 
 impl Sums {
     /// `self + right`: the one way two nodes' sums combine.
