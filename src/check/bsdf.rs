@@ -47,10 +47,10 @@
 use crate::bsdf::{Bsdf, Lobes, is_direction};
 use crate::rng::{self, Counter};
 use crate::stats::chi2::{
-    Config, IntegralCache, Outcome, StreamRng, StreamSource, case_key, panic_message, run_cached,
-    sidak, test_grid,
+    Config, IntegralCache, Outcome, StreamRng, StreamSource, case_key, default_resolution,
+    panic_message, run_cached, sidak, test_grid,
 };
-use crate::stats::domain::{CellIntegrals, Domain, DomainError, DomainPoint, cell_integrals};
+use crate::stats::domain::{CellIntegrals, Domain, DomainError, DomainPoint, Grid, cell_integrals};
 use crate::support::Support;
 use glam::{DVec2, DVec3};
 use rand::Rng;
@@ -431,7 +431,9 @@ fn checks_at(
         ..Config::default()
     };
     chi2_cfg.validate()?;
-    let grid = test_grid(Domain::Sphere, &chi2_cfg)?;
+    let mut integrate =
+        |g: &Grid| cell_integrals(g, &support, |c| bsdf.pdf(wi, DVec3::from_param(c)));
+    let grid = test_grid(&case, Domain::Sphere, &chi2_cfg, None, &mut integrate)?;
     // 4. Normalisation.
     let pdf_cells = match cell_integrals(&grid, &support, |c| bsdf.pdf(wi, DVec3::from_param(c)))? {
         Ok(c) => c,
@@ -758,6 +760,13 @@ fn chi_square(
         unconverged: cells.unconverged,
     };
     let cache = IntegralCache::default();
+    // The rule's grid of pdf / a is pdf's: handed over too, so the test bins into `grid`.
+    let res = cfg
+        .resolution
+        .unwrap_or_else(|| default_resolution(&Domain::Sphere));
+    cache.grid_or_compute(case, Domain::Sphere, res, cfg.cubature_tolerance(), || {
+        Ok(grid.clone())
+    })?;
     cache.get_or_compute(case, grid, || Ok(Ok(scaled)))?;
     // A `None` is redrawn: the returned directions have density pdf / a. The stream's budget
     // stops a sampler that (almost) never returns; the returned-fraction test ran first.

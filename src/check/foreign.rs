@@ -20,7 +20,7 @@ use crate::rng;
 use crate::stats::chi2::batch::Row;
 use crate::stats::chi2::{
     BatchMapSource, BatchResult, BatchStreamSource, Config, IntegralCache, Outcome, Source, abort,
-    case_key, guarded, run_cached, test_grid,
+    case_key, guarded, run_cached, test_grid, uniform_grid,
 };
 use crate::stats::domain::{
     CellIntegrals, DensityFault, Domain, DomainError, Grid, SLOW, cell_integrals,
@@ -168,25 +168,35 @@ fn typed<P: Row>(
 ) -> Result<Outcome, DomainError> {
     cfg.validate()?;
     let domain = Domain::of_kind(w.kind, w.bounds);
-    let grid = test_grid(domain, cfg)?;
     let key = case_key(cfg.seed, &w.name);
     let batch = w.batch.max(1);
-    match w.sample {
-        ForeignSampler::Map(f) => {
-            // The rows go to the callback and from it to the histogram as they are.
-            let src = BatchMapSource::new(key, batch as u64, f);
-            with_source::<P, _>(w, &grid, &src, cfg, cache)
+    // The rule's grid calls the density (which may fail or panic): inside the guard, whose
+    // fallback grid is free.
+    let fallback = uniform_grid(domain, cfg)?;
+    guarded(&w.name, &fallback, cfg, || {
+        let local = IntegralCache::default();
+        let cache = cache.unwrap_or(&local);
+        let mut memo = Memo::<f64>::new();
+        let mut integrate =
+            |g: &Grid| integrals_by_level::<P>(g, &w.support, w.pdf, batch, &mut memo);
+        let grid = test_grid(&w.name, domain, cfg, Some(cache), &mut integrate)?;
+        match w.sample {
+            ForeignSampler::Map(f) => {
+                // The rows go to the callback and from it to the histogram as they are.
+                let src = BatchMapSource::new(key, batch as u64, f);
+                with_source::<P, _>(w, &grid, &src, cfg, cache)
+            }
+            ForeignSampler::Stream(f) => {
+                let src = BatchStreamSource::new(key, |state: u128, n: usize, out: &mut Vec<P>| {
+                    let mut rows = vec![0.0; n * P::DIM];
+                    f(state, &mut rows)?;
+                    out.extend(rows.chunks(P::DIM).map(P::read));
+                    Ok(())
+                });
+                with_source(w, &grid, &src, cfg, cache)
+            }
         }
-        ForeignSampler::Stream(f) => {
-            let src = BatchStreamSource::new(key, |state: u128, n: usize, out: &mut Vec<P>| {
-                let mut rows = vec![0.0; n * P::DIM];
-                f(state, &mut rows)?;
-                out.extend(rows.chunks(P::DIM).map(P::read));
-                Ok(())
-            });
-            with_source(w, &grid, &src, cfg, cache)
-        }
-    }
+    })
 }
 
 /// Prefetch the density and inverse in batches, then run the test against the memos.
@@ -195,10 +205,8 @@ fn with_source<P: Row, S: Source<P>>(
     grid: &Grid,
     src: &S,
     cfg: &Config,
-    cache: Option<&IntegralCache>,
+    cache: &IntegralCache,
 ) -> Result<Outcome, DomainError> {
-    let local = IntegralCache::default();
-    let cache = cache.unwrap_or(&local);
     let mut pdf_memo = Memo::<f64>::new();
     let mut inv_memo = Memo::<DVec2>::new();
     let batch = w.batch.max(1);

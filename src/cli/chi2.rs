@@ -1,7 +1,7 @@
 //! `mcverify chi2`: the chi-square gate over the registered warps and planted bugs.
 
 use super::Status;
-use mcverify::stats::chi2::Precision;
+use mcverify::stats::chi2::{Cells, Precision};
 use mcverify::study::chi2::{Chi2, Spec, SuiteResult};
 use mcverify::study::shard::run_shard;
 use mcverify::study::{Executed, WriteOptions, execute};
@@ -26,6 +26,11 @@ pub struct Args {
     /// Precision of the code under test (`f64` or `f32`): floors under the tolerances.
     #[arg(long, default_value = "f64", value_parser = parse_precision)]
     precision: Precision,
+    /// Where the cells lie: `equal_area` (the gate's grids) or `equal_probability` (the
+    /// resolution rule: equal probability along each axis under the claimed density, inside the
+    /// support's box, the same for every warp).
+    #[arg(long, default_value = "equal_area", value_parser = parse_cells)]
+    cells: Cells,
     /// Leave out the planted bugs.
     #[arg(long)]
     no_planted: bool,
@@ -43,6 +48,11 @@ pub struct Args {
     /// `mcverify merge` joins the partials.
     #[arg(long, value_name = "m/n|auto")]
     shard: Option<mcverify::study::shard::ShardArg>,
+}
+
+fn parse_cells(s: &str) -> Result<Cells, String> {
+    Cells::parse(s)
+        .ok_or_else(|| format!("cells = {s:?} must be \"equal_area\" or \"equal_probability\""))
 }
 
 fn parse_precision(s: &str) -> Result<Precision, String> {
@@ -139,6 +149,7 @@ pub fn main(args: Args) -> anyhow::Result<Status> {
         planted: !args.no_planted,
         resolution: None,
         precision: args.precision,
+        cells: args.cells,
     };
     if let Some(arg) = args.shard {
         let shard = super::merge::resolve(arg)?;

@@ -102,6 +102,7 @@ pub fn gate(
         planted,
         resolution,
         precision: Default::default(),
+        cells: Default::default(),
     };
     let mut r = py
         .detach(|| mcverify::study::chi2::run(&spec))

@@ -38,6 +38,45 @@ pub struct Config {
     /// (see [`Precision`]). Not serialised when it is the default, `f64`.
     #[serde(skip_serializing_if = "Precision::is_f64")]
     pub precision: Precision,
+    /// Where the cells lie: equal areas (the default, for now) or the resolution rule's equal
+    /// probabilities. Not serialised when it is the default.
+    #[serde(skip_serializing_if = "Cells::is_equal_area")]
+    pub cells: Cells,
+}
+
+/// Where a test's cells lie.
+///
+/// The resolution rule is opt-in for now: it depends only on the claimed density and the
+/// support, but its marginals cost up to seconds per lobe case (strips spanning a sharp peak),
+/// and the gate's sample counts were measured on equal areas. The registered lobes keep their
+/// own equal-area grids under `EqualArea`; under `EqualProbability` every case, registered or
+/// not, gets the rule.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Cells {
+    /// Equal areas in parameter coordinates over the whole domain
+    /// ([`crate::stats::domain::Grid::new`]).
+    #[default]
+    EqualArea,
+    /// The resolution rule ([`crate::stats::domain::Grid::equal_probability`]): equal probability
+    /// along each axis under the claimed density, inside the support's box.
+    EqualProbability,
+}
+
+impl Cells {
+    /// Whether this is the default (for serde's `skip_serializing_if`).
+    pub fn is_equal_area(&self) -> bool {
+        *self == Cells::EqualArea
+    }
+
+    /// Parse `"equal_area"` or `"equal_probability"`.
+    pub fn parse(s: &str) -> Option<Cells> {
+        match s {
+            "equal_area" => Some(Cells::EqualArea),
+            "equal_probability" => Some(Cells::EqualProbability),
+            _ => None,
+        }
+    }
 }
 
 /// The floating-point precision the code under test computes in. Correct code rounds, and a test
@@ -111,6 +150,7 @@ impl Default for Config {
             integral_tolerance: 1e-6,
             keep_points: 2000,
             precision: Precision::F64,
+            cells: Cells::EqualArea,
         }
     }
 }

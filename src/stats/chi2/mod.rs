@@ -40,10 +40,10 @@ pub mod source;
 pub use batch::{Abort, BatchMapSource, BatchResult, BatchStreamSource, abort};
 pub use binning::{histogram, histogram_units, simd_path};
 pub use cache::{IntegralCache, Integrals};
-pub use config::{Config, MAX_CHECKS, MAX_SAMPLES, Precision, default_resolution};
+pub use config::{Cells, Config, MAX_CHECKS, MAX_SAMPLES, Precision, default_resolution};
 pub use part::{Counts, Done, Part, SHARD_BLOCK, run_part};
 pub use pearson::{chi2_sf, sidak};
-pub use run::{guarded, panic_message, run, run_cached, test_grid};
+pub use run::{guarded, panic_message, run, run_cached, test_grid, uniform_grid};
 pub use source::{
     Bad, CHUNK, DEFAULT_STREAM_BUDGET, MAP_UNIT, MapSource, Source, StreamRng, StreamSource,
 };

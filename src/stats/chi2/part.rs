@@ -9,7 +9,7 @@ use super::cache::IntegralCache;
 use super::config::Config;
 use super::run::{panic_message, run_cached, run_given, test_grid};
 use super::source::Source;
-use crate::stats::domain::{Domain, DomainError, DomainPoint, Grid};
+use crate::stats::domain::{Domain, DomainError, DomainPoint, Grid, cell_integrals};
 use crate::support::Support;
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
@@ -126,7 +126,9 @@ where
     match part {
         Part::Whole => run_cached(name, domain, support, src, pdf, inverse, cfg, cache)
             .map(|o| Done::Outcome(Box::new(o))),
-        Part::Count(range) => count(domain, src, cfg, range).map(Done::Counts),
+        Part::Count(range) => {
+            count(name, domain, support, src, &pdf, cfg, cache, range).map(Done::Counts)
+        }
         Part::Given(counts) => {
             run_given(name, domain, support, src, pdf, inverse, cfg, cache, counts)
                 .map(|o| Done::Outcome(Box::new(o)))
@@ -134,15 +136,32 @@ where
     }
 }
 
-/// The counts of the samples `range` of a test.
+/// The counts of the samples `range` of a test (on the rule's grid, which integrates `pdf`).
+#[allow(clippy::too_many_arguments)]
 fn count<P: DomainPoint, S: Source<P>>(
+    name: &str,
     domain: Domain,
+    support: &Support,
     src: &S,
+    pdf: &(impl Fn(P) -> f64 + Sync),
     cfg: &Config,
+    cache: Option<&IntegralCache>,
     range: Range<u64>,
 ) -> Result<Counts, DomainError> {
     cfg.validate()?;
-    let grid = test_grid(domain, cfg)?;
+    let grid = match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        let mut integrate = |g: &Grid| cell_integrals(g, support, |c| pdf(P::from_param(c)));
+        test_grid(name, domain, cfg, cache, &mut integrate)
+    })) {
+        Ok(g) => g?,
+        // The density panicked while the rule integrated it: the shard's failure.
+        Err(payload) => {
+            return Ok(Counts {
+                failure: Some(Failure::from_payload(payload.as_ref())),
+                ..Counts::default()
+            });
+        }
+    };
     let unit = src.unit().max(1);
     let aligned = |x: u64| x.is_multiple_of(SHARD_BLOCK) || x == cfg.samples;
     if !SHARD_BLOCK.is_multiple_of(unit)

@@ -5,14 +5,14 @@
 use super::binning::{histogram, histogram_units};
 use super::cache::{IntegralCache, Integrals};
 use super::checks::{Checks, check_first};
-use super::config::{Config, default_resolution};
+use super::config::{Cells, Config, default_resolution};
 use super::jacobian::{JacobianFinding, check_jacobian};
 use super::part::{Counts, Failure};
 use super::pearson::{chi2_sf, pearson};
 use super::reasons::{self, Reason};
 use super::source::{Bad, Source};
 use super::{Histogram, Outcome};
-use crate::stats::domain::{Domain, DomainError, DomainPoint, Grid, cell_integrals};
+use crate::stats::domain::{Domain, DomainError, DomainPoint, Grid, Integrate, cell_integrals};
 use crate::support::Support;
 use glam::DVec2;
 
@@ -125,46 +125,81 @@ where
     I: Fn(P) -> Option<DVec2> + Sync,
 {
     cfg.validate()?;
-    let grid = test_grid(domain, cfg)?;
-    if let Some(c) = given {
-        // The shards' failure decides, as it would have decided the one-piece test.
-        if let Some(f) = &c.failure {
-            return Ok(f.outcome(name, &grid, cfg));
+    // The rule's grid integrates the density, which may panic: the guard's fallback grid (equal
+    // cells, for the resolution a failure reports) is free.
+    let fallback = uniform_grid(domain, cfg)?;
+    guarded(name, &fallback, cfg, || {
+        let mut integrate = |g: &Grid| cell_integrals(g, support, |c| pdf(P::from_param(c)));
+        let grid = test_grid(name, domain, cfg, cache, &mut integrate)?;
+        if let Some(c) = given {
+            // The shards' failure decides, as it would have decided the one-piece test.
+            if let Some(f) = &c.failure {
+                return Ok(f.outcome(name, &grid, cfg));
+            }
+            if c.counts.len() != grid.cells() {
+                return Err(DomainError::Config(format!(
+                    "the shards' counts have {} cells, the test's grid {}",
+                    c.counts.len(),
+                    grid.cells()
+                )));
+            }
         }
-        if c.counts.len() != grid.cells() {
-            return Err(DomainError::Config(format!(
-                "the shards' counts have {} cells, the test's grid {}",
-                c.counts.len(),
-                grid.cells()
-            )));
-        }
-    }
-    guarded(name, &grid, cfg, || {
-        run_checked(
-            name,
-            grid.clone(),
-            support,
-            src,
-            pdf,
-            inverse,
-            cfg,
-            cache,
-            given,
-        )
+        guarded(name, &grid, cfg, || {
+            run_checked(
+                name,
+                grid.clone(),
+                support,
+                src,
+                &pdf,
+                inverse.as_ref(),
+                cfg,
+                cache,
+                given,
+            )
+        })
     })
 }
 
-/// The grid a test of `cfg` on `domain` bins into (its resolution, or the domain's default, the
-/// precision's unit-length and cubature tolerances, and the number of samples its expected counts
-/// serve).
-pub fn test_grid(domain: Domain, cfg: &Config) -> Result<Grid, DomainError> {
+/// The grid a test of `cfg` on `domain` bins into: equal areas ([`uniform_grid`]), or under
+/// [`Cells::EqualProbability`] the resolution rule's ([`Grid::equal_probability`], about
+/// `cfg.resolution` or the domain's default cells of equal probability along each axis under the
+/// density `integrate` integrates; memoised in `cache` per test name), with the precision's unit-length and cubature tolerances and the number of
+/// samples its expected counts serve.
+pub fn test_grid(
+    name: &str,
+    domain: Domain,
+    cfg: &Config,
+    cache: Option<&IntegralCache>,
+    integrate: &mut Integrate,
+) -> Result<Grid, DomainError> {
     let res = cfg
         .resolution
         .unwrap_or_else(|| default_resolution(&domain));
-    Ok(Grid::new(domain, res)?
-        .with_unit_tolerance(cfg.unit_tolerance())
+    let rel = cfg.cubature_tolerance();
+    if cfg.cells == Cells::EqualArea {
+        return uniform_grid(domain, cfg);
+    }
+    let mut make = || Grid::equal_probability(domain, res, rel, integrate);
+    let grid = match cache {
+        Some(c) => c.grid_or_compute(name, domain, res, rel, make)?,
+        None => make()?,
+    };
+    Ok(with_test_tolerances(grid, cfg))
+}
+
+/// Equal cells at `cfg.resolution` or the domain's default, with the test's tolerances: the grid
+/// a failure before the rule's grid exists reports.
+pub fn uniform_grid(domain: Domain, cfg: &Config) -> Result<Grid, DomainError> {
+    let res = cfg
+        .resolution
+        .unwrap_or_else(|| default_resolution(&domain));
+    Ok(with_test_tolerances(Grid::new(domain, res)?, cfg))
+}
+
+fn with_test_tolerances(grid: Grid, cfg: &Config) -> Grid {
+    grid.with_unit_tolerance(cfg.unit_tolerance())
         .with_cubature_tolerance(cfg.cubature_tolerance())
-        .with_samples(cfg.samples))
+        .with_samples(cfg.samples)
 }
 
 /// Run `body` (a test on `grid`) so that a panic of the code under test, or an [`Abort`], on any

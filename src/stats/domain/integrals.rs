@@ -103,19 +103,24 @@ where
     support.validate()?;
     let tol = Tolerance {
         rel: grid.cubature_tolerance(),
+        abs: grid.cubature_abs(),
         ..Tolerance::default()
     };
     let n = grid.samples();
-    // One row per work item: rows differ widely in cost (those outside the support are free).
-    let rows: Vec<Row> = (0..grid.ny as usize)
+    // One row per work item: rows differ widely in cost (those outside the support are free). A
+    // grid of one row (the resolution rule's strips along x) is split into its cells instead.
+    let per_item = if grid.ny == 1 { 1 } else { grid.nx };
+    let items = grid.cells() as u32 / per_item;
+    let rows: Vec<Row> = (0..items)
         .into_par_iter()
         .with_max_len(1)
-        .map(|iy| {
+        .map(|item| {
             let mut fault: Option<DensityFault> = None;
-            let mut out = Vec::with_capacity(grid.nx as usize);
+            let mut out = Vec::with_capacity(per_item as usize);
             let mut unconverged = 0;
-            for ix in 0..grid.nx {
-                let (a, b) = grid.cell_rect(ix, iy as u32);
+            for i in item * per_item..(item + 1) * per_item {
+                let (ix, iy) = (i % grid.nx, i / grid.nx);
+                let (a, b) = grid.cell_rect(ix, iy);
                 let mut f = |c: DVec2| {
                     let v = density(c);
                     if v.is_finite() && v >= 0.0 {

@@ -18,11 +18,16 @@
 //! This file holds the domain, the grid and binning; [`integrals`] the cell probabilities, with
 //! the exact cuts of planar pieces in `plane` and of spherical pieces in `sphere`.
 
+mod axis;
 mod integrals;
 mod plane;
+mod rule;
 mod sphere;
 
 pub use integrals::{CellIntegrals, DensityFault, cell_integrals, count_tolerance};
+pub use rule::{Integrate, MAX_LATTICE, STEPS_PER_CELL};
+
+use axis::Axis;
 
 use crate::math::{TAU, atan2_approx_f32, sin_cos};
 use crate::stats::quadrature::Tolerance;
@@ -101,7 +106,10 @@ pub enum DomainError {
 }
 
 /// A grid of `nx` x `ny` cells over a [`Domain`] (for the sphere, `nx` cells in phi and `ny` in z;
-/// for a line, `nx` cells and `ny = 1`). Cell `(ix, iy)` has index `iy * nx + ix`.
+/// for a line, `nx` cells and `ny = 1`). Cell `(ix, iy)` has index `iy * nx + ix`. Cells are
+/// rectangles in parameter coordinates: equal ones ([`Grid::new`]) or, under the resolution
+/// rule, runs of a fine lattice holding equal probability under the claimed density along each
+/// axis ([`Grid::equal_probability`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Grid {
     /// The domain.
@@ -110,18 +118,17 @@ pub struct Grid {
     pub nx: u32,
     /// Cells along the second coordinate.
     pub ny: u32,
-    lo: DVec2,
-    hi: DVec2,
-    inv_d: DVec2,
-    /// Largest cell index along each axis, as floats (for clamping before the cast).
-    last: DVec2,
-    /// Half-width (in units of one phi cell) of the band around phi-cell edges inside which the fast
-    /// atan2 cannot be trusted to pick the cell.
-    phi_eps: f64,
+    ax: Axis,
+    ay: Axis,
+    /// Half-width (radians) of the band around phi-cell edges inside which the fast atan2 cannot
+    /// be trusted to pick the cell.
+    phi_tol: f64,
     /// Largest `|len^2 - 1|` of a direction that still counts as on the sphere.
     unit_tol: f64,
     /// Relative tolerance of the cell integrals' adaptive cubature.
     cubature_rel: f64,
+    /// Absolute tolerance of the cell integrals' adaptive cubature (per cell).
+    cubature_abs: f64,
     /// Number of samples the cell integrals serve as expected counts (0: none, only the
     /// relative tolerance applies); see [`count_tolerance`].
     samples: u64,
@@ -142,8 +149,19 @@ pub enum Invalid {
 pub const SLOW: u32 = u32::MAX;
 
 impl Grid {
-    /// A grid; `res = [nx, ny]` (ny is forced to 1 on a line).
+    /// A grid of equal cells; `res = [nx, ny]` (ny is forced to 1 on a line).
     pub fn new(domain: Domain, res: [u32; 2]) -> Result<Grid, DomainError> {
+        let (nx, ny) = Grid::checked_resolution(domain, res)?;
+        let (lo, hi) = Grid::domain_extent(domain)?;
+        Ok(Grid::from_axes(
+            domain,
+            Axis::uniform(lo.x, hi.x, nx),
+            Axis::uniform(lo.y, hi.y, ny),
+        ))
+    }
+
+    /// `[nx, ny]` of `res` on `domain` (ny forced to 1 on a line), each in 1..=4096.
+    fn checked_resolution(domain: Domain, res: [u32; 2]) -> Result<(u32, u32), DomainError> {
         let (nx, ny) = match domain {
             Domain::Line { .. } => (res[0], 1),
             _ => (res[0], res[1]),
@@ -151,6 +169,11 @@ impl Grid {
         if !(1..=4096).contains(&nx) || !(1..=4096).contains(&ny) {
             return Err(DomainError::Resolution(res[0], res[1]));
         }
+        Ok((nx, ny))
+    }
+
+    /// The domain's parameter rectangle, checked finite and non-empty.
+    fn domain_extent(domain: Domain) -> Result<(DVec2, DVec2), DomainError> {
         let (lo, hi) = match domain {
             Domain::Line { min, max } => (DVec2::new(min, 0.0), DVec2::new(max, 1.0)),
             Domain::Plane { min, max } => (min, max),
@@ -159,25 +182,41 @@ impl Grid {
         if !(lo.is_finite() && hi.is_finite() && hi.x > lo.x && hi.y > lo.y) {
             return Err(DomainError::Empty(domain));
         }
-        let inv_d = DVec2::new(nx as f64, ny as f64) / (hi - lo);
-        // The fast bin's cell coordinate `phi * nx / (2 pi)` is computed in f32: atan2_approx_f32
-        // errs by < 1.3e-5 rad (kept with a margin of ~2x), and the product itself by a few f32
-        // ulps of a value up to nx.
-        let phi_eps = 2.4e-5 * inv_d.x + 8.0 * nx as f64 * f32::EPSILON as f64;
-        let last = DVec2::new((nx - 1) as f64, (ny - 1) as f64);
-        Ok(Grid {
+        Ok((lo, hi))
+    }
+
+    fn from_axes(domain: Domain, ax: Axis, ay: Axis) -> Grid {
+        // The fast bin's azimuth is computed in f32: atan2_approx_f32 errs by < 1.3e-5 rad (kept
+        // with a margin of ~2x), and its rounding to f32 by a few ulps of a value up to 2 pi.
+        let phi_tol = 2.4e-5 + 8.0 * TAU * f32::EPSILON as f64;
+        Grid {
             domain,
-            nx,
-            ny,
-            lo,
-            hi,
-            inv_d,
-            last,
-            phi_eps,
+            nx: ax.cells(),
+            ny: ay.cells(),
+            ax,
+            ay,
+            phi_tol,
             unit_tol: UNIT_TOLERANCE,
             cubature_rel: Tolerance::default().rel,
+            cubature_abs: Tolerance::default().abs,
             samples: 0,
-        })
+        }
+    }
+
+    /// The cell edges along the first coordinate (phi on the sphere), `nx + 1` of them.
+    pub fn x_edges(&self) -> &[f64] {
+        self.ax.edges()
+    }
+
+    /// The cell edges along the second coordinate (z on the sphere), `ny + 1` of them.
+    pub fn y_edges(&self) -> &[f64] {
+        self.ay.edges()
+    }
+
+    /// Share of phi cell `ix`'s width within which a direction's azimuth takes the exact path.
+    pub fn phi_margin(&self, ix: u32) -> f64 {
+        let (a, b) = self.ax.cell(ix);
+        2.0 * self.phi_tol / (b - a)
     }
 
     /// The same grid with another unit-length tolerance for directions (`|len^2 - 1| <= tol`), e.g.
@@ -193,6 +232,18 @@ impl Grid {
     pub fn with_cubature_tolerance(mut self, rel: f64) -> Grid {
         self.cubature_rel = rel;
         self
+    }
+
+    /// The same grid with another absolute tolerance for each cell integral (default 1e-15):
+    /// for cells whose values need only a few digits (the resolution rule's marginals).
+    pub fn with_cubature_abs(mut self, abs: f64) -> Grid {
+        self.cubature_abs = abs;
+        self
+    }
+
+    /// Absolute tolerance of each cell integral's cubature.
+    pub fn cubature_abs(&self) -> f64 {
+        self.cubature_abs
     }
 
     /// Relative tolerance of the cell integrals' cubature.
@@ -220,36 +271,25 @@ impl Grid {
 
     /// Lower and upper corners of cell `(ix, iy)` in parameter coordinates.
     pub fn cell_rect(&self, ix: u32, iy: u32) -> (DVec2, DVec2) {
-        let d = (self.hi - self.lo) / DVec2::new(self.nx as f64, self.ny as f64);
-        let a = self.lo + d * DVec2::new(ix as f64, iy as f64);
-        // The last cell ends exactly at the domain's end.
-        let bx = if ix + 1 == self.nx {
-            self.hi.x
-        } else {
-            self.lo.x + d.x * (ix + 1) as f64
-        };
-        let by = if iy + 1 == self.ny {
-            self.hi.y
-        } else {
-            self.lo.y + d.y * (iy + 1) as f64
-        };
-        (a, DVec2::new(bx, by))
+        let ((x0, x1), (y0, y1)) = (self.ax.cell(ix), self.ay.cell(iy));
+        (DVec2::new(x0, y0), DVec2::new(x1, y1))
     }
 
     /// The domain's extent in parameter coordinates.
     pub fn extent(&self) -> (DVec2, DVec2) {
-        (self.lo, self.hi)
+        (
+            DVec2::new(self.ax.lo, self.ay.lo),
+            DVec2::new(self.ax.hi, self.ay.hi),
+        )
     }
 
     /// Cell coordinates of `c` (clamped to the grid, so a point on the far edge lands in the last
-    /// cell), and whether `c` lies in the closed domain. `max`/`min` then truncate, instead of
-    /// `floor`, `clamp` (which can panic) or 64-bit casts, keeps this vectorisable.
+    /// cell), and whether `c` lies in the closed domain.
     #[inline(always)]
     fn index_fast(&self, c: DVec2) -> (u32, u32, bool) {
-        let f = (c - self.lo) * self.inv_d;
-        let (_, ix) = floor_u32(f.x.max(0.0).min(self.last.x));
-        let (_, iy) = floor_u32(f.y.max(0.0).min(self.last.y));
-        let inside = c.x >= self.lo.x && c.x <= self.hi.x && c.y >= self.lo.y && c.y <= self.hi.y;
+        let (ix, iy) = (self.ax.index(c.x), self.ay.index(c.y));
+        let inside =
+            c.x >= self.ax.lo && c.x <= self.ax.hi && c.y >= self.ay.lo && c.y <= self.ay.hi;
         (ix, iy, inside)
     }
 }
@@ -348,27 +388,23 @@ impl DomainPoint for DVec3 {
     fn bin_fast(self, grid: &Grid) -> u32 {
         let len2 = self.length_squared();
         let unit = (len2 - 1.0).abs() <= grid.unit_tol;
-        // The azimuth's cell in single precision (see `Grid::new` for the error budget).
+        // The azimuth in single precision (see `Grid::from_axes` for the error budget), trusted
+        // to pick its cell only away from the cell's edges.
         let phi = atan2_approx_f32(self.y as f32, self.x as f32);
         let phi = if phi < 0.0 {
             phi + std::f32::consts::TAU
         } else {
             phi
-        };
-        let fx = (phi * grid.inv_d.x as f32)
-            .max(0.0)
-            .min(grid.last.x as f32 + 1.0);
-        let fl = fx.floor();
-        // floor(fx) < 2^23 as an integer from the mantissa of fl + 2^23 (as in `floor_u32`).
-        let ix = (fl + 8_388_608.0).to_bits() & 0x7f_ffff;
-        let frac = (fx - fl) as f64;
-        let near_edge = frac < grid.phi_eps || frac > 1.0 - grid.phi_eps;
-        let (_, iz) = floor_u32(((self.z + 1.0) * grid.inv_d.y).max(0.0).min(grid.last.y));
+        } as f64;
+        let ix = grid.ax.index(phi);
+        let (e0, e1) = grid.ax.cell(ix);
+        let near_edge = phi - e0 < grid.phi_tol || e1 - phi < grid.phi_tol;
+        let iz = grid.ay.index(self.z);
         // Near a pole x and y may be too small for f32 to keep their ratio (subnormal or zero):
         // such points take the exact path.
         let tiny = self.x.abs().max(self.y.abs()) < 1e-30;
         // A unit vector's z is within [-1, 1] up to the unit tolerance, and iz is clamped.
-        let ok = unit && !near_edge && !tiny && ix < grid.nx;
+        let ok = unit && !near_edge && !tiny;
         if ok { iz * grid.nx + ix } else { SLOW }
     }
     fn bin_exact(self, grid: &Grid) -> Result<u32, Invalid> {
@@ -429,8 +465,8 @@ mod tests {
                 slow += u64::from(fast == SLOW && i % 2 == 0);
             }
             // Random directions need the exact path about as often as they fall within the
-            // margin of an edge (2 phi_eps of each cell's width): 0.08% at 101 cells, 4% at 4096.
-            let expect = (n / 2) as f64 * 2.0 * g.phi_eps;
+            // margin of an edge (2 phi_tol of each cell's width): 0.08% at 101 cells, 4% at 4096.
+            let expect = (n / 2) as f64 * g.phi_margin(0);
             assert!(
                 (slow as f64) < 1.3 * expect + 50.0,
                 "{res:?}: {slow} of {} slow, expected about {expect:.0}",

@@ -60,6 +60,7 @@ fn user_spec(samples: u64, seed: u64) -> chi2::Spec {
         planted: false,
         resolution: None,
         precision: Default::default(),
+        cells: Default::default(),
     }
 }
 

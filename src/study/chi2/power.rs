@@ -127,6 +127,7 @@ pub fn run_tests(spec: &PowerSpec, range: std::ops::Range<u64>) -> Result<Vec<f6
                 // The power of the statistic itself: the pointwise Jacobian check, which finds
                 // the lobe bugs at any N, would make every curve a step at the smallest N.
                 jacobian_checks: 0,
+                cells: spec.cells,
                 ..Config::default()
             };
             let o = case.run(&cfg).map_err(|e| CaseError::new(case, e))?;

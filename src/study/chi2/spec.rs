@@ -1,6 +1,6 @@
 //! The specs of the three chi-square kinds (gate suite, false alarm, power) and their checks.
 
-use crate::stats::chi2::Precision;
+use crate::stats::chi2::{Cells, Precision};
 use crate::study::SpecError;
 use serde::{Deserialize, Serialize};
 
@@ -43,6 +43,10 @@ pub struct Spec {
     /// tolerances ([`Precision`]); written to the result only when not the default.
     #[serde(default, skip_serializing_if = "Precision::is_f64")]
     pub precision: Precision,
+    /// Where the cells lie, `"equal_area"` (default) or `"equal_probability"` (the resolution
+    /// rule, the same for every case: [`Cells`]); written to the result only when not the default.
+    #[serde(default, skip_serializing_if = "Cells::is_equal_area")]
+    pub cells: Cells,
 }
 
 impl Default for Spec {
@@ -55,6 +59,7 @@ impl Default for Spec {
             planted: true,
             resolution: None,
             precision: Precision::F64,
+            cells: Cells::EqualArea,
         }
     }
 }
@@ -99,6 +104,10 @@ pub struct PowerSpec {
     /// Planted bugs to study.
     #[serde(default = "all")]
     pub warps: Vec<String>,
+    /// Where the cells lie: `"equal_area"` (the default: the gate's grids, the lobes' own) or
+    /// `"equal_probability"` (the resolution rule, the same for every case).
+    #[serde(default, skip_serializing_if = "Cells::is_equal_area")]
+    pub cells: Cells,
 }
 
 /// Most samples of one test (2^40, about 10^12: an hour or more on a few cores).

@@ -119,6 +119,7 @@ fn setup(spec: &Spec) -> Result<Setup, SpecError> {
         samples: spec.samples,
         seed: spec.seed,
         resolution: spec.resolution,
+        cells: spec.cells,
         alpha: alpha_per_test,
         precision: spec.precision,
         ..Config::default()

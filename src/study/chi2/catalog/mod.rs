@@ -10,7 +10,7 @@ mod planar;
 mod spherical;
 
 use crate::check::test_warp_part;
-use crate::stats::chi2::{Config, Counts, Done, IntegralCache, Outcome, Part};
+use crate::stats::chi2::{Cells, Config, Counts, Done, IntegralCache, Outcome, Part};
 use crate::stats::domain::{DomainError, DomainPoint};
 use crate::warp::{Warp, planted};
 use glam::{DVec2, DVec3};
@@ -38,8 +38,10 @@ pub struct Case {
 }
 
 impl Case {
-    /// Run the test with `cfg`. A case with its own resolution (the isotropic lobes, whose power
-    /// depends on it) keeps it; the others take `cfg.resolution` (or their domain's default).
+    /// Run the test with `cfg`. On equal-area cells a case with its own resolution (the isotropic
+    /// lobes, whose power depends on it) keeps it; the others, and every case under the
+    /// resolution rule ([`Cells::EqualProbability`]), take `cfg.resolution` (or their domain's
+    /// default).
     pub fn run(&self, cfg: &Config) -> Result<Outcome, DomainError> {
         match self.part(cfg, Part::Whole)? {
             Done::Outcome(o) => Ok(*o),
@@ -67,7 +69,8 @@ impl Case {
 
     fn part(&self, cfg: &Config, part: Part) -> Result<Done, DomainError> {
         let mut c = cfg.clone();
-        if self.resolution.is_some() {
+        // Under the resolution rule every case gets the same cells a user's warp gets.
+        if self.resolution.is_some() && cfg.cells == Cells::EqualArea {
             c.resolution = self.resolution;
         }
         (self.run)(&c, &self.cache, part)
@@ -309,5 +312,31 @@ mod tests {
             suite_where(|id| may_match("cosine_hemisphere", id)).len(),
             1
         );
+    }
+
+    #[test]
+    fn under_the_rule_a_registered_lobe_gets_the_cells_a_user_warp_gets() {
+        let case = correct_where(|id| id == "ggx")
+            .into_iter()
+            .find(|c| c.name == "ggx(alpha=0.3)")
+            .expect("ggx(alpha=0.3)");
+        assert_eq!(case.resolution, LOBE);
+        let cfg = |cells| Config {
+            samples: 20_000,
+            cells,
+            ..Config::default()
+        };
+        let own = case.run(&cfg(Cells::EqualArea)).unwrap();
+        assert_eq!(own.resolution, [4, 64]);
+        let rule = case.run(&cfg(Cells::EqualProbability)).unwrap();
+        // The default's 101 azimuthal cells, and at most 50 z rows (quantiles may merge), none
+        // of them below the horizon but the one zero row.
+        assert_eq!(rule.resolution[0], 101, "{:?}", rule.resolution);
+        assert!(
+            (30..=51).contains(&rule.resolution[1]),
+            "{:?}",
+            rule.resolution
+        );
+        assert!(rule.accepted, "{}", rule.reason);
     }
 }
