@@ -746,6 +746,8 @@ def fmt_n(n):
 def summarize(res, cases):
     samples, seeds = res["meta"]["samples"], res["meta"]["seeds"]
     mc = [r for r in res.get("mcverify", {}).get("records", [])]
+    for r in mc:  # the classes follow from the reason: reclassify with this version's labels
+        r["classes"] = mcverify_class(r["reason"], r["accepted"])
     mt = [r for r in res.get("mitsuba", {}).get("records", [])]
     mcm, mtm = res.get("mcverify", {}).get("meta", {}), res.get("mitsuba", {}).get("meta", {})
 
@@ -806,13 +808,20 @@ def summarize(res, cases):
     det.update({("mcverify", n): 0 for n in samples})
     ported = [c for c in cases if c["kind"] == "bug"]
     bug_ids = [c["id"] for c in ported]
+    twin_of = {c["id"]: c["twin"] for c in ported}
+    explained = {n: 0 for n in samples}
     for cid in bug_ids:
         cells, mrs, crs = [], [], []
         for n in samples:
             k, m, rs = tally(mt, cid, n)
             mrs += rs
-            cells.append(f"{k}/{m}" if m else "n/a")
+            # The twin control rejected at half the seeds or more: Mitsuba's rejection of the bug
+            # is then no evidence of the bug (its test rejects the correct warp as well).
+            tk, tm, _ = tally(mt, twin_of[cid], n)
+            dagger = " &dagger;" if tm and 2 * tk >= tm else ""
+            cells.append((f"{k}/{m}" if m else "n/a") + dagger)
             det[("mitsuba", n)] += (k == m and m > 0)
+            explained[n] += (k == m and m > 0 and bool(dagger))
         row = f"| `{cid}` | " + " | ".join(cells) + f" | {classes(mrs)} | "
         cells = []
         for n in samples:
@@ -825,8 +834,11 @@ def summarize(res, cases):
         row += " | ".join(cells) + f" | {classes(crs)} |"
         L.append(row)
     L.append("")
-    L.append(f"Bugs detected at every seed, out of {len(bug_ids)} ported: " + "; ".join(
-        f"Mitsuba {fmt_n(n)}: {det[('mitsuba', n)]}" for n in samples) + "; " + "; ".join(
+    L.append("&dagger;: Mitsuba also rejects this bug's correct twin (its control below) at half the seeds or "
+             "more at this N, so its rejection of the bug is no evidence of the bug.")
+    L.append("")
+    L.append(f"**Bugs detected at every seed**, out of {len(bug_ids)} planted bugs (all ported): " + "; ".join(
+        f"Mitsuba {fmt_n(n)}: {det[('mitsuba', n)]} ({explained[n]} of them &dagger;)" for n in samples) + "; " + "; ".join(
         f"mcverify {fmt_n(n)}: {det[('mcverify', n)]}" for n in samples) + ".")
     notes = [c for c in cases if c.get("note")]
     if notes:
@@ -853,6 +865,13 @@ def summarize(res, cases):
         L.append(f"| `{c['id']}` | " + " | ".join(cells) + f" | {classes(rs_all)} |")
     L.append("| **all** | " + " | ".join(f"**{k}/{m}** ({(k / m if m else 0):.1%})" for k, m in tot.values()) + " | |")
     L.append("")
+    L.append("At its level 0.01 per test Mitsuba would reject about 1 % of the runs of correct warps if its cell "
+             "integrals were exact; the excess is its trapezoid rule (4 x 4 points per cell) on densities with "
+             "sharp support edges or singularities (cone and triangle rims, the lat-long map's 1/sin theta at the "
+             "poles, small supports), whose error grows relative to the noise as N grows. The ports of those "
+             "controls pass Mitsuba's test with finer cell integrals (checked by hand with ires = 24 at 10^5; "
+             "not part of this table).")
+    L.append("")
     L.append("| mcverify control | " + " | ".join(fmt_n(n) for n in samples) + " | reason |")
     L.append("|---|" + "---|" * (len(samples) + 1))
     names = []
@@ -872,6 +891,11 @@ def summarize(res, cases):
         L.append(f"| `{name}` | " + " | ".join(cells) + f" | {classes(rs_all)} |")
     L.append("| **all** | " + " | ".join(f"**{k}/{m}** ({(k / m if m else 0):.2%})" for k, m in tot.values()) + " | |")
     L.append("")
+    a = mcm.get("alpha_per_test")
+    if a:
+        k = next(iter(tot.values()))[1]
+        L.append(f"Expected false alarms per N at mcverify's per-test level: {k} x {a:.3e} = {k * a:.3f}.")
+        L.append("")
     L.append("Raw per-run records (verdict, p-value, reason or Mitsuba's messages, seconds): `results.json`.")
     return "\n".join(L) + "\n"
 
@@ -911,6 +935,8 @@ def main():
         res["mitsuba"] = dict(meta=meta, records=recs)
         json.dump(res, open(path, "w"), indent=1)
     text = summarize(res, build_cases())
+    if a.side == "summary":
+        json.dump(res, open(path, "w"), indent=1)
     open(os.path.join(a.out, "summary.md"), "w").write(text)
     log(f"wrote {path} and summary.md")
 
