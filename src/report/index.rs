@@ -367,9 +367,33 @@ fn bsdf_section(root: &Path, rows: &[Row]) -> String {
     s
 }
 
+/// The directory, under the report root, of the side-by-side table against Mitsuba 3 that
+/// `scripts/side_by_side_mitsuba.py` writes and commits (not an experiment: no spec runs it).
+pub const MITSUBA_SIDE_BY_SIDE: &str = "mitsuba-side-by-side";
+
+/// A short entry linking the script-produced Mitsuba side-by-side table when its `summary.md`
+/// exists under `root`. Kept apart from the verdicts: the report neither runs nor regenerates it,
+/// so its date and command are in the linked file, not in this run.
+fn side_by_side_entry(root: &Path) -> String {
+    let dir = root.join(MITSUBA_SIDE_BY_SIDE);
+    if !dir.join("summary.md").is_file() {
+        return String::new();
+    }
+    let d = MITSUBA_SIDE_BY_SIDE;
+    let raw = if dir.join("results.json").is_file() {
+        format!(", raw runs in <a href=\"{d}/results.json\">results.json</a>")
+    } else {
+        String::new()
+    };
+    format!(
+        "<h2 id=mitsuba-side-by-side>Side by side with Mitsuba 3 (script-produced)</h2>\n<p>Every planted bug and its correct twin through Mitsuba 3's <code>mitsuba.chi2.ChiSquareTest</code> at its defaults and through <code>mcverify chi2</code>, at several seeds and sample counts: <a href=\"{d}/summary.md\">{d}/summary.md</a>{raw}. A committed table produced by <code>scripts/side_by_side_mitsuba.py</code> (optional tooling, needs Mitsuba 3); this report does not run or regenerate it.</p>\n"
+    )
+}
+
 /// Write `root/index.html` for the experiments in `rows` (already run into `root/<dir>`).
 pub fn write(root: &Path, scale: &str, rows: &[Row]) -> Result<(), OutputError> {
     let mut h = head(scale, rows);
+    h.push_str(&side_by_side_entry(root));
     h.push_str(&lecture_section(root));
     h.push_str(&bsdf_section(root, rows));
     for r in rows {
@@ -377,4 +401,48 @@ pub fn write(root: &Path, scale: &str, rows: &[Row]) -> Result<(), OutputError> 
     }
     h.push_str("</html>\n");
     write_text(&root.join("index.html"), &h)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scratch(name: &str) -> std::path::PathBuf {
+        let d = std::env::temp_dir().join(format!("mcverify-index-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    /// The entry appears only when the script's summary is there, links it (and the raw runs when
+    /// present), and says that the report does not regenerate it.
+    #[test]
+    fn side_by_side_entry_links_the_committed_table_only_when_present() {
+        let root = scratch("side-by-side");
+        assert_eq!(side_by_side_entry(&root), "");
+        let dir = root.join(MITSUBA_SIDE_BY_SIDE);
+        std::fs::create_dir_all(&dir).unwrap();
+        assert_eq!(
+            side_by_side_entry(&root),
+            "",
+            "a directory without summary.md"
+        );
+        std::fs::write(dir.join("summary.md"), "# t\n").unwrap();
+        let e = side_by_side_entry(&root);
+        assert!(
+            e.contains("href=\"mitsuba-side-by-side/summary.md\""),
+            "{e}"
+        );
+        assert!(!e.contains("results.json"), "{e}");
+        assert!(e.contains("does not run or regenerate it"), "{e}");
+        std::fs::write(dir.join("results.json"), "{}").unwrap();
+        assert!(side_by_side_entry(&root).contains("href=\"mitsuba-side-by-side/results.json\""));
+        write(&root, "quick", &[]).unwrap();
+        let page = std::fs::read_to_string(root.join("index.html")).unwrap();
+        assert!(
+            page.contains("id=mitsuba-side-by-side"),
+            "the index carries the entry"
+        );
+        let _ = std::fs::remove_dir_all(&root);
+    }
 }
