@@ -8,7 +8,7 @@ Optional tooling (like the other scripts here): needs Mitsuba 3 (`pip install mi
 Debian's libllvm for the llvm variant) and numpy; the Rust tests never run it.
 
     python3 scripts/side_by_side_mitsuba.py [--seeds 10] [--samples 1000000,10000000]
-        [--side both|mcverify|mitsuba] [--out reports/mitsuba-side-by-side]
+        [--side both|mcverify|mitsuba|summary|diagnose] [--out reports/mitsuba-side-by-side]
 
 mcverify side: the real registered cases through the CLI, one process per (seed, N):
 `mcverify chi2 --samples N --seed S --json --no-plots` (the whole gate as a user runs it: every
@@ -28,7 +28,9 @@ outside the domain / NaN, ...). Each test runs from a scratch directory (Mitsuba
 
 Raw records go to OUT/results.json (one per run and case, both tools), the tables to
 OUT/summary.md. With `--side mcverify` or `--side mitsuba` only that side is (re)run and the other
-side's records in an existing results.json are kept.
+side's records in an existing results.json are kept; `--side summary` rewrites summary.md from
+results.json; `--side diagnose` adds checks of the Mitsuba controls' false alarms (Mitsuba's own
+warps at its defaults, the ports with finer cell integrals), kept apart from the tables.
 """
 import argparse
 import datetime
@@ -628,10 +630,12 @@ def make_mitsuba(variant):
         bounds = mi.ScalarBoundingBox2f([-1, -1], [1, 1]) if dom == "disk" else mi.ScalarBoundingBox2f([0, 0], [1, 1])
         return PlanarDomain(bounds), sf, pf
 
-    def run(case, n, seed):
+    def run(case, n, seed, ires=None):
         domain, sf, pf = adapt(case)
+        # ires only for the diagnostics (--side diagnose); the tables use Mitsuba's default.
+        extra = {} if ires is None else dict(ires=ires)
         t = ChiSquareTest(domain=domain, sample_func=sf, pdf_func=pf, sample_dim=case["dim"],
-                          sample_count=n, seed=seed)
+                          sample_count=n, seed=seed, **extra)
         ok = bool(t.run(quiet=True))
         pv = t.p_value
         try:
@@ -669,6 +673,53 @@ def run_mitsuba(cases, samples, seeds, variant, threads, log):
         shutil.rmtree(scratch, ignore_errors=True)
     return records, dict(mitsuba=mver, drjit=dver, variant=variant, threads=threads,
                          seconds=round(time.time() - t0, 1))
+
+
+def run_diagnostics(cases, res, variant, threads, log):
+    """Whether the Mitsuba controls' false alarms come from the ports or from Mitsuba's test: (1)
+    Mitsuba's own `mi.warp` versions of three controls through the same default test at the first N,
+    seeds 0..2; (2) every control rejected at half the seeds or more, ported as in the tables, with
+    finer cell integrals (ires = 32) at the first N, seed 0. Not part of the tables."""
+    import drjit as dr
+    run, _, _ = make_mitsuba(variant)
+    import mitsuba as mi
+    from mitsuba.chi2 import ChiSquareTest, PlanarDomain, SphericalDomain
+    if variant.startswith("llvm"):
+        dr.set_thread_count(threads)
+    n = res["meta"]["samples"][0]
+    own = [
+        ("uniform_disk_concentric", "mi.warp.square_to_uniform_disk_concentric",
+         PlanarDomain(mi.ScalarBoundingBox2f([-1, -1], [1, 1])), mi.warp.square_to_uniform_disk_concentric,
+         lambda p: dr.select(dr.norm(p) <= 1, mi.warp.square_to_uniform_disk_concentric_pdf(p), 0)),
+        ("uniform_cone(cos_max=0.8)", "mi.warp.square_to_uniform_cone(u, 0.8)", SphericalDomain(),
+         lambda u: mi.warp.square_to_uniform_cone(u, 0.8),
+         lambda v: dr.select(v.z >= 0.8, mi.warp.square_to_uniform_cone_pdf(v, 0.8), 0)),
+        ("uniform_cone(cos_max=0.95)", "mi.warp.square_to_uniform_cone(u, 0.95)", SphericalDomain(),
+         lambda u: mi.warp.square_to_uniform_cone(u, 0.95),
+         lambda v: dr.select(v.z >= 0.95, mi.warp.square_to_uniform_cone_pdf(v, 0.95), 0)),
+    ]
+    scratch = tempfile.mkdtemp(prefix="mitsuba-chi2-")
+    cwd = os.getcwd()
+    os.chdir(scratch)
+    out = dict(samples=n, own=[], fine=[])
+    try:
+        for control, fn, dom, sf, pf in own:
+            acc = [bool(ChiSquareTest(domain=dom, sample_func=sf, pdf_func=pf, sample_dim=2, sample_count=n,
+                                      seed=seed).run(quiet=True)) for seed in range(3)]
+            out["own"].append(dict(control=control, function=fn, seeds=[0, 1, 2], accepted=acc))
+            log(f"diagnose: {fn} at N={n}: accepted {acc}")
+        recs = res.get("mitsuba", {}).get("records", [])
+        for c in [c for c in cases if c["kind"] == "control"]:
+            rs = [r for r in recs if r["id"] == c["id"] and r["samples"] == n]
+            if rs and 2 * sum(not r["accepted"] for r in rs) >= len(rs):
+                ok, pv, msg = run(c, n, 0, ires=32)
+                out["fine"].append(dict(control=c["id"], ires=32, seed=0, accepted=ok, p_value=pv,
+                                        classes=mitsuba_classes(msg)))
+                log(f"diagnose: {c['id']} with ires = 32 at N={n}: accepted {ok}")
+    finally:
+        os.chdir(cwd)
+        shutil.rmtree(scratch, ignore_errors=True)
+    return out
 
 
 # --------------------------------------------------------------------------------------------
@@ -773,7 +824,10 @@ def summarize(res, cases):
     L.append(res["meta"]["command"])
     L.append("```")
     L.append("")
-    L.append(f"Date: {res['meta']['date']}. Seeds per cell: {seeds} (0..{seeds - 1} on each side); sample counts: "
+    L.append(f"(defaults: `--seeds 10 --samples 1000000,10000000 --variant llvm_ad_rgb --threads 2`; run with "
+             "`nice -n 10` and a Python with Mitsuba 3 and numpy.)")
+    L.append("")
+    L.append(f"Date (start of the run): {res['meta']['date']}. Seeds per cell: {seeds} (0..{seeds - 1} on each side); sample counts: "
              + ", ".join(fmt_n(n) for n in samples) + ".")
     if mtm:
         L.append(f"Mitsuba {mtm.get('mitsuba')} (drjit {mtm.get('drjit')}), variant `{mtm.get('variant')}` "
@@ -866,12 +920,25 @@ def summarize(res, cases):
     L.append("| **all** | " + " | ".join(f"**{k}/{m}** ({(k / m if m else 0):.1%})" for k, m in tot.values()) + " | |")
     L.append("")
     L.append("At its level 0.01 per test Mitsuba would reject about 1 % of the runs of correct warps if its cell "
-             "integrals were exact; the excess is its trapezoid rule (4 x 4 points per cell) on densities with "
-             "sharp support edges or singularities (cone and triangle rims, the lat-long map's 1/sin theta at the "
-             "poles, small supports), whose error grows relative to the noise as N grows. The ports of those "
-             "controls pass Mitsuba's test with finer cell integrals (checked by hand with ires = 24 at 10^5; "
-             "not part of this table).")
+             "integrals were exact; the excess comes from its trapezoid rule (4 x 4 points per cell) on densities "
+             "with sharp support edges or singularities (disk, cone and triangle rims, texel edges, the lat-long "
+             "map's 1/sin theta at the poles, small supports), whose error grows against the noise as N grows.")
     L.append("")
+    dg = res.get("diagnostics")
+    if dg:
+        L.append(f"Diagnostics (`--side diagnose`, not part of the tables), at N = {fmt_n(dg['samples'])}: "
+                 "Mitsuba's own warps through the same default test:")
+        L.append("")
+        for o in dg["own"]:
+            L.append(f"- `{o['function']}` (control `{o['control']}`): accepted at seeds {o['seeds']}: {o['accepted']}.")
+        L.append("")
+        L.append("The controls rejected at half the seeds or more, ported as above but with finer cell integrals "
+                 "(`ires = 32`), seed 0:")
+        L.append("")
+        for f in dg["fine"]:
+            L.append(f"- `{f['control']}`: " + ("accepted" if f["accepted"] else
+                     "rejected (" + (", ".join(f["classes"]) or "-") + f", p = {f['p_value']:.3g})") + ".")
+        L.append("")
     L.append("| mcverify control | " + " | ".join(fmt_n(n) for n in samples) + " | reason |")
     L.append("|---|" + "---|" * (len(samples) + 1))
     names = []
@@ -904,7 +971,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--seeds", type=int, default=10)
     ap.add_argument("--samples", default="1000000,10000000")
-    ap.add_argument("--side", choices=["both", "mcverify", "mitsuba", "summary"], default="both")
+    ap.add_argument("--side", choices=["both", "mcverify", "mitsuba", "summary", "diagnose"], default="both")
     ap.add_argument("--only", default=None, help="case ids separated by ';' (Mitsuba side; for trying a port)")
     ap.add_argument("--variant", default="llvm_ad_rgb")
     ap.add_argument("--threads", type=int, default=2)
@@ -919,7 +986,7 @@ def main():
     os.makedirs(a.out, exist_ok=True)
     path = os.path.join(a.out, "results.json")
     res = json.load(open(path)) if os.path.exists(path) and a.side != "both" else {}
-    if a.side != "summary":
+    if a.side not in ("summary", "diagnose"):
         res["meta"] = dict(samples=samples, seeds=a.seeds, date=datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
                            command="python3 scripts/side_by_side_mitsuba.py " + " ".join(sys.argv[1:]))
 
@@ -934,8 +1001,10 @@ def main():
         recs, meta = run_mitsuba(cases, samples, a.seeds, a.variant, a.threads, log)
         res["mitsuba"] = dict(meta=meta, records=recs)
         json.dump(res, open(path, "w"), indent=1)
+    if a.side == "diagnose":
+        res["diagnostics"] = run_diagnostics(cases, res, a.variant, a.threads, log)
     text = summarize(res, build_cases())
-    if a.side == "summary":
+    if a.side in ("summary", "diagnose"):
         json.dump(res, open(path, "w"), indent=1)
     open(os.path.join(a.out, "summary.md"), "w").write(text)
     log(f"wrote {path} and summary.md")
