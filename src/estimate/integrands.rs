@@ -361,6 +361,12 @@ pub enum HighDim {
     Oscillatory8,
 }
 
+/// Rate `c_i = 1 + i/2` of dimension `i` of [`HighDim::Exponential6`].
+#[inline]
+fn exponential6_rate(i: usize) -> f64 {
+    1.0 + 0.5 * i as f64
+}
+
 impl HighDim {
     /// Id used in reports.
     pub fn id(self) -> &'static str {
@@ -378,6 +384,15 @@ impl HighDim {
         }
     }
 
+    /// The rates `c_i` of a product of exponentials `prod_i exp(-c_i x_i)` (`None` for the other
+    /// integrands): what exact variance formulas for such products need (the Owen vs XOR study).
+    pub fn exponential_rates(self) -> Option<Vec<f64>> {
+        match self {
+            HighDim::Exponential6 => Some((0..6).map(exponential6_rate).collect()),
+            HighDim::Oscillatory8 => None,
+        }
+    }
+
     /// Value at `x` (length [`HighDim::dims`]).
     #[inline]
     pub fn eval(self, x: &[f64]) -> f64 {
@@ -385,7 +400,7 @@ impl HighDim {
             HighDim::Exponential6 => x
                 .iter()
                 .enumerate()
-                .map(|(i, &v)| -(1.0 + 0.5 * i as f64) * v)
+                .map(|(i, &v)| -exponential6_rate(i) * v)
                 .sum::<f64>()
                 .exp(),
             HighDim::Oscillatory8 => (TAU * 0.3
@@ -402,7 +417,7 @@ impl HighDim {
         match self {
             HighDim::Exponential6 => (0..6)
                 .map(|i| {
-                    let c = 1.0 + 0.5 * i as f64;
+                    let c = exponential6_rate(i);
                     -(-c).exp_m1() / c
                 })
                 .product(),

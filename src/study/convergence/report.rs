@@ -202,10 +202,11 @@ fn scramble_section(md: &mut String, r: &ConvergenceResult) {
     if r.scrambles.is_empty() {
         return;
     }
-    md.push_str("\n## Owen vs XOR scrambling of Sobol at fixed N (variance-ratio F test, reported, not held)\n\n| integrand | N | MSE Owen | MSE XOR | XOR / Owen | p (two-sided) | lower at this N |\n|---|---|---|---|---|---|---|\n");
+    md.push_str("\n## Owen vs XOR scrambling of Sobol at fixed N (variance-ratio F test, reported, not held)\n\n| integrand | N | MSE Owen | MSE XOR | XOR / Owen | p (two-sided) | lower at this N | exact Owen | exact XOR |\n|---|---|---|---|---|---|---|---|---|\n");
+    let exact = |v: Option<f64>| v.map_or_else(|| "-".to_string(), |v| format!("{v:.3e}"));
     for c in &r.scrambles {
         md.push_str(&format!(
-            "| {} ({}D) | {} | {:.3e} | {:.3e} | {:.3} | {:.2e} | {} |\n",
+            "| {} ({}D) | {} | {:.3e} | {:.3e} | {:.3} | {:.2e} | {} | {} | {} |\n",
             c.integrand,
             c.dims,
             c.n,
@@ -215,8 +216,13 @@ fn scramble_section(md: &mut String, r: &ConvergenceResult) {
             c.p_value,
             c.lower
                 .clone()
-                .unwrap_or_else(|| format!("not told apart at {:.1e}", c.alpha))
+                .unwrap_or_else(|| format!("not told apart at {:.1e}", c.alpha)),
+            exact(c.exact_owen),
+            exact(c.exact_xor),
         ));
+    }
+    if r.scrambles.iter().any(|c| c.exact_owen.is_some()) {
+        md.push_str(&format!("\n{}\n", super::scrambles::FINDING));
     }
 }
 

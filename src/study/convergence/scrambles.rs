@@ -11,10 +11,15 @@
 //! `F(R, R)`-distributed when the variances are equal: two-sided p-value
 //! `2 min(P(F <= f), P(F >= f))`, at level 1 % Bonferroni-corrected over the comparisons. The result
 //! is reported, not gated: neither order is a claim of the theory at these N.
-
+//!
+//! For products of exponentials the two variances are also computed exactly
+//! ([`exponential_product_variances`]), with no sampling: that XOR beats Owen on `exponential_6d`
+//! is a property of the integrand and of Sobol's generator matrices at these N, not of our
+//! scrambling code ([`FINDING`] says why; `tests/owen_scrambling.rs` holds the measured MSEs to
+//! the exact values).
 use super::measure::Errors;
 use super::{Integrand, StudySampler};
-use crate::sampler::{SamplerKind, SobolRandomize};
+use crate::sampler::{SOBOL_DIMS, SamplerKind, SobolRandomize, sobol_u32};
 use serde::Serialize;
 use statrs::distribution::{ContinuousCDF, FisherSnedecor};
 
@@ -41,6 +46,135 @@ pub struct ScrambleComparison {
     pub alpha: f64,
     /// Whether the test tells them apart (`p_value < alpha`), and then which is lower.
     pub lower: Option<String>,
+    /// The exact variance of the Owen estimator (ideal nested uniform scrambling), for products of
+    /// exponentials at a power-of-two N ([`exponential_product_variances`]); `None` otherwise.
+    pub exact_owen: Option<f64>,
+    /// The exact variance of the XOR (random digital shift) estimator, where `exact_owen` is given.
+    pub exact_xor: Option<f64>,
+}
+
+/// Why a random digital shift can beat Owen scrambling on a smooth product at practical N: the
+/// text the report prints under the comparison table (the figures are from the exact formulas of
+/// [`exponential_product_variances`] and from independent reference scramblings; see
+/// `tests/owen_scrambling.rs`).
+pub const FINDING: &str = "On `exponential_6d` XOR beating Owen is not a scrambling bug. \
+The exact variances (columns 'exact', computed from the scramblings' definitions with no sampling) \
+match the measured MSEs, and an independent full nested uniform scramble (a random flip tree from \
+a strong hash, not our hash) and Matousek's random linear scramble give the same MSE as our Owen \
+code (ratio 0.86-1.14 at N = 2^10..2^14, 256 replicates, each +-10 %). \
+Why: the Walsh coefficients of `prod exp(-c_j x_j)` have energy `I^2 prod tanh^2(c_j 2^-b / 2)` \
+over the nonzero digits b of each index, so each extra digit costs a factor. A digital shift pays \
+the energy of each Walsh index in the net's dual; Owen scrambling pays, for each block of indices \
+with the same leading digit per coordinate, the block's mean energy times the share of the block in \
+the dual. That mean is dominated by the few indices with one nonzero digit per coordinate, while \
+the dual vectors of Sobol's first six dimensions are mostly many-digit indices of far smaller \
+energy. Exactly: XOR / Owen = 0.93 (2^10), 0.27 (2^12), 0.21 (2^14), 0.12 (2^16), 0.29 (2^22), \
+0.36 (2^24), 1.09 (2^25), 1.02 (2^26); the shift's one-dimensional dual terms (single digits past \
+digit m, which Sobol's triangular matrices always put in the dual) decay only as N^-2 and grow \
+from 7 % of its variance at 2^14 to about half by 2^22, so Owen's N^-3 (log N)^5 wins beyond \
+about N = 2^25. In 2D (`exp(-x - 1.5 y)`, dimensions 0-1) those 1D terms are the whole shift \
+variance and Owen is 200-2600x lower at 2^10..2^14. On `oscillatory_8d` Owen is the lower one.";
+
+/// Exact variances `(owen, xor)` of the mean of `f(x) = prod_j exp(-c_j x_j)` over the first
+/// `n = 2^m` points of Sobol dimensions `0..c.len()`, Owen-scrambled (ideal nested uniform
+/// scrambling; digits past the 32nd independent per point, as ours) and XOR-scrambled (one
+/// uniform 53-bit shift per dimension). `None` unless `n` is a power of two with `1 <= n <= 2^24`
+/// (the cost is `O(n d)`), `1 <= d <= 1024` and every rate finite.
+///
+/// Derivation (ours, from Owen 1997's pair structure). The first `2^m` points form a group `P`
+/// under digit-wise XOR `(+)`, so both variances are `(1/N) sum_(x in P) prod_j W_j(x_j) - I^2`
+/// with `I = prod_j (1 - e^-c_j) / c_j`. With the digits `y_b` of a uniform `y` independent bits,
+/// `y + (y (+) z) = sum_b 2^-b (z_b ? 1 : 2 y_b)`, so for `g(y) = exp(-c y)` and
+/// `tau_b = tanh^2(c 2^-b / 2)`:
+/// - shift: `W(z) = int g(y) g(y (+) z) dy = I_g^2 prod_(b=1..53) (1 + tau_b)` with the sign
+///   of `tau_b` negative where digit `b` of `z` is 1;
+/// - nested uniform: two scrambled points whose originals share exactly `c` leading digits are
+///   uniform with `c` common leading digits and independent below digit `c + 1`, so
+///   `W(z) = I_g^2 prod_(b <= c) (1 + tau_b) (1 - tau_(c+1))` (`c` = leading zero digits of `z`;
+///   `z = 0`: `int g^2`).
+///
+/// Sums are compensated (Kahan); relative accuracy is about `1e-16 N / (variance / I^2)`.
+pub fn exponential_product_variances(c: &[f64], n: u64) -> Option<(f64, f64)> {
+    const DIGITS: usize = 53;
+    if !n.is_power_of_two() || n > 1 << 24 || c.is_empty() || c.len() > SOBOL_DIMS {
+        return None;
+    }
+    if c.iter().any(|r| !r.is_finite()) {
+        return None;
+    }
+    let integral: f64 = c
+        .iter()
+        .map(|&r| if r == 0.0 { 1.0 } else { -(-r).exp_m1() / r })
+        .product();
+    // Per dimension: tau_b (b = 1..53 at index b - 1), the shift's log-factors per byte of the 32
+    // leading digits plus the zero tail, and the prefix sums of ln(1 + tau) for the nested case.
+    struct Dim {
+        tau: Vec<f64>,
+        bytes: [[f64; 256]; 4],
+        tail: f64,
+        prefix: Vec<f64>,
+    }
+    let dims: Vec<Dim> = c
+        .iter()
+        .map(|&r| {
+            let tau: Vec<f64> = (1..=DIGITS as i32)
+                .map(|b| (r * 0.5f64.powi(b) / 2.0).tanh().powi(2))
+                .collect();
+            let mut bytes = [[0.0; 256]; 4];
+            for (p, table) in bytes.iter_mut().enumerate() {
+                for (v, slot) in table.iter_mut().enumerate() {
+                    *slot = (0..8)
+                        .map(|q| {
+                            let t = tau[8 * p + q];
+                            if (v >> (7 - q)) & 1 == 1 {
+                                (-t).ln_1p()
+                            } else {
+                                t.ln_1p()
+                            }
+                        })
+                        .sum();
+                }
+            }
+            let tail = tau[32..].iter().map(|t| t.ln_1p()).sum();
+            let mut prefix = vec![0.0];
+            for (b, t) in tau.iter().enumerate() {
+                prefix.push(prefix[b] + t.ln_1p());
+            }
+            Dim {
+                tau,
+                bytes,
+                tail,
+                prefix,
+            }
+        })
+        .collect();
+    let (mut owen, mut owen_c, mut xor, mut xor_c) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    let add = |sum: &mut f64, comp: &mut f64, x: f64| {
+        let y = x - *comp;
+        let t = *sum + y;
+        *comp = (t - *sum) - y;
+        *sum = t;
+    };
+    for i in 0..n {
+        let (mut lo, mut lx) = (0.0, 0.0);
+        for (j, d) in dims.iter().enumerate() {
+            let z = sobol_u32(j, i as u32);
+            lx += d.tail
+                + (0..4)
+                    .map(|p| d.bytes[p][((z >> (24 - 8 * p)) & 255) as usize])
+                    .sum::<f64>();
+            lo += if z == 0 {
+                d.prefix[DIGITS]
+            } else {
+                let lead = z.leading_zeros() as usize;
+                d.prefix[lead] + (-d.tau[lead]).ln_1p()
+            };
+        }
+        add(&mut owen, &mut owen_c, lo.exp_m1());
+        add(&mut xor, &mut xor_c, lx.exp_m1());
+    }
+    let scale = integral * integral / n as f64;
+    Some((owen * scale, xor * scale))
 }
 
 fn position(samplers: &[StudySampler], r: SobolRandomize) -> Option<usize> {
@@ -91,6 +225,12 @@ pub fn compare(
             let replicates = eo.len().min(ex.len());
             let p_value = f_two_sided(ratio, replicates as f64);
             let lower = (p_value < alpha).then(|| if ratio > 1.0 { "owen" } else { "xor" }.into());
+            let exact = match integrands[k] {
+                Integrand::HighDim { f } => f
+                    .exponential_rates()
+                    .and_then(|c| exponential_product_variances(&c, n)),
+                _ => None,
+            };
             ScrambleComparison {
                 integrand: integrands[k].id(),
                 dims: integrands[k].dims(),
@@ -102,6 +242,8 @@ pub fn compare(
                 p_value,
                 alpha,
                 lower,
+                exact_owen: exact.map(|e| e.0),
+                exact_xor: exact.map(|e| e.1),
             }
         })
         .collect()
