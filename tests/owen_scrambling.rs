@@ -105,7 +105,7 @@ fn reference_nested(x: u32, key: u64, index: u64) -> f64 {
         let flip = mix64(mix64(key ^ t as u64) ^ prefix) & 1;
         y = (y << 1) | (((x >> (31 - t)) & 1) as u64 ^ flip);
     }
-    let low = mix64(mix64(key ^ 0x6c6f_77) ^ index) >> (64 - (53 - DEEP));
+    let low = mix64(mix64(key ^ 0x006c_6f77) ^ index) >> (64 - (53 - DEEP));
     ((y << (53 - DEEP)) | low) as f64 / (1u64 << 53) as f64
 }
 

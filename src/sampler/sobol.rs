@@ -168,7 +168,9 @@ fn xor_directions(v: &[u32; 32], mut i: u32) -> u32 {
 /// first `2^m` points put exactly one point in every elementary interval of area `2^-m` (tested for
 /// all three randomisations). XOR and Owen scrambling preserve the net property; Owen scrambling
 /// makes every point uniform on `[0, 1)^d` and gives variance `O(N^-3 (log N)^(d-1))` for smooth
-/// integrands (Owen 1997).
+/// integrands (Owen 1997). That is asymptotic: at practical N a digital shift can be lower (4-8x on
+/// the 6D exponential product up to N = 2^24), a property of the integrand and these generator
+/// matrices that exact variances reproduce (`study::convergence::scrambles::FINDING`).
 ///
 /// **Limits.** Every `u64` index: 64-bit direction numbers `v_k = m_k 2^(64-k)` (Joe and Kuo's
 /// `m_k`, extended by their recurrence to `k = 64`) give `2^64` distinct points per dimension, no

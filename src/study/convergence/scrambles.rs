@@ -60,20 +60,23 @@ pub struct ScrambleComparison {
 pub const FINDING: &str = "On `exponential_6d` XOR beating Owen is not a scrambling bug. \
 The exact variances (columns 'exact', computed from the scramblings' definitions with no sampling) \
 match the measured MSEs, and an independent full nested uniform scramble (a random flip tree from \
-a strong hash, not our hash) and Matousek's random linear scramble give the same MSE as our Owen \
-code (ratio 0.86-1.14 at N = 2^10..2^14, 256 replicates, each +-10 %). \
+a strong hash, not our hash) gives the same MSE as our Owen code: ratio 0.92-1.08 on \
+`exponential_6d`, `oscillatory_8d` and a 2D product at N = 2^10..2^14 (1024 replicates, each ratio \
++-6 %), and Matousek's random linear scramble agrees within its larger spread. Our Sobol does not \
+shuffle the index (Burley's index scramble); at N = 2^m the point set is the whole net either way. \
 Why: the Walsh coefficients of `prod exp(-c_j x_j)` have energy `I^2 prod tanh^2(c_j 2^-b / 2)` \
-over the nonzero digits b of each index, so each extra digit costs a factor. A digital shift pays \
-the energy of each Walsh index in the net's dual; Owen scrambling pays, for each block of indices \
-with the same leading digit per coordinate, the block's mean energy times the share of the block in \
-the dual. That mean is dominated by the few indices with one nonzero digit per coordinate, while \
-the dual vectors of Sobol's first six dimensions are mostly many-digit indices of far smaller \
-energy. Exactly: XOR / Owen = 0.93 (2^10), 0.27 (2^12), 0.21 (2^14), 0.12 (2^16), 0.29 (2^22), \
+over the nonzero digits b of each index, so each extra digit costs a factor. Both variances sum \
+over the Walsh indices k in the net's dual: the shift pays the energy of k itself, Owen \
+scrambling the mean energy of k's block (the indices with the same leading digit per coordinate). \
+A block's mean is dominated by its few indices with one nonzero digit per coordinate, while the \
+dual vectors of Sobol's first six dimensions are mostly many-digit indices of far smaller energy. \
+Exactly: XOR / Owen = 0.93 (2^10), 0.27 (2^12), 0.21 (2^14), 0.12 (2^16), 0.29 (2^22), \
 0.36 (2^24), 1.09 (2^25), 1.02 (2^26); the shift's one-dimensional dual terms (single digits past \
 digit m, which Sobol's triangular matrices always put in the dual) decay only as N^-2 and grow \
 from 7 % of its variance at 2^14 to about half by 2^22, so Owen's N^-3 (log N)^5 wins beyond \
 about N = 2^25. In 2D (`exp(-x - 1.5 y)`, dimensions 0-1) those 1D terms are the whole shift \
-variance and Owen is 200-2600x lower at 2^10..2^14. On `oscillatory_8d` Owen is the lower one.";
+variance and Owen is 200-2600x lower at 2^10..2^14. On `oscillatory_8d` (not a product of \
+real exponentials, so no exact column) Owen is lower at 2^12 and 2^14 and XOR at 2^11 (0.71).";
 
 /// Exact variances `(owen, xor)` of the mean of `f(x) = prod_j exp(-c_j x_j)` over the first
 /// `n = 2^m` points of Sobol dimensions `0..c.len()`, Owen-scrambled (ideal nested uniform
@@ -262,5 +265,25 @@ mod tests {
         let p = f_two_sided(2.0, 96.0);
         assert!(p > 1e-4 && p < 2e-3, "{p}");
         assert!(f_two_sided(f64::NAN, 96.0).is_nan());
+    }
+
+    /// At N = 1 both scramblings put one uniform point: the variance is the plain Monte Carlo one,
+    /// `int f^2 - I^2`, in closed form for a product of exponentials.
+    #[test]
+    fn one_point_has_the_monte_carlo_variance() {
+        let c = [1.0, 1.5, 2.0];
+        let i: f64 = c.iter().map(|&c: &f64| -(-c).exp_m1() / c).product();
+        let f2: f64 = c
+            .iter()
+            .map(|&c: &f64| -(-2.0 * c).exp_m1() / (2.0 * c))
+            .product();
+        let (owen, xor) = exponential_product_variances(&c, 1).unwrap();
+        for v in [owen, xor] {
+            assert!(
+                (v - (f2 - i * i)).abs() < 1e-12 * f2,
+                "{v} vs {}",
+                f2 - i * i
+            );
+        }
     }
 }
