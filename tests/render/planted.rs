@@ -24,15 +24,21 @@ fn check(planted: Option<Planted>) -> (film::Agreement, Vec<String>) {
     (ag, f)
 }
 
-/// Measured (seed 5, 1024 spp; tiles of 8 x 8 pixels; bounds at the family rate 1e-3):
-/// - correct: mean z^2 1.002 in [0.906, 1.104], bias z -0.73, worst tile p 8.5e-3, 1 |z| > 4;
-/// - light-pdf: mean z^2 28.6, bias z -200, tile (4, 3) sum z^2 1814 against 64, 1009 |z| > 4,
+/// Measured (seed 5, 1024 spp; tiles of 8 x 8 pixels; bounds at the family rate 1e-3; the same
+/// figures as `mcverify render experiments/scenes/cornell-box/cornell_box.xml -D res=64
+/// --integrator direct --strategy mis --sampler independent --spp 1024 --seed 5 --reference
+/// tests/data/cornell_direct_mitsuba_64px.exr --reference-spp 65536 [--planted NAME]` prints;
+/// bias z is gate (b)'s `sum dY / sqrt(sum var)`, bound +-3.72):
+/// - correct: mean z^2 1.002 in [0.906, 1.104], bias z +0.23, worst tile p 8.5e-3, 1 |z| > 4
+///   (0.19 expected);
+/// - light-pdf: mean z^2 28.6, bias z -4.38, tile (4, 3) sum z^2 1814 against 64, 1009 |z| > 4,
 ///   channel means -0.80 % (-5.3 sd);
-/// - light-cosine: mean z^2 7880, bias z +3804, channel means +44 % (+289 sd);
-/// - mis-weights: mean z^2 4.77, bias z -74.9, tile (3, 7) sum z^2 1073 against 53, 188 |z| > 4,
-///   channel means -0.2 % (-2.3 sd: within gate e, which the MIS error's signs cancel in);
-/// - bvh-drop: mean z^2 86.5, bias z -59.8, tile (1, 1) sum z^2 3093 against 33, zero-variance
-///   pixels off by 0.288, channel means -9.9 %.
+/// - light-cosine: mean z^2 7880, bias z +235, channel means +44 % (+289 sd);
+/// - mis-weights: mean z^2 4.77, bias z -1.86 (within gate b), tile (3, 7) sum z^2 1073 against
+///   53, 188 |z| > 4, channel means -0.35 % (-2.3 sd: within gate e, which the MIS error's signs
+///   cancel in);
+/// - bvh-drop: mean z^2 86.5 (over the 2371 pixels with variance), bias z -2.50, tile (1, 1) sum
+///   z^2 3093 against 33, zero-variance pixels off by 0.288, channel means -9.9 %.
 #[test]
 fn every_planted_bug_fails_the_mitsuba_check_and_the_correct_renderer_passes() {
     let (ag, f) = check(None);
