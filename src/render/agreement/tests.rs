@@ -255,3 +255,42 @@ fn zero_variance_and_low_dof_are_named() {
     assert_eq!((ag.n, ag.zero_variance_pixels), (0, 64));
     assert!(ag.failures()[0].contains("no pixel"));
 }
+
+/// The Student-t reference of gate (a) at low spp: 200 null pairs at 64 x 64 and 8 spp (7 degrees
+/// of freedom: `E[z^2] = 7/5`, `Var(z^2) = 7.84`, a heavy-tailed z^2 whose mean the scaled
+/// chi-square must still bound), each against a 32-spp image of the same Gaussian estimator whose
+/// variance is ours scaled by 1/4, so z is exactly t_7. Gate (a) rejects at level about 2e-4:
+/// more than 2 rejections in 200 has probability 1.1e-5 at that rate; its p-values are calibrated:
+/// the counts below 0.1 and below 0.02 pass two-sided binomial tests at 1e-3 each (false-alarm
+/// rate of this test < 2.1e-3). Seeds fixed before the run.
+#[test]
+fn the_t_reference_holds_its_level_at_8_spp() {
+    let none = |_: u32, _: u32| 0.0;
+    let (mut rejected, mut below_10, mut below_2) = (0u64, 0u64, 0u64);
+    for pair in 0..200u64 {
+        let a = synth(9000 + 2 * pair, 64, 8, 0.5, false, none);
+        let b = synth(9001 + 2 * pair, 64, 32, 0.5, false, none);
+        let ag = agreement(
+            &a.estimate(),
+            &Other::Scaled {
+                image: &b.image,
+                factor: 0.25,
+            },
+        );
+        assert!((ag.z2_expected - 7.0 / 5.0).abs() < 1e-12);
+        rejected += ag.failures().iter().any(|s| s.starts_with("(a)")) as u64;
+        below_10 += (ag.z2_p < 0.1) as u64;
+        below_2 += (ag.z2_p < 0.02) as u64;
+    }
+    assert!(
+        rejected <= 2,
+        "gate (a) rejected {rejected} of 200 null pairs"
+    );
+    for (level, k) in [(0.1, below_10), (0.02, below_2)] {
+        let p = crate::stats::binomial_two_sided(k, 200, level).unwrap();
+        assert!(
+            p > 1e-3,
+            "{k} of 200 gate-(a) p-values below {level} (p = {p:.1e})"
+        );
+    }
+}

@@ -154,7 +154,8 @@ impl<'a> Worlds<'a> {
     /// light).
     pub fn study(&mut self) -> Result<&World, StudyError> {
         if self.study.is_none() {
-            let world = World::new(self.desc()?);
+            let planted = self.spec.planted_bug().map_err(StudyError::Spec)?;
+            let world = World::with_planted(self.desc()?, planted);
             if self.spec.integrator == crate::render::integrator::IntegratorName::Direct {
                 world.require_emitter(&self.spec.scene)?;
             }
@@ -170,7 +171,8 @@ impl<'a> Worlds<'a> {
                 if self.mitsuba.is_none() {
                     let desc =
                         SceneDesc::load(&self.spec.scene, &[("res".into(), m.res.to_string())])?;
-                    self.mitsuba = Some(World::new(&desc));
+                    let planted = self.spec.planted_bug().map_err(StudyError::Spec)?;
+                    self.mitsuba = Some(World::with_planted(&desc, planted));
                 }
                 Ok(self.mitsuba.as_ref().expect("just loaded"))
             }

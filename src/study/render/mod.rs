@@ -232,6 +232,37 @@ mod tests {
     use super::*;
 
     #[test]
+    fn planted_names_a_bug_or_the_error_lists_them() {
+        let base = "kind = \"render\"\nname = \"x\"\nscene = \"s.xml\"\nintegrator = \"direct\"\nstrategies = [\"mis\"]\nseed = 1\n";
+        let spec = |text: &str| {
+            crate::study::parse("x.toml", text)
+                .map_err(|e| e.to_string())
+                .map(|e| e.spec::<Render>().expect("a render spec").clone())
+        };
+        // Absent: the correct renderer.
+        assert_eq!(spec(base).unwrap().planted_bug(), Ok(None));
+        for (name, bug) in crate::render::planted::PLANTED {
+            let s = spec(&format!("{base}planted = \"{name}\"\n")).unwrap();
+            assert!(s.validate().is_ok(), "{name}");
+            assert_eq!(s.planted_bug(), Ok(Some(*bug)));
+        }
+        // Whether parsing or validation reports it, the message is the same.
+        let e = spec(&format!("{base}planted = \"leaky-bsdf\"\n"))
+            .and_then(|s| s.validate())
+            .unwrap_err();
+        assert!(
+            e.contains("field 'planted'") && e.contains("leaky-bsdf"),
+            "{e}"
+        );
+        for (name, _) in crate::render::planted::PLANTED {
+            assert!(e.contains(name), "{e} does not list {name}");
+        }
+        // Not a string: serde's error names the field.
+        let e = spec(&format!("{base}planted = 3\n")).unwrap_err();
+        assert!(e.contains("planted"), "{e}");
+    }
+
+    #[test]
     fn spec_errors_name_the_field() {
         let base = "kind = \"render\"\nname = \"x\"\nscene = \"s.xml\"\nintegrator = \"direct\"\nstrategies = [\"mis\"]\nseed = 1\n";
         let spec = |text: &str| match crate::study::parse("x.toml", text) {

@@ -47,7 +47,7 @@ pub(super) fn run_from(
     let mut facts = RunFacts::default();
     let jobs = jobs::jobs(spec)?;
     let t1 = Instant::now();
-    let (reference, ref_label, hash) = reference_of(&jobs, cache_dir, source)?;
+    let (reference, ref_label, hash) = reference_of(spec, &jobs, cache_dir, source)?;
     facts.reference_reused = reference.reused;
     facts
         .timings
@@ -126,8 +126,10 @@ pub(super) fn run_from(
 }
 
 /// The reference (cached under the hash of the parsed scene, estimator, sampler, spp,
-/// replicates, seed, summation order and crate version), its estimator label and the hash.
+/// replicates, seed, summation order, crate version and planted bug), its estimator label and
+/// the hash.
 fn reference_of(
+    spec: &Spec,
     jobs: &[Job],
     cache_dir: &Path,
     source: &mut Source,
@@ -138,7 +140,7 @@ fn reference_of(
         .count();
     let job = &jobs[0];
     let desc = source.worlds.desc()?;
-    let hash = reference::hash_hex(&[
+    let mut parts = vec![
         format!("{desc:?}"),
         format!("{:?}", job.integrator),
         job.spp.to_string(),
@@ -149,7 +151,12 @@ fn reference_of(
         ),
         env!("CARGO_PKG_VERSION").into(),
         format!("sampler-{}-replicates-{count}", job.sampler.as_str()),
-    ]);
+    ];
+    // A planted bug changes the reference (only then: the correct renderer's hashes stay).
+    if let Some(p) = &spec.planted {
+        parts.push(format!("planted-{p}"));
+    }
+    let hash = reference::hash_hex(&parts);
     let size = (desc.film.width, desc.film.height);
     let r = reference::cached_or_render(cache_dir, &hash, size, || {
         let renders = (0..count)

@@ -3,6 +3,7 @@
 //! naming its field there); [`Spec::validate`] checks the ranges and how the fields fit together.
 
 use crate::render::integrator::{Integrator, IntegratorName, StrategyName};
+use crate::render::planted::Planted;
 use crate::render::samplers::SamplerName;
 use crate::study::SpecError;
 use serde::{Deserialize, Serialize};
@@ -98,6 +99,13 @@ pub struct Spec {
     /// Optional agreement check against Mitsuba 3's converged render of the same scene.
     #[serde(default)]
     pub mitsuba: Option<MitsubaSpec>,
+    /// A planted renderer bug built into every scene the study renders (one of
+    /// [`crate::render::planted::PLANTED`]: `light-pdf`, `light-cosine`, `mis-weights`,
+    /// `bvh-drop`), to see the `[mitsuba]` check reject it as `mcverify render --planted` does;
+    /// absent (the default) for the correct renderer. The study's own reference carries the bug
+    /// too, so only an independent reference (`[mitsuba]`) can see it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub planted: Option<String>,
 }
 
 /// `[mitsuba]` table of a render spec: compare one image with Mitsuba 3's converged render of
@@ -121,6 +129,7 @@ impl Spec {
     /// Check the values serde cannot (errors name the field).
     pub fn validate(&self) -> Result<(), String> {
         self.check_sizes()?;
+        self.planted_bug()?;
         if let Some(a) = self.alpha
             && !(a > 0.0)
         {
@@ -196,6 +205,18 @@ impl Spec {
             ));
         }
         Ok(())
+    }
+
+    /// The planted bug, parsed (`None` for the correct renderer); an unknown name is an error
+    /// naming the field and listing the planted bugs.
+    pub fn planted_bug(&self) -> Result<Option<Planted>, String> {
+        self.planted
+            .as_deref()
+            .map(|s| {
+                s.parse::<Planted>()
+                    .map_err(|e| format!("field 'planted': {e}"))
+            })
+            .transpose()
     }
 
     /// The estimator of strategy `s` (the spec's integrator and AO distance).
