@@ -34,13 +34,7 @@ echo "== C BSDF test (C99, static library)"
 cc -std=c99 -D_POSIX_C_SOURCE=200809L -Wall -Wextra -Werror -pedantic -O2 \
     -I bindings/c/include bindings/c/tests/test_bsdf.c \
     "$lib/libmcverify.a" "${native_libs[@]}" -o "$out/test_bsdf"
-"$out/test_bsdf"
 "$out/test_capi"
-
-echo "== C BSDF test (C99, static library)"
-cc -std=c99 -D_POSIX_C_SOURCE=200809L -Wall -Wextra -Werror -pedantic -O2 \
-    -I bindings/c/include bindings/c/tests/test_bsdf.c \
-    "$lib/libmcverify.a" "${native_libs[@]}" -o "$out/test_bsdf"
 "$out/test_bsdf"
 
 echo "== C++ example (C++17, shared library)"

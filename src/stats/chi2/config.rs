@@ -59,7 +59,8 @@ pub enum Cells {
     #[default]
     EqualArea,
     /// The resolution rule ([`crate::stats::domain::Grid::equal_probability`]): equal probability
-    /// along each axis under the claimed density, inside the support's box.
+    /// along each axis under the claimed density, inside the support's box, tested at two
+    /// resolutions (that grid and its coarse merge, see `coarse`) with Bonferroni over the two.
     EqualProbability,
 }
 

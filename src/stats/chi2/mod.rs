@@ -29,6 +29,7 @@ pub mod batch;
 mod binning;
 mod cache;
 mod checks;
+mod coarse;
 pub mod config;
 mod jacobian;
 pub mod part;
@@ -40,6 +41,7 @@ pub mod source;
 pub use batch::{Abort, BatchMapSource, BatchResult, BatchStreamSource, abort};
 pub use binning::{histogram, histogram_units, simd_path};
 pub use cache::{IntegralCache, Integrals};
+pub use coarse::COARSE_CELLS;
 pub use config::{Cells, Config, MAX_CHECKS, MAX_SAMPLES, Precision, default_resolution};
 pub use part::{Counts, Done, Part, SHARD_BLOCK, run_part};
 pub use pearson::{chi2_sf, sidak};
@@ -108,12 +110,32 @@ pub struct Outcome {
     /// the cubature's refinement (0 when the support is described completely; otherwise the
     /// reason says so and names the worst cell; see `stats::domain::count_tolerance`).
     pub unconverged_cells: u32,
+    /// Under the resolution rule, the coarse half of its two-resolution test (see `coarse`);
+    /// `p_value` is then the Bonferroni combination of the two.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub coarse: Option<CoarseOutcome>,
     /// Counts, for plots.
     #[serde(skip)]
     pub histogram: Option<Histogram>,
     /// First points in parameter coordinates, for scatter plots.
     #[serde(skip)]
     pub points: Vec<DVec2>,
+}
+
+/// The two resolutions of a test under the resolution rule: the fine grid's own p-value and
+/// the coarse grid's statistic (the outcome's `statistic` and `dof` are the fine grid's).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CoarseOutcome {
+    /// Groups `[nx, ny]` of the coarse grid.
+    pub resolution: [u32; 2],
+    /// Pearson's statistic on the coarse grid.
+    pub statistic: f64,
+    /// Its degrees of freedom (pooled groups - 1).
+    pub dof: u32,
+    /// Its p-value.
+    pub p_value: f64,
+    /// The fine grid's p-value.
+    pub fine_p_value: f64,
 }
 
 impl Outcome {
@@ -136,6 +158,7 @@ impl Outcome {
             max_inverse_error: None,
             max_jacobian_error: None,
             unconverged_cells: 0,
+            coarse: None,
             histogram: None,
             points: Vec::new(),
         }

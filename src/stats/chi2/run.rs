@@ -5,13 +5,14 @@
 use super::binning::{histogram, histogram_units};
 use super::cache::{IntegralCache, Integrals};
 use super::checks::{Checks, check_first};
+use super::coarse::{self, COARSE_CELLS};
 use super::config::{Cells, Config, default_resolution};
 use super::jacobian::{JacobianFinding, check_jacobian};
 use super::part::{Counts, Failure};
 use super::pearson::{chi2_sf, pearson};
 use super::reasons::{self, Reason};
 use super::source::{Bad, Source};
-use super::{Histogram, Outcome};
+use super::{CoarseOutcome, Histogram, Outcome};
 use crate::stats::domain::{Domain, DomainError, DomainPoint, Grid, Integrate, cell_integrals};
 use crate::support::Support;
 use glam::DVec2;
@@ -160,11 +161,12 @@ where
     })
 }
 
-/// The grid a test of `cfg` on `domain` bins into: equal areas ([`uniform_grid`]), or under
-/// [`Cells::EqualProbability`] the resolution rule's ([`Grid::equal_probability`], about
-/// `cfg.resolution` or the domain's default cells of equal probability along each axis under the
-/// density `integrate` integrates; memoised in `cache` per test name), with the precision's unit-length and cubature tolerances and the number of
-/// samples its expected counts serve.
+/// The grid a test of `cfg` on `domain` bins into: under [`Cells::EqualProbability`] (the
+/// default) the resolution rule's ([`Grid::equal_probability`]: about `cfg.resolution` or the
+/// domain's default cells of equal probability along each axis under the density `integrate`
+/// integrates, memoised in `cache` per test name), under [`Cells::EqualArea`] equal cells
+/// ([`uniform_grid`]); with the precision's unit-length and cubature tolerances and the number
+/// of samples its expected counts serve.
 pub fn test_grid(
     name: &str,
     domain: Domain,
@@ -172,9 +174,7 @@ pub fn test_grid(
     cache: Option<&IntegralCache>,
     integrate: &mut Integrate,
 ) -> Result<Grid, DomainError> {
-    let res = cfg
-        .resolution
-        .unwrap_or_else(|| default_resolution(&domain));
+    let res = resolution(domain, cfg);
     let rel = cfg.cubature_tolerance();
     if cfg.cells == Cells::EqualArea {
         return uniform_grid(domain, cfg);
@@ -190,10 +190,16 @@ pub fn test_grid(
 /// Equal cells at `cfg.resolution` or the domain's default, with the test's tolerances: the grid
 /// a failure before the rule's grid exists reports.
 pub fn uniform_grid(domain: Domain, cfg: &Config) -> Result<Grid, DomainError> {
-    let res = cfg
-        .resolution
-        .unwrap_or_else(|| default_resolution(&domain));
-    Ok(with_test_tolerances(Grid::new(domain, res)?, cfg))
+    Ok(with_test_tolerances(
+        Grid::new(domain, resolution(domain, cfg))?,
+        cfg,
+    ))
+}
+
+/// `cfg.resolution`, or the domain's default.
+fn resolution(domain: Domain, cfg: &Config) -> [u32; 2] {
+    cfg.resolution
+        .unwrap_or_else(|| default_resolution(&domain))
 }
 
 fn with_test_tolerances(grid: Grid, cfg: &Config) -> Grid {
@@ -434,7 +440,16 @@ fn pearson_test(
 ) {
     let pr = pearson(&observed, &expected, cfg.min_expected);
     let dof = pr.cells.saturating_sub(1);
-    let p = chi2_sf(pr.statistic, dof);
+    let fine_p = chi2_sf(pr.statistic, dof);
+    out.coarse = match cfg.cells {
+        Cells::EqualProbability => coarse_test(&observed, &expected, grid, cfg, fine_p),
+        Cells::EqualArea => None,
+    };
+    // Bonferroni over the two resolutions (see `coarse`).
+    let p = match &out.coarse {
+        Some(c) => (2.0 * fine_p.min(c.p_value)).min(1.0),
+        None => fine_p,
+    };
     out.statistic = Some(pr.statistic);
     out.dof = Some(dof);
     out.p_value = Some(p);
@@ -453,11 +468,43 @@ fn pearson_test(
         ));
     }
     if stray == 0 && !(p >= cfg.alpha) {
+        let two = match &out.coarse {
+            Some(c) => format!(
+                "; coarse {}x{}: chi^2 = {:.1}, dof = {}, p = {:.3e}; Bonferroni over the two",
+                c.resolution[0], c.resolution[1], c.statistic, c.dof, c.p_value
+            ),
+            None => String::new(),
+        };
         fail.note(format!(
-            "p = {p:.3e} < alpha = {:.3e}: the samples do not follow the claimed pdf (chi^2 = {:.1}, dof = {dof})",
+            "p = {p:.3e} < alpha = {:.3e}: the samples do not follow the claimed pdf (chi^2 = {:.1}, dof = {dof}{two})",
             cfg.alpha, pr.statistic
         ));
     }
+}
+
+/// The coarse half of the rule's two-resolution test, when the coarse grid is coarser than the
+/// fine one and leaves at least one degree of freedom (otherwise the fine test stands alone,
+/// at the whole alpha).
+fn coarse_test(
+    observed: &[u64],
+    expected: &[f64],
+    grid: &Grid,
+    cfg: &Config,
+    fine_p: f64,
+) -> Option<CoarseOutcome> {
+    let c = coarse::merge(grid.nx, grid.ny, observed, expected, COARSE_CELLS);
+    if c.nx * c.ny >= grid.nx * grid.ny {
+        return None;
+    }
+    let pr = pearson(&c.observed, &c.expected, cfg.min_expected);
+    let dof = pr.cells.checked_sub(1).filter(|&d| d > 0)?;
+    Some(CoarseOutcome {
+        resolution: [c.nx, c.ny],
+        statistic: pr.statistic,
+        dof,
+        p_value: chi2_sf(pr.statistic, dof),
+        fine_p_value: fine_p,
+    })
 }
 
 #[cfg(test)]

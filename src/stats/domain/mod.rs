@@ -214,7 +214,8 @@ impl Grid {
     }
 
     /// Share of phi cell `ix`'s width within which a direction's azimuth takes the exact path.
-    pub fn phi_margin(&self, ix: u32) -> f64 {
+    #[cfg(test)]
+    fn phi_margin(&self, ix: u32) -> f64 {
         let (a, b) = self.ax.cell(ix);
         2.0 * self.phi_tol / (b - a)
     }

@@ -19,6 +19,9 @@
 //! cap in one row of an equal-area grid). The marginals are cell integrals of the same cubature
 //! that gives the expected counts ([`super::cell_integrals`]), so the rule sees the density's mass
 //! wherever the expected counts do.
+//!
+//! Under `chi2::Cells::EqualProbability` the test adds a second, coarse resolution merged from
+//! this grid (`chi2::coarse`), since one fine grid dilutes an error spread over many cells.
 
 use super::axis::Axis;
 use super::{CellIntegrals, DensityFault, Domain, DomainError, Grid};

@@ -338,5 +338,47 @@ mod tests {
             rule.resolution
         );
         assert!(rule.accepted, "{}", rule.reason);
+        // Two resolutions, Bonferroni over the two; equal areas have one.
+        let c = rule.coarse.as_ref().expect("the coarse test");
+        assert!(
+            c.resolution[0] <= 8 && c.resolution[1] <= 8,
+            "{:?}",
+            c.resolution
+        );
+        assert!(c.dof > 0 && c.dof < rule.dof.unwrap());
+        let p = (2.0 * c.fine_p_value.min(c.p_value)).min(1.0);
+        assert_eq!(rule.p_value, Some(p));
+        assert!(own.coarse.is_none());
+    }
+
+    /// Why the rule tests two resolutions: a GGX lobe 0.8 % too wide, at N = 10^6 and the gate's
+    /// level, seed 0 (fixed before the run). Its power there is 290/300 on the rule
+    /// (`experiments/rule/chi2-subtle-power-rule.toml`), so this test fails for about 3 % of
+    /// seeds; the fine grid alone found it at 1 of 100 seeds.
+    #[test]
+    fn the_coarse_resolution_sees_a_lobe_width_error_the_fine_grid_misses() {
+        use crate::study::chi2::{Spec, alpha_per_test};
+        let alpha = alpha_per_test(&Spec::default()).unwrap();
+        let case = planted_cases()
+            .into_iter()
+            .find(|c| c.id == "planted_ggx_alpha_0p8pct_no_inverse")
+            .expect("the bug");
+        let cfg = Config {
+            samples: 1_000_000,
+            alpha,
+            cells: Cells::EqualProbability,
+            keep_points: 0,
+            ..Config::default()
+        };
+        let o = case.run(&cfg).unwrap();
+        let c = o.coarse.as_ref().expect("the coarse test");
+        assert!(!o.accepted, "{}", o.reason);
+        assert!(
+            o.reason.contains("coarse") && o.reason.contains("Bonferroni"),
+            "{}",
+            o.reason
+        );
+        assert!(c.p_value < alpha / 2.0, "coarse p = {}", c.p_value);
+        assert!(c.fine_p_value >= alpha, "fine p = {}", c.fine_p_value);
     }
 }
