@@ -15,6 +15,8 @@
 //! Bonferroni: `p = min(1, 2 min(p_fine, p_coarse))`, at most alpha under the null hypothesis
 //! whatever the dependence.
 
+use crate::stats::domain::nearest_quantile_boundaries;
+
 /// Groups of equal probability per axis of the coarse grid (a line gets this many cells, a plane
 /// or the sphere this many squared).
 pub const COARSE_CELLS: u32 = 8;
@@ -62,24 +64,8 @@ pub(super) fn merge(nx: u32, ny: u32, observed: &[u64], expected: &[f64], k: u32
 /// groups: cuts at the fine boundaries nearest the quantiles `j/k` of the cumulative mass
 /// (quantiles that meet on one boundary merge, so there may be fewer than `k` groups).
 fn groups(m: &[f64], k: u32) -> (Vec<u32>, u32) {
-    let total: f64 = m.iter().sum();
-    let mut cum = Vec::with_capacity(m.len() + 1);
-    let mut s = 0.0;
-    cum.push(s);
-    for &v in m {
-        s += v;
-        cum.push(s);
-    }
-    let mut cuts: Vec<usize> = (1..k)
-        .map(|j| {
-            let t = total * j as f64 / k as f64;
-            let b = cum.partition_point(|&c| c < t);
-            if b > 0 && t - cum[b - 1] < cum[b] - t {
-                b - 1
-            } else {
-                b
-            }
-        })
+    let mut cuts: Vec<usize> = nearest_quantile_boundaries(m, k)
+        .into_iter()
         .filter(|&b| b > 0 && b < m.len())
         .collect();
     cuts.dedup();

@@ -25,6 +25,7 @@ mod rule;
 mod sphere;
 
 pub use integrals::{CellIntegrals, DensityFault, cell_integrals, count_tolerance};
+pub(crate) use rule::nearest_quantile_boundaries;
 pub use rule::{Integrate, MAX_LATTICE, STEPS_PER_CELL};
 
 use axis::Axis;

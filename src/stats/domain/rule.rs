@@ -132,6 +132,30 @@ fn strips(
     Ok(integrate(&g)?.ok().map(|c| c.values))
 }
 
+/// For each quantile `k/n` (k = 1..n-1) of the cumulative mass of `m`, the boundary index in
+/// `0..=m.len()` nearest it: the first whose cumulative mass reaches it, or the one before if
+/// that is nearer. Non-decreasing in k.
+pub(crate) fn nearest_quantile_boundaries(m: &[f64], n: u32) -> Vec<usize> {
+    let mut cum = Vec::with_capacity(m.len() + 1);
+    let mut s = 0.0;
+    cum.push(s);
+    for &v in m {
+        s += v;
+        cum.push(s);
+    }
+    (1..n)
+        .map(|k| {
+            let t = s * k as f64 / n as f64;
+            let j = cum.partition_point(|&c| c < t);
+            if j > 0 && t - cum[j - 1] < cum[j] - t {
+                j - 1
+            } else {
+                j
+            }
+        })
+        .collect()
+}
+
 /// First and last index with positive mass.
 fn positive_span(m: &[f64]) -> Option<(usize, usize)> {
     let j0 = m.iter().position(|&v| v > 0.0)?;
@@ -143,25 +167,12 @@ fn positive_span(m: &[f64]) -> Option<(usize, usize)> {
 /// nearest each quantile `k/n` of the cumulative mass, and the ends of runs of zero mass;
 /// increasing, without repeats.
 fn equal_probability_cuts(m: &[f64], n: u32) -> Vec<u32> {
-    let mut cum = Vec::with_capacity(m.len() + 1);
-    let mut s = 0.0;
-    cum.push(s);
-    for &v in m {
-        s += v;
-        cum.push(s);
-    }
     let mut cuts = vec![0, m.len() as u32];
-    for k in 1..n {
-        let t = s * k as f64 / n as f64;
-        // First index whose cumulative mass reaches t, or the one before if it is nearer.
-        let j = cum.partition_point(|&c| c < t);
-        let j = if j > 0 && t - cum[j - 1] < cum[j] - t {
-            j - 1
-        } else {
-            j
-        };
-        cuts.push(j as u32);
-    }
+    cuts.extend(
+        nearest_quantile_boundaries(m, n)
+            .into_iter()
+            .map(|j| j as u32),
+    );
     for j in 1..m.len() {
         if (m[j - 1] > 0.0) != (m[j] > 0.0) {
             cuts.push(j as u32);
