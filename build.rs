@@ -40,8 +40,16 @@ fn git_revision(root: &Path) -> Option<String> {
         .unwrap_or_else(|_| dir.clone());
     let loose = common.join(r);
     let packed = common.join("packed-refs");
-    println!("cargo:rerun-if-changed={}", loose.display());
-    println!("cargo:rerun-if-changed={}", packed.display());
+    // Watch only paths that exist: cargo treats a missing one as changed, so the crate would be
+    // rebuilt on every cargo command. The loose ref's folder sees the ref created, moved or
+    // packed away.
+    for watched in [loose.parent().map(Path::to_path_buf), Some(packed.clone())]
+        .into_iter()
+        .flatten()
+        .filter(|p| p.exists())
+    {
+        println!("cargo:rerun-if-changed={}", watched.display());
+    }
     if let Ok(id) = std::fs::read_to_string(&loose) {
         return Some(id.trim().to_string());
     }
