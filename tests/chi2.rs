@@ -207,10 +207,11 @@ fn exact_integration_holds_at_1e8_samples() {
     assert!(bad.is_empty(), "{bad:#?}");
 }
 
-/// Over 200 seeds the rejection rate of correct warps at alpha = 0.01 is consistent with 0.01: the
-/// 99 % Clopper-Pearson interval of the observed rate contains it, and the p-values are uniform
-/// (KS distance below its 1 % critical value). Both checks have a false-alarm rate of about 1 %,
-/// and the seeds are fixed.
+/// Over 200 seeds the rejection rate of correct warps at alpha = 0.01 is not above 0.01: the
+/// 99 % Clopper-Pearson interval's lower end is at most 0.01 (one-sided, since the two
+/// resolutions' Bonferroni p-value is conservative), and the fine and the coarse p-values are
+/// each uniform (KS distance below its 1 % critical value). Each check has a false-alarm rate of
+/// at most about 1 %, and the seeds are fixed.
 #[test]
 fn false_alarm_rate_matches_alpha() {
     let spec = FalseAlarmSpec {
@@ -245,6 +246,15 @@ fn false_alarm_rate_matches_alpha() {
         r.ks_distance,
         r.ks_critical_99
     );
+    // The gate's cells test two resolutions: the rate is checked one-sided (Bonferroni is
+    // conservative), and the coarse p-values must be uniform as well as the fine ones.
+    assert!(r.one_sided);
+    let coarse = r.coarse_ks_distance.expect("two resolutions");
+    assert!(
+        coarse < r.ks_critical_99,
+        "coarse KS {coarse} >= {}",
+        r.ks_critical_99
+    );
     for c in &r.cases {
         assert!(
             c.other_failures.is_empty(),
@@ -275,6 +285,19 @@ fn results_do_not_depend_on_the_thread_count() {
     assert!(a == b, "results differ between 1 and 3 threads");
 }
 
+/// The spec of the false-alarm records below (every correct warp, 40 seeds) and its cases.
+fn records_spec() -> (FalseAlarmSpec, Vec<catalog::Case>) {
+    let spec = FalseAlarmSpec {
+        samples: 1000,
+        seed: 0,
+        seeds: 40,
+        alpha: 0.01,
+        warps: vec!["*".into()],
+    };
+    let cases = select(&spec.warps, false).unwrap();
+    (spec, cases)
+}
+
 /// One warp with an inflated false-alarm rate cannot hide in the pool: 45 warps x 40 seeds of
 /// test records where every warp but one rejects once at most, with uniform p-values, and one
 /// warp rejects 8 of its 40 (20x the level; p-values piled near 0). The pooled rate (16 / 1800,
@@ -284,14 +307,7 @@ fn results_do_not_depend_on_the_thread_count() {
 #[test]
 fn one_inflated_warp_is_flagged_by_the_per_warp_checks() {
     use mcverify::study::chi2::false_alarm::{FalseAlarmTest, assemble};
-    let spec = FalseAlarmSpec {
-        samples: 1000,
-        seed: 0,
-        seeds: 40,
-        alpha: 0.01,
-        warps: vec!["*".into()],
-    };
-    let cases = select(&spec.warps, false).unwrap();
+    let (spec, cases) = records_spec();
     let bad = 7;
     let mut tests = Vec::new();
     let mut extra = 16 - 8;
@@ -311,6 +327,7 @@ fn one_inflated_warp_is_flagged_by_the_per_warp_checks() {
             };
             tests.push(FalseAlarmTest {
                 p_value: Some(p),
+                resolutions: None,
                 rejected: p < 0.01,
                 reason: (p < 0.01).then(|| "p-value below alpha".into()),
             });
@@ -340,4 +357,43 @@ fn one_inflated_warp_is_flagged_by_the_per_warp_checks() {
         r.flagged
     );
     assert_eq!(r.flagged_from, 5);
+}
+
+/// Under two resolutions (the gate's cells) a warp whose coarse p-values pile near 0 while its
+/// fine ones are uniform is flagged by the coarse Anderson-Darling check alone, and the
+/// conservative Bonferroni rate (well below alpha) counts as not above alpha: 45 warps x 40 seeds
+/// of test records, the bad warp's coarse p-values `((s + 0.5) / 40)^3`, no test rejected.
+#[test]
+fn a_warp_with_skewed_coarse_p_values_is_flagged_under_two_resolutions() {
+    use mcverify::study::chi2::false_alarm::{FalseAlarmTest, assemble};
+    let (spec, cases) = records_spec();
+    let bad = 3;
+    let mut tests = Vec::new();
+    for c in 0..cases.len() {
+        for s in 0..40u32 {
+            let u = (s as f64 + 0.5) / 40.0;
+            let fine = (u + c as f64 * 0.001).min(1.0);
+            let coarse = if c == bad {
+                u.powi(3).max(0.011)
+            } else {
+                1.0 - u
+            };
+            tests.push(FalseAlarmTest {
+                p_value: Some((2.0 * fine.min(coarse)).min(1.0)),
+                resolutions: Some([fine, coarse]),
+                rejected: false,
+                reason: None,
+            });
+        }
+    }
+    let r = assemble(&spec, tests).unwrap();
+    assert!(r.one_sided && r.consistent, "{:?}", r.interval_99);
+    assert!(r.coarse_ks_distance.is_some());
+    let name = &cases[bad].name;
+    assert_eq!(r.flagged.len(), 1, "{:#?}", r.flagged);
+    assert!(
+        r.flagged[0].starts_with(name.as_str()) && r.flagged[0].contains("coarse resolution"),
+        "{:#?}",
+        r.flagged
+    );
 }

@@ -258,9 +258,11 @@ fn unconverged_cells_are_named_where_they_matter() {
         "the step's cell matters only at {matters:e} samples"
     );
     let at = |samples: u64| {
+        // The two equal cells above (the rule would move the cut).
         let cfg = Config {
             samples,
             resolution: Some(res),
+            cells: mcverify::stats::chi2::Cells::EqualArea,
             ..Config::default()
         };
         test_warp(&UndeclaredStep, &cfg).unwrap()

@@ -47,7 +47,7 @@
 use crate::bsdf::{Bsdf, Lobes, is_direction};
 use crate::rng::{self, Counter};
 use crate::stats::chi2::{
-    Config, IntegralCache, Outcome, StreamRng, StreamSource, case_key, default_resolution,
+    Cells, Config, IntegralCache, Outcome, StreamRng, StreamSource, case_key, default_resolution,
     panic_message, run_cached, sidak, test_grid,
 };
 use crate::stats::domain::{CellIntegrals, Domain, DomainError, DomainPoint, Grid, cell_integrals};
@@ -428,12 +428,27 @@ fn checks_at(
         inverse_checks: 0,
         jacobian_checks: 0,
         keep_points: 0,
+        // Equal areas for every BSDF, a shipped model or a user's: a BSDF's support is declared
+        // as the whole (hemi)sphere, but its density is often 0 on part of it (a rough
+        // dielectric's transmission where the half-vector would lie below the surface), and the
+        // rule's wide cells there let the cubature read 0 for a cell a sample can reach (a false
+        // rejection, measured on rough_dielectric(ggx, alpha=0.3, eta=1.5)); the rule's
+        // marginals per incident direction also cost the BSDF suite 4x (tests/bsdf.rs 313 s
+        // against 70 s).
+        cells: Cells::EqualArea,
         ..Config::default()
     };
     chi2_cfg.validate()?;
     let mut integrate =
         |g: &Grid| cell_integrals(g, &support, |c| bsdf.pdf(wi, DVec3::from_param(c)));
-    let grid = test_grid(&case, Domain::Sphere, &chi2_cfg, None, &mut integrate)?;
+    let grid = test_grid(
+        &case,
+        Domain::Sphere,
+        &support,
+        &chi2_cfg,
+        None,
+        &mut integrate,
+    )?;
     // 4. Normalisation.
     let pdf_cells = match cell_integrals(&grid, &support, |c| bsdf.pdf(wi, DVec3::from_param(c)))? {
         Ok(c) => c,

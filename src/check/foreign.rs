@@ -179,7 +179,14 @@ fn typed<P: Row>(
         let mut memo = Memo::<f64>::new();
         let mut integrate =
             |g: &Grid| integrals_by_level::<P>(g, &w.support, w.pdf, batch, &mut memo);
-        let grid = test_grid(&w.name, domain, cfg, Some(cache), &mut integrate)?;
+        let grid = test_grid(
+            &w.name,
+            domain,
+            &w.support,
+            cfg,
+            Some(cache),
+            &mut integrate,
+        )?;
         match w.sample {
             ForeignSampler::Map(f) => {
                 // The rows go to the callback and from it to the histogram as they are.

@@ -26,10 +26,10 @@ pub struct Args {
     /// Precision of the code under test (`f64` or `f32`): floors under the tolerances.
     #[arg(long, default_value = "f64", value_parser = parse_precision)]
     precision: Precision,
-    /// Where the cells lie: `equal_area` (the gate's grids) or `equal_probability` (the
-    /// resolution rule: equal probability along each axis under the claimed density, inside the
-    /// support's box, the same for every warp).
-    #[arg(long, default_value = "equal_area", value_parser = parse_cells)]
+    /// Where the cells lie: `equal_probability` (the default, the resolution rule: equal
+    /// probability along each axis under the claimed density, inside the support's box, the
+    /// same for every warp, tested at two resolutions) or `equal_area`.
+    #[arg(long, default_value = "equal_probability", value_parser = parse_cells)]
     cells: Cells,
     /// Leave out the planted bugs.
     #[arg(long)]

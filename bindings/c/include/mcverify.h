@@ -107,7 +107,10 @@ typedef struct mcv_config mcv_config;
 #define MCV_F32 1
 
 /** New config in *out: 10^6 samples, seed 0, the domain's default resolution (line 64, plane
- *  50 x 50, sphere 101 x 50), alpha 0.01, MCV_F64, batches of 65536 rows, threads 0. */
+ *  50 x 50, sphere 101 x 50: about that many cells of equal probability under the claimed
+ *  density inside the support's box, the resolution rule of every test, plus one empty cell on
+ *  each side of the box that the support leaves out), alpha 0.01, MCV_F64, batches of 65536
+ *  rows, threads 0. */
 int mcv_config_new(mcv_config **out);
 /** Free a config (NULL does nothing). */
 void mcv_config_free(mcv_config *cfg);

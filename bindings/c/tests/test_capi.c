@@ -334,7 +334,9 @@ static void test_correct_warp(void) {
     const uint64_t *obs;
     const double *exp_;
     OK(mcv_outcome_histogram(o, &nx, &ny, &obs, &exp_));
-    CHECK(nx == 101 && ny == 50);
+    /* The resolution rule's cells: 50 rows of equal probability over the hemisphere (the
+       support's box) and one empty row below it, where any sample is a stray. */
+    CHECK(nx == 101 && ny == 51);
     uint64_t total = 0;
     double expected = 0.0;
     for (uint32_t i = 0; i < nx * ny; i++) total += obs[i], expected += exp_[i];

@@ -26,11 +26,12 @@ const CACHE_ENTRIES: usize = 32;
 const MAX_BATCH: usize = 1 << 26;
 
 /// Most density values one test asks of the pdf callback, or [`PDF_PER_CELL`] per histogram
-/// cell if that is more. A smooth density on the default grids needs far fewer (the cosine
-/// hemisphere at 101 x 50 cells: 2.1e5 values with its support, 4.1e5 without); the cubature's
-/// levels grow four-fold each, so a density it cannot converge on crosses this bound within a
-/// few levels.
-const PDF_BUDGET: u64 = 1 << 22;
+/// cell if that is more. A smooth density needs fewer, though the resolution rule's marginals
+/// (strips spanning the whole domain, cut along the support) take most of them: measured with a
+/// counting callback at 10^4 samples, the cosine hemisphere 7.9e5 values in all, the uniform disk
+/// 3.8e6 (its strips are cut in polar coordinates). The cubature's levels grow four-fold each,
+/// so a density it cannot converge on crosses this bound within a few levels.
+const PDF_BUDGET: u64 = 1 << 24;
 /// See [`PDF_BUDGET`].
 const PDF_PER_CELL: u64 = 256;
 

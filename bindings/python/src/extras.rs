@@ -65,7 +65,7 @@ pub fn discrepancy(py: Python<'_>, x: PyReadonlyArray2<'_, f64>, method: &str) -
     Ok(py.detach(|| mcverify::stats::discrepancy::discrepancy(&ps, m)))
 }
 
-/// The registered chi-square cases: `[{id, name, planted, defect, resolution}]`.
+/// The registered chi-square cases: `[{id, name, planted, defect}]`.
 #[pyfunction]
 pub fn warps(py: Python<'_>) -> PyResult<Vec<Bound<'_, PyDict>>> {
     mcverify::study::catalog::suite()
@@ -76,7 +76,6 @@ pub fn warps(py: Python<'_>) -> PyResult<Vec<Bound<'_, PyDict>>> {
             d.set_item("name", &c.name)?;
             d.set_item("planted", c.planted)?;
             d.set_item("defect", c.defect)?;
-            d.set_item("resolution", c.resolution)?;
             Ok(d)
         })
         .collect()

@@ -39,8 +39,10 @@ def test_accepts_a_correct_warp():
     assert r.samples == N and r.dof > 100 and 0.01 <= r.p_value <= 1
     assert abs(r.pdf_integral - 1) < 1e-9
     assert r.max_inverse_error < 1e-9
-    assert r.observed.shape == (50, 101) and r.observed.dtype == np.uint64
-    assert r.expected.shape == (50, 101)
+    # The resolution rule's cells: 50 rows of equal probability over the hemisphere (the
+    # support's box) and one empty row below it, where any sample is a stray.
+    assert r.observed.shape == (51, 101) and r.observed.dtype == np.uint64
+    assert r.expected.shape == (51, 101) and r.expected[0].sum() == 0
     assert int(r.observed.sum()) == N
     assert abs(r.expected.sum() - N) < 1e-3 * N
 

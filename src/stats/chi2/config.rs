@@ -38,36 +38,35 @@ pub struct Config {
     /// (see [`Precision`]). Not serialised when it is the default, `f64`.
     #[serde(skip_serializing_if = "Precision::is_f64")]
     pub precision: Precision,
-    /// Where the cells lie: equal areas (the default, for now) or the resolution rule's equal
-    /// probabilities. Not serialised when it is the default.
-    #[serde(skip_serializing_if = "Cells::is_equal_area")]
+    /// Where the cells lie: the resolution rule's equal probabilities (the default) or equal
+    /// areas. Not serialised when it is the default.
+    #[serde(skip_serializing_if = "Cells::is_default")]
     pub cells: Cells,
 }
 
 /// Where a test's cells lie.
 ///
-/// The resolution rule is opt-in for now: it depends only on the claimed density and the
-/// support, but its marginals cost up to seconds per lobe case (strips spanning a sharp peak),
-/// and the gate's sample counts were measured on equal areas. The registered lobes keep their
-/// own equal-area grids under `EqualArea`; under `EqualProbability` every case, registered or
-/// not, gets the rule.
+/// The default is the resolution rule: its cells depend only on the claimed density and the
+/// declared support, never on the samples, and every test gets them the same way, a registered
+/// warp, a planted bug or a user's code (no case has a grid of its own). Equal areas stay
+/// available for comparison (`--cells equal_area`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Cells {
     /// Equal areas in parameter coordinates over the whole domain
-    /// ([`crate::stats::domain::Grid::new`]).
-    #[default]
+    /// ([`crate::stats::domain::Grid::new`]), one resolution.
     EqualArea,
     /// The resolution rule ([`crate::stats::domain::Grid::equal_probability`]): equal probability
     /// along each axis under the claimed density, inside the support's box, tested at two
     /// resolutions (that grid and its coarse merge, see `coarse`) with Bonferroni over the two.
+    #[default]
     EqualProbability,
 }
 
 impl Cells {
     /// Whether this is the default (for serde's `skip_serializing_if`).
-    pub fn is_equal_area(&self) -> bool {
-        *self == Cells::EqualArea
+    pub fn is_default(&self) -> bool {
+        *self == Cells::default()
     }
 
     /// Parse `"equal_area"` or `"equal_probability"`.
@@ -151,7 +150,7 @@ impl Default for Config {
             integral_tolerance: 1e-6,
             keep_points: 2000,
             precision: Precision::F64,
-            cells: Cells::EqualArea,
+            cells: Cells::default(),
         }
     }
 }

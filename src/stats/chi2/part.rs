@@ -151,7 +151,7 @@ fn count<P: DomainPoint, S: Source<P>>(
     cfg.validate()?;
     let grid = match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         let mut integrate = |g: &Grid| cell_integrals(g, support, |c| pdf(P::from_param(c)));
-        test_grid(name, domain, cfg, cache, &mut integrate)
+        test_grid(name, domain, support, cfg, cache, &mut integrate)
     })) {
         Ok(g) => g?,
         // The density panicked while the rule integrated it: the shard's failure.

@@ -131,7 +131,7 @@ where
     let fallback = uniform_grid(domain, cfg)?;
     guarded(name, &fallback, cfg, || {
         let mut integrate = |g: &Grid| cell_integrals(g, support, |c| pdf(P::from_param(c)));
-        let grid = test_grid(name, domain, cfg, cache, &mut integrate)?;
+        let grid = test_grid(name, domain, support, cfg, cache, &mut integrate)?;
         if let Some(c) = given {
             // The shards' failure decides, as it would have decided the one-piece test.
             if let Some(f) = &c.failure {
@@ -170,6 +170,7 @@ where
 pub fn test_grid(
     name: &str,
     domain: Domain,
+    support: &Support,
     cfg: &Config,
     cache: Option<&IntegralCache>,
     integrate: &mut Integrate,
@@ -179,7 +180,7 @@ pub fn test_grid(
     if cfg.cells == Cells::EqualArea {
         return uniform_grid(domain, cfg);
     }
-    let mut make = || Grid::equal_probability(domain, res, rel, integrate);
+    let mut make = || Grid::equal_probability(domain, support, res, rel, integrate);
     let grid = match cache {
         Some(c) => c.grid_or_compute(name, domain, res, rel, make)?,
         None => make()?,

@@ -189,10 +189,8 @@ impl Kind for Bench {
 
 #[cfg(test)]
 mod tests {
-    use super::spec::scaling_case;
     use super::*;
     use crate::stats::domain::Domain;
-    use crate::study::catalog;
 
     #[test]
     fn the_default_spec_is_valid_and_bad_values_name_their_field() {
@@ -233,16 +231,6 @@ mod tests {
             "render_scaling.triangles",
         );
         bad(|s| s.render_scaling.res = 0, "render_scaling.res");
-    }
-
-    #[test]
-    fn a_lobe_with_a_fixed_resolution_cannot_scale_in_cells() {
-        let fixed = catalog::correct_cases()
-            .into_iter()
-            .find(|c| c.resolution.is_some())
-            .expect("the lobes fix their resolution");
-        let e = scaling_case(&fixed.name).unwrap_err();
-        assert!(e.to_string().contains("fixed histogram resolution"), "{e}");
     }
 
     #[test]

@@ -94,7 +94,7 @@ impl Default for Chi2Spec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Chi2ScalingSpec {
-    /// The warp (id or name of one correct case without a fixed resolution).
+    /// The warp (id or name of one correct case).
     pub warp: String,
     /// The ladder of sample counts (at the warp's default resolution).
     pub n: Vec<u64>,
@@ -470,13 +470,5 @@ pub(super) fn scaling_case(warp: &str) -> Result<usize, SpecError> {
             "the id or name of a registered correct warp",
         ));
     };
-    if cases[i].resolution.is_some() {
-        return Err(SpecError::field(
-            "chi2_scaling.warp",
-            format!("{warp:?}"),
-            "a warp without a fixed histogram resolution",
-        )
-        .with_hint("its cell count cannot be varied"));
-    }
     Ok(i)
 }

@@ -2,6 +2,12 @@
 //! uncorrected level, then the pooled rejection rate's exact interval and the p-values' KS
 //! distance, and per warp its rejection count (exact binomial upper tail) and its p-values'
 //! Anderson-Darling statistic, so that one warp with an inflated rate cannot hide in the pool.
+//!
+//! Under the resolution rule a test's p-value is Bonferroni's over its two resolutions,
+//! `min(1, 2 min(p_fine, p_coarse))`: at most alpha under the null but not uniform (it is
+//! conservative, with a mass at 1). So the rate is checked one-sided (not above alpha), and the
+//! uniformity checks take the fine and the coarse p-values, each uniform under the null,
+//! separately.
 
 use super::FalseAlarmSpec;
 use super::measures::{
@@ -25,22 +31,28 @@ pub struct FalseAlarmCase {
     pub tests: u32,
     /// Tests that rejected.
     pub rejections: u32,
-    /// Kolmogorov-Smirnov distance of the p-values from the uniform distribution.
+    /// Kolmogorov-Smirnov distance of the (fine resolution's) p-values from the uniform
+    /// distribution.
     pub ks_distance: f64,
     /// `P(X >= rejections)` for `X ~ Binomial(tests, alpha)`: small when the warp's false-alarm
     /// rate is inflated.
     pub p_inflation: f64,
-    /// Anderson-Darling statistic of the warp's p-values against uniform.
+    /// Anderson-Darling statistic of the warp's (fine resolution's) p-values against uniform.
     pub ad_statistic: f64,
     /// Its p-value (limiting distribution).
     pub ad_p: f64,
+    /// Under the resolution rule: the Anderson-Darling statistic of the coarse resolution's
+    /// p-values and its p-value.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub coarse_ad: Option<[f64; 2]>,
     /// Reasons of the rejections that were not a small p-value (should be empty).
     pub other_failures: Vec<String>,
 }
 
 /// Family-wise level of the per-warp checks: 1 % over all warps, Sidak across warps (their
-/// tests draw independent streams) and Bonferroni over each warp's two checks (the rejection
-/// count and the Anderson-Darling statistic come from the same p-values).
+/// tests draw independent streams) and Bonferroni over each warp's checks (the rejection
+/// count and the Anderson-Darling statistics come from the same tests): two on equal areas,
+/// three under the resolution rule (its coarse p-values' Anderson-Darling statistic too).
 pub const PER_WARP_FAMILY_ALPHA: f64 = 0.01;
 
 /// Result of the false-alarm study.
@@ -58,13 +70,24 @@ pub struct FalseAlarmResult {
     pub rate: f64,
     /// Two-sided 99 % Clopper-Pearson interval of the rate.
     pub interval_99: [f64; 2],
-    /// Whether `alpha` lies inside the interval (the test's false-alarm rate is as stated).
+    /// Whether the rate is as stated: `alpha` inside the interval (equal areas, whose p-value is
+    /// exact), or under the resolution rule's Bonferroni p-value (conservative) the interval's
+    /// lower end at most `alpha` (the rate is not above alpha).
     pub consistent: bool,
-    /// KS distance of all p-values from uniform, and its 99 % critical value `1.628 / sqrt(n)`.
+    /// Under the resolution rule: `true`, the rate is checked one-sided.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub one_sided: bool,
+    /// KS distance of all (fine resolution's) p-values from uniform, and its 99 % critical value
+    /// `1.628 / sqrt(n)`.
     pub ks_distance: f64,
+    /// Under the resolution rule: the KS distance of all coarse p-values from uniform (the same
+    /// critical value).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub coarse_ks_distance: Option<f64>,
     /// Critical KS distance at level 0.01.
     pub ks_critical_99: f64,
-    /// Level of each per-warp check: `sidak(PER_WARP_FAMILY_ALPHA, warps) / 2`.
+    /// Level of each per-warp check: `sidak(PER_WARP_FAMILY_ALPHA, warps) / checks` (see
+    /// [`PER_WARP_FAMILY_ALPHA`]).
     pub per_warp_level: f64,
     /// Rejection count from which a warp is flagged as inflated (its binomial upper tail below
     /// `per_warp_level`).
@@ -81,6 +104,10 @@ pub struct FalseAlarmResult {
 pub struct FalseAlarmTest {
     /// The p-value, if the test got that far.
     pub p_value: Option<f64>,
+    /// Under the resolution rule: the fine and the coarse resolution's p-values (whose
+    /// Bonferroni combination is `p_value`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub resolutions: Option<[f64; 2]>,
     /// Whether the test rejected.
     pub rejected: bool,
     /// The reason of a rejection.
@@ -117,6 +144,7 @@ pub fn run_tests(
                 .map_err(|e| CaseError::new(&cases[c], e))?;
             Ok(FalseAlarmTest {
                 p_value: o.p_value,
+                resolutions: o.coarse.as_ref().map(|c| [c.fine_p_value, c.p_value]),
                 rejected: !o.accepted,
                 reason: (!o.accepted).then_some(o.reason),
             })
@@ -149,11 +177,20 @@ pub fn assemble(
         ))));
     }
     let mut out = Vec::new();
-    let mut all_p = Vec::new();
+    let (mut all_p, mut all_coarse) = (Vec::new(), Vec::new());
     for (c, case) in cases.iter().enumerate() {
         let o = &tests[c * seeds..(c + 1) * seeds];
-        let p: Vec<f64> = o.iter().filter_map(|x| x.p_value).collect();
+        // The fine resolution's p-value where there are two, else the test's.
+        let p: Vec<f64> = o
+            .iter()
+            .filter_map(|x| x.resolutions.map_or(x.p_value, |r| Some(r[0])))
+            .collect();
+        let coarse: Vec<f64> = o
+            .iter()
+            .filter_map(|x| x.resolutions.map(|r| r[1]))
+            .collect();
         all_p.extend(&p);
+        all_coarse.extend(&coarse);
         let other: Vec<String> = o
             .iter()
             .filter(|x| x.rejected && x.p_value.is_none_or(|p| p >= spec.alpha))
@@ -169,19 +206,30 @@ pub fn assemble(
             p_inflation: binomial_upper_tail(rejections, spec.seeds, spec.alpha),
             ad_statistic,
             ad_p,
+            coarse_ad: (!coarse.is_empty()).then(|| {
+                let (a, p) = anderson_darling_uniform(&coarse);
+                [a, p]
+            }),
             other_failures: other,
         });
     }
-    Ok(summarise(spec, out, &all_p))
+    Ok(summarise(spec, out, &all_p, &all_coarse))
 }
 
 /// The study's totals over its cases, and the per-warp checks.
-fn summarise(spec: &FalseAlarmSpec, cases: Vec<FalseAlarmCase>, all_p: &[f64]) -> FalseAlarmResult {
+fn summarise(
+    spec: &FalseAlarmSpec,
+    cases: Vec<FalseAlarmCase>,
+    all_p: &[f64],
+    all_coarse: &[f64],
+) -> FalseAlarmResult {
     let tests: u32 = cases.iter().map(|c| c.tests).sum();
     let rejections: u32 = cases.iter().map(|c| c.rejections).sum();
     let interval_99 = clopper_pearson(rejections, tests, 0.01);
     let ks = ks_uniform(all_p);
-    let level = sidak(PER_WARP_FAMILY_ALPHA, cases.len().max(1)) / 2.0;
+    let one_sided = !all_coarse.is_empty();
+    let checks = if one_sided { 3.0 } else { 2.0 };
+    let level = sidak(PER_WARP_FAMILY_ALPHA, cases.len().max(1)) / checks;
     let flagged = cases
         .iter()
         .flat_map(|c| {
@@ -198,6 +246,12 @@ fn summarise(spec: &FalseAlarmSpec, cases: Vec<FalseAlarmCase>, all_p: &[f64]) -
                     c.name, c.ad_statistic, c.ad_p
                 ));
             }
+            if let Some([a, p]) = c.coarse_ad.filter(|[_, p]| *p < level) {
+                why.push(format!(
+                    "{}: its coarse resolution's p-values are not uniform (Anderson-Darling A^2 = {a:.3}, p = {p:.2e} < {level:.2e})",
+                    c.name
+                ));
+            }
             why
         })
         .collect();
@@ -207,9 +261,11 @@ fn summarise(spec: &FalseAlarmSpec, cases: Vec<FalseAlarmCase>, all_p: &[f64]) -
         tests,
         rejections,
         rate: rejections as f64 / tests as f64,
-        consistent: interval_99[0] <= spec.alpha && spec.alpha <= interval_99[1],
+        consistent: interval_99[0] <= spec.alpha && (one_sided || spec.alpha <= interval_99[1]),
+        one_sided,
         interval_99,
         ks_distance: ks,
+        coarse_ks_distance: one_sided.then(|| ks_uniform(all_coarse)),
         ks_critical_99: 1.628 / (all_p.len() as f64).sqrt(),
         per_warp_level: level,
         flagged_from: flagged_count(spec.seeds, spec.alpha, level),

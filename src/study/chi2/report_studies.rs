@@ -19,30 +19,47 @@ pub fn write_false_alarm(
         &Envelope::new("chi2_false_alarm", spec.seed, spec, r),
     )?;
     let mut md = format!(
-        "# Chi-square false alarms\n\n{} correct warps x {} seeds, {} samples each, alpha = {} per test.\n\n\
-         Rejected {} of {} tests: rate {:.4}, 99 % Clopper-Pearson interval [{:.4}, {:.4}] -> {}.\n\
-         KS distance of all p-values from uniform: {:.4} (1 % critical value {:.4}).\n\n\
-         Per warp (so one warp with an inflated rate cannot hide in the pool): its rejection count against Binomial({}, {}) (flagged from {} rejections) and the Anderson-Darling statistic of its p-values, each at level {:.2e} (1 % family-wise: Sidak over the warps, Bonferroni over the two checks). With {} seeds a warp whose false-alarm rate is {} is flagged with probability 0.9. {}\n\n| warp | rejections | P(X >= rejections) | KS | Anderson-Darling A^2 (p) |\n|---|---|---|---|---|\n",
+        "# Chi-square false alarms\n\n{} correct warps x {} seeds, {} samples each, alpha = {} per test.\n\n",
         r.cases.len(),
         spec.seeds,
         spec.samples,
         r.alpha,
-        r.rejections,
-        r.tests,
-        r.rate,
-        r.interval_99[0],
-        r.interval_99[1],
-        if r.consistent {
-            "consistent with alpha"
-        } else {
-            "NOT consistent with alpha"
-        },
-        r.ks_distance,
-        r.ks_critical_99,
+    );
+    let verdict = match (r.consistent, r.one_sided) {
+        (true, false) => "consistent with alpha",
+        (false, false) => "NOT consistent with alpha",
+        (true, true) => "not above alpha",
+        (false, true) => "ABOVE alpha",
+    };
+    md.push_str(&format!(
+        "Rejected {} of {} tests: rate {:.4}, 99 % Clopper-Pearson interval [{:.4}, {:.4}] -> {verdict}.\n",
+        r.rejections, r.tests, r.rate, r.interval_99[0], r.interval_99[1],
+    ));
+    if r.one_sided {
+        md.push_str(
+            "Each test's p-value is Bonferroni's over its two resolutions (the resolution rule): at most alpha under the null, conservative, so the rate is checked one-sided and the uniformity checks take each resolution's p-values.\n",
+        );
+    }
+    md.push_str(&format!(
+        "KS distance of all p-values from uniform: {:.4} (1 % critical value {:.4}).\n",
+        r.ks_distance, r.ks_critical_99
+    ));
+    if let Some(ks) = r.coarse_ks_distance {
+        md.push_str(&format!(
+            "KS distance of all coarse p-values from uniform: {ks:.4} (the same critical value).\n"
+        ));
+    }
+    let checks = if r.one_sided {
+        "the Anderson-Darling statistics of its fine and of its coarse p-values, each at level {:.2e} (1 % family-wise: Sidak over the warps, Bonferroni over the three checks)"
+    } else {
+        "the Anderson-Darling statistic of its p-values, each at level {:.2e} (1 % family-wise: Sidak over the warps, Bonferroni over the two checks)"
+    }
+    .replace("{:.2e}", &format!("{:.2e}", r.per_warp_level));
+    md.push_str(&format!(
+        "\nPer warp (so one warp with an inflated rate cannot hide in the pool): its rejection count against Binomial({}, {}) (flagged from {} rejections) and {checks}. With {} seeds a warp whose false-alarm rate is {} is flagged with probability 0.9. {}\n\n",
         spec.seeds,
         r.alpha,
         r.flagged_from,
-        r.per_warp_level,
         spec.seeds,
         r.detectable_inflation_90
             .map_or("more than 100x alpha".into(), |x| format!(
@@ -53,12 +70,21 @@ pub fn write_false_alarm(
         } else {
             format!("Flagged: {}.", r.flagged.join("; "))
         }
-    );
+    ));
+    if r.one_sided {
+        md.push_str("| warp | rejections | P(X >= rejections) | KS | Anderson-Darling A^2 (p) | coarse A^2 (p) |\n|---|---|---|---|---|---|\n");
+    } else {
+        md.push_str("| warp | rejections | P(X >= rejections) | KS | Anderson-Darling A^2 (p) |\n|---|---|---|---|---|\n");
+    }
     for c in &r.cases {
         md.push_str(&format!(
-            "| {} | {} / {} | {:.3} | {:.3} | {:.3} ({:.3}) |\n",
+            "| {} | {} / {} | {:.3} | {:.3} | {:.3} ({:.3}) |",
             c.name, c.rejections, c.tests, c.p_inflation, c.ks_distance, c.ad_statistic, c.ad_p
         ));
+        if let Some([a, p]) = c.coarse_ad {
+            md.push_str(&format!(" {a:.3} ({p:.3}) |"));
+        }
+        md.push('\n');
     }
     write_text(&dir.join("summary.md"), &md)
 }

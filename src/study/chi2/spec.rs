@@ -36,16 +36,16 @@ pub struct Spec {
     /// Whether to include the planted bugs matched by `warps`.
     #[serde(default = "yes")]
     pub planted: bool,
-    /// Histogram resolution for cases without their own (the isotropic lobes keep theirs).
+    /// Histogram resolution (absent: the domain's default), the same for every case.
     #[serde(default)]
     pub resolution: Option<[u32; 2]>,
     /// Precision of the code under test, `"f64"` (default) or `"f32"`: sets floors under the
     /// tolerances ([`Precision`]); written to the result only when not the default.
     #[serde(default, skip_serializing_if = "Precision::is_f64")]
     pub precision: Precision,
-    /// Where the cells lie, `"equal_area"` (default) or `"equal_probability"` (the resolution
-    /// rule, the same for every case: [`Cells`]); written to the result only when not the default.
-    #[serde(default, skip_serializing_if = "Cells::is_equal_area")]
+    /// Where the cells lie, `"equal_probability"` (default: the resolution rule, the same for
+    /// every case: [`Cells`]) or `"equal_area"`; written to the result only when not the default.
+    #[serde(default, skip_serializing_if = "Cells::is_default")]
     pub cells: Cells,
 }
 
@@ -59,7 +59,7 @@ impl Default for Spec {
             planted: true,
             resolution: None,
             precision: Precision::F64,
-            cells: Cells::EqualArea,
+            cells: Cells::EqualProbability,
         }
     }
 }
@@ -104,9 +104,9 @@ pub struct PowerSpec {
     /// Planted bugs to study.
     #[serde(default = "all")]
     pub warps: Vec<String>,
-    /// Where the cells lie: `"equal_area"` (the default: the gate's grids, the lobes' own) or
-    /// `"equal_probability"` (the resolution rule, the same for every case).
-    #[serde(default, skip_serializing_if = "Cells::is_equal_area")]
+    /// Where the cells lie: `"equal_probability"` (the default: the resolution rule, the same for
+    /// every case) or `"equal_area"`.
+    #[serde(default, skip_serializing_if = "Cells::is_default")]
     pub cells: Cells,
 }
 

@@ -30,32 +30,33 @@ fn wobble(w: DVec3, k: f64, e: f64) -> DVec3 {
     DVec3::new(r * p.cos(), r * p.sin(), w.z)
 }
 
-/// The gate's sample count for each subtle bug (see the module doc), measured by
+/// The gate's sample count for each subtle bug (see the module doc), measured on the gate's
+/// cells (the resolution rule, two resolutions) by
 /// `mcverify run experiments/chi2-subtle-power.toml --scale full` (300 seeds per rung, level
 /// 7.98e-5 = the gate's), detections out of 300 at N = 10^4, 3 10^4, 10^5, 3 10^5, 10^6, 3 10^6:
 ///
 /// | bug | detections | gate N |
 /// |---|---|---|
-/// | concentric_octant_skew | 0, 0, 0, 8, 291, 300 | 3 10^6 |
-/// | cosine_azimuthal_wobble | 0, 0, 0, 9, 296, 300 | 3 10^6 |
-/// | cone_sampled_narrower | 0, 0, 3, 128, 300, 300 | 10^6 |
-/// | spherical_triangle_skew | 122, 300, 300, 300, 300, 300 | 3 10^4 |
-/// | narrow_cone_radial_skew | 3, 61, 299, 300, 300, 300 | 3 10^5 |
-/// | ggx_alpha_0p8pct_no_inverse | 0, 0, 2, 5, 211, 300 | 3 10^6 |
-/// | ggx_tail_mirror_shift | 0, 0, 31, 290, 300, 300 | 10^6 |
-/// | exponential_rate_2pct | 0, 0, 1, 34, 298, 300 | 3 10^6 |
+/// | concentric_octant_skew | 0, 0, 15, 264, 300, 300 | 10^6 |
+/// | cosine_azimuthal_wobble | 0, 0, 0, 0, 194, 300 | 3 10^6 |
+/// | cone_sampled_narrower | 0, 8, 288, 300, 300, 300 | 3 10^5 |
+/// | spherical_triangle_skew | 34, 293, 300, 300, 300, 300 | 10^5 |
+/// | narrow_cone_radial_skew | 29, 296, 300, 300, 300, 300 | 10^5 |
+/// | ggx_alpha_0p8pct_no_inverse | 0, 0, 0, 15, 290, 300 | 3 10^6 |
+/// | ggx_tail_mirror_shift | 0, 1, 52, 298, 300, 300 | 10^6 |
+/// | exponential_rate_2pct | 0, 0, 20, 202, 300, 300 | 10^6 |
 ///
 /// The gate tests a subtle bug at the larger of this and its own `samples`; the full-scale study
 /// fails if a rung up to a declared N does not reach the power ([`crate::study::chi2::power`]).
 const GATE_SAMPLES: [(&str, u64); 8] = [
-    ("planted_concentric_octant_skew", 3_000_000),
+    ("planted_concentric_octant_skew", 1_000_000),
     ("planted_cosine_azimuthal_wobble", 3_000_000),
-    ("planted_cone_sampled_narrower", 1_000_000),
-    ("planted_spherical_triangle_skew", 30_000),
-    ("planted_narrow_cone_radial_skew", 300_000),
+    ("planted_cone_sampled_narrower", 300_000),
+    ("planted_spherical_triangle_skew", 100_000),
+    ("planted_narrow_cone_radial_skew", 100_000),
     ("planted_ggx_alpha_0p8pct_no_inverse", 3_000_000),
     ("planted_ggx_tail_mirror_shift", 1_000_000),
-    ("planted_exponential_rate_2pct", 3_000_000),
+    ("planted_exponential_rate_2pct", 1_000_000),
 ];
 
 /// The N at which the gate tests subtle bug `id`, or None if `id` is not a subtle bug.

@@ -564,7 +564,7 @@ def discrepancy(sample, method: str = "CD") -> float:
 
 
 def warps() -> list:
-    """The cases of the Rust crate's chi-square gate: ``[{id, name, planted, defect, resolution}]``.
+    """The cases of the Rust crate's chi-square gate: ``[{id, name, planted, defect}]``.
 
     ``planted`` cases are deliberately wrong densities (the gate must reject them).
     """

@@ -7,29 +7,23 @@ use crate::warp;
 pub(super) const GROUPS: &[Group] = &[
     ("linear_1d", || {
         vec![
-            warp_case("linear_1d", warp::Linear1D::new(1.0, 3.0).expect("l"), None),
-            warp_case("linear_1d", warp::Linear1D::new(2.0, 0.0).expect("l"), None),
+            warp_case("linear_1d", warp::Linear1D::new(1.0, 3.0).expect("l")),
+            warp_case("linear_1d", warp::Linear1D::new(2.0, 0.0).expect("l")),
         ]
     }),
     ("tent_1d", || {
-        vec![warp_case(
-            "tent_1d",
-            warp::Tent1D::new(0.7).expect("t"),
-            None,
-        )]
+        vec![warp_case("tent_1d", warp::Tent1D::new(0.7).expect("t"))]
     }),
     ("exponential_1d", || {
         vec![warp_case(
             "exponential_1d",
             warp::Exponential1D::new(3.0, 2.0).expect("e"),
-            None,
         )]
     }),
     ("piecewise_constant_1d", || {
         vec![warp_case(
             "piecewise_constant_1d",
             warp::PiecewiseConstant1D::new(&[1.0, 0.0, 3.0, 0.5, 2.0, 0.0, 4.0]).expect("p"),
-            Some([50, 1]),
         )]
     }),
 ];

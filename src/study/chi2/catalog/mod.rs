@@ -10,7 +10,7 @@ mod planar;
 mod spherical;
 
 use crate::check::test_warp_part;
-use crate::stats::chi2::{Cells, Config, Counts, Done, IntegralCache, Outcome, Part};
+use crate::stats::chi2::{Config, Counts, Done, IntegralCache, Outcome, Part};
 use crate::stats::domain::{DomainError, DomainPoint};
 use crate::warp::{Warp, planted};
 use glam::{DVec2, DVec3};
@@ -28,8 +28,6 @@ pub struct Case {
     pub planted: bool,
     /// For planted bugs: what is wrong.
     pub defect: Option<&'static str>,
-    /// Histogram resolution, if not the domain's default.
-    pub resolution: Option<[u32; 2]>,
     /// For the subtle planted bugs: the fewest samples the gate tests it with
     /// ([`planted::gate_samples`]).
     pub gate_samples: Option<u64>,
@@ -38,10 +36,8 @@ pub struct Case {
 }
 
 impl Case {
-    /// Run the test with `cfg`. On equal-area cells a case with its own resolution (the isotropic
-    /// lobes, whose power depends on it) keeps it; the others, and every case under the
-    /// resolution rule ([`Cells::EqualProbability`]), take `cfg.resolution` (or their domain's
-    /// default).
+    /// Run the test with `cfg`: every case takes `cfg`'s cells and resolution (or its domain's
+    /// default), as a user's warp does; no case has a grid of its own.
     pub fn run(&self, cfg: &Config) -> Result<Outcome, DomainError> {
         match self.part(cfg, Part::Whole)? {
             Done::Outcome(o) => Ok(*o),
@@ -68,16 +64,11 @@ impl Case {
     }
 
     fn part(&self, cfg: &Config, part: Part) -> Result<Done, DomainError> {
-        let mut c = cfg.clone();
-        // Under the resolution rule every case gets the same cells a user's warp gets.
-        if self.resolution.is_some() && cfg.cells == Cells::EqualArea {
-            c.resolution = self.resolution;
-        }
-        (self.run)(&c, &self.cache, part)
+        (self.run)(cfg, &self.cache, part)
     }
 }
 
-fn warp_case<W>(id: &'static str, w: W, resolution: Option<[u32; 2]>) -> Case
+fn warp_case<W>(id: &'static str, w: W) -> Case
 where
     W: Warp + 'static,
     W::Point: DomainPoint,
@@ -88,19 +79,13 @@ where
         name,
         planted: false,
         defect: None,
-        resolution,
         gate_samples: None,
         run: Box::new(move |cfg, cache, part| test_warp_part(&w, cfg, Some(cache), part)),
         cache: IntegralCache::default(),
     }
 }
 
-fn planted_case<W>(
-    w: W,
-    id: &'static str,
-    defect: &'static str,
-    resolution: Option<[u32; 2]>,
-) -> Case
+fn planted_case<W>(w: W, id: &'static str, defect: &'static str) -> Case
 where
     W: Warp + 'static,
     W::Point: DomainPoint,
@@ -110,7 +95,6 @@ where
         name: id.to_string(),
         planted: true,
         defect: Some(defect),
-        resolution,
         gate_samples: planted::gate_samples(id),
         run: Box::new(move |cfg, cache, part| test_warp_part(&w, cfg, Some(cache), part)),
         cache: IntegralCache::default(),
@@ -127,7 +111,7 @@ impl planted::Visitor for PlantedCases {
         id: &'static str,
         defect: &'static str,
     ) {
-        self.0.push(planted_case(w, id, defect, None));
+        self.0.push(planted_case(w, id, defect));
     }
     fn planar<W: Warp<Point = DVec2> + 'static>(
         &mut self,
@@ -135,7 +119,7 @@ impl planted::Visitor for PlantedCases {
         id: &'static str,
         defect: &'static str,
     ) {
-        self.0.push(planted_case(w, id, defect, None));
+        self.0.push(planted_case(w, id, defect));
     }
     fn spherical<W: Warp<Point = DVec3> + 'static>(
         &mut self,
@@ -143,23 +127,9 @@ impl planted::Visitor for PlantedCases {
         id: &'static str,
         defect: &'static str,
     ) {
-        // The lobe-parameter bugs are tested exactly like their correct twins.
-        let lobe = id.starts_with("planted_ggx") || id.starts_with("planted_vmf");
-        // The environment-map bugs get the default grid, as every user's map does (their
-        // support cuts each cell along the texels).
-        let res = if lobe { LOBE } else { None };
-        self.0.push(planted_case(w, id, defect, res));
+        self.0.push(planted_case(w, id, defect));
     }
 }
-
-/// Resolution for isotropic lobes: their density depends on z alone, so azimuthal cells only add
-/// degrees of freedom (and noise) to the statistic; 4 azimuthal cells still catch azimuthal bugs,
-/// 64 z cells resolve the lobe. Fewer cells give far more power against smooth errors such as a
-/// 1 % error in a roughness (measured: `experiments/chi2-power.toml`).
-pub const LOBE: Option<[u32; 2]> = Some([4, 64]);
-
-/// Resolution for narrow isotropic lobes (most mass within z > 0.95): finer z cells.
-pub const NARROW_LOBE: Option<[u32; 2]> = Some([4, 512]);
 
 /// A registered warp id and the builder of its cases (one per parameter setting). Cases are built
 /// only when a selection may need them: building the whole registry (63 cases, environment-map
@@ -252,6 +222,7 @@ pub fn glob(pattern: &str, text: &str) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::stats::chi2::Cells;
 
     #[test]
     fn globs() {
@@ -315,20 +286,24 @@ mod tests {
     }
 
     #[test]
-    fn under_the_rule_a_registered_lobe_gets_the_cells_a_user_warp_gets() {
+    fn a_registered_lobe_gets_the_cells_a_user_warp_gets() {
         let case = correct_where(|id| id == "ggx")
             .into_iter()
             .find(|c| c.name == "ggx(alpha=0.3)")
             .expect("ggx(alpha=0.3)");
-        assert_eq!(case.resolution, LOBE);
         let cfg = |cells| Config {
             samples: 20_000,
             cells,
             ..Config::default()
         };
         let own = case.run(&cfg(Cells::EqualArea)).unwrap();
-        assert_eq!(own.resolution, [4, 64]);
-        let rule = case.run(&cfg(Cells::EqualProbability)).unwrap();
+        assert_eq!(own.resolution, [101, 50]);
+        let rule = case
+            .run(&Config {
+                samples: 20_000,
+                ..Config::default()
+            })
+            .unwrap();
         // The default's 101 azimuthal cells, and at most 50 z rows (quantiles may merge), none
         // of them below the horizon but the one zero row.
         assert_eq!(rule.resolution[0], 101, "{:?}", rule.resolution);
@@ -366,7 +341,6 @@ mod tests {
         let cfg = Config {
             samples: 1_000_000,
             alpha,
-            cells: Cells::EqualProbability,
             keep_points: 0,
             ..Config::default()
         };

@@ -18,7 +18,6 @@ fn rejection_disk_case() -> Case {
         name,
         planted: false,
         defect: None,
-        resolution: None,
         gate_samples: None,
         run: Box::new(move |cfg, cache, part| {
             let src = StreamSource::new(
@@ -57,43 +56,35 @@ fn ragged_weights() -> Vec<f64> {
 /// The planar groups, in suite order.
 pub(super) const GROUPS: &[Group] = &[
     ("uniform_square", || {
-        vec![warp_case("uniform_square", warp::UniformSquare, None)]
+        vec![warp_case("uniform_square", warp::UniformSquare)]
     }),
-    ("tent", || vec![warp_case("tent", warp::Tent, None)]),
+    ("tent", || vec![warp_case("tent", warp::Tent)]),
     ("bilinear", || {
         vec![
             warp_case(
                 "bilinear",
                 warp::Bilinear::new([1.0, 2.0, 3.0, 4.0]).expect("w"),
-                None,
             ),
             warp_case(
                 "bilinear",
                 warp::Bilinear::new([0.0, 1.0, 1.0, 0.0]).expect("w"),
-                None,
             ),
             warp_case(
                 "bilinear",
                 warp::Bilinear::new([0.2, 5.0, 1.0, 0.5]).expect("w"),
-                None,
             ),
         ]
     }),
     ("naive_disk_polar", || {
-        vec![warp_case("naive_disk_polar", warp::NaiveDiskPolar, None)]
+        vec![warp_case("naive_disk_polar", warp::NaiveDiskPolar)]
     }),
     ("uniform_disk_polar", || {
-        vec![warp_case(
-            "uniform_disk_polar",
-            warp::UniformDiskPolar,
-            None,
-        )]
+        vec![warp_case("uniform_disk_polar", warp::UniformDiskPolar)]
     }),
     ("uniform_disk_concentric", || {
         vec![warp_case(
             "uniform_disk_concentric",
             warp::UniformDiskConcentric,
-            None,
         )]
     }),
     ("uniform_disk_rejection", || vec![rejection_disk_case()]),
@@ -107,7 +98,6 @@ pub(super) const GROUPS: &[Group] = &[
                     DVec2::new(0.1, 0.95),
                 )
                 .expect("t"),
-                None,
             ),
             warp_case(
                 "uniform_triangle",
@@ -117,7 +107,6 @@ pub(super) const GROUPS: &[Group] = &[
                     DVec2::new(0.33, 0.9),
                 )
                 .expect("t"),
-                None,
             ),
         ]
     }),
@@ -127,12 +116,10 @@ pub(super) const GROUPS: &[Group] = &[
                 "piecewise_constant_2d",
                 warp::PiecewiseConstant2D::new(&warp::environment_weights(16, 8), 16, 8)
                     .expect("env"),
-                None,
             ),
             warp_case(
                 "piecewise_constant_2d",
                 warp::PiecewiseConstant2D::new(&ragged_weights(), 5, 3).expect("ragged"),
-                Some([31, 29]),
             ),
         ]
     }),

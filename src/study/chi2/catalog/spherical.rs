@@ -1,7 +1,7 @@
 //! The spherical warps of the catalog (sphere and hemisphere maps, cone, lobes, lights, the environment map), in suite
 //! order, with the geometry their parameter settings use.
 
-use super::{Group, LOBE, NARROW_LOBE, warp_case};
+use super::{Group, warp_case};
 use crate::warp;
 use glam::DVec3;
 
@@ -44,43 +44,26 @@ fn s(v: f64) -> f64 {
 /// The spherical groups, in suite order.
 pub(super) const GROUPS: &[Group] = &[
     ("uniform_sphere", || {
-        vec![warp_case("uniform_sphere", warp::UniformSphere, None)]
+        vec![warp_case("uniform_sphere", warp::UniformSphere)]
     }),
     ("uniform_hemisphere", || {
-        vec![warp_case(
-            "uniform_hemisphere",
-            warp::UniformHemisphere,
-            None,
-        )]
+        vec![warp_case("uniform_hemisphere", warp::UniformHemisphere)]
     }),
     // Through the same generic path as every warp (and as a user's warp): the benchmark times it.
     ("cosine_hemisphere", || {
-        vec![warp_case("cosine_hemisphere", warp::CosineHemisphere, None)]
+        vec![warp_case("cosine_hemisphere", warp::CosineHemisphere)]
     }),
     ("cosine_hemisphere_inversion", || {
         vec![warp_case(
             "cosine_hemisphere_inversion",
             warp::CosineHemisphereInversion,
-            None,
         )]
     }),
     ("uniform_cone", || {
         vec![
-            warp_case(
-                "uniform_cone",
-                warp::UniformCone::new(0.5).expect("cone"),
-                None,
-            ),
-            warp_case(
-                "uniform_cone",
-                warp::UniformCone::new(0.95).expect("cone"),
-                None,
-            ),
-            warp_case(
-                "uniform_cone",
-                warp::UniformCone::new(-0.3).expect("cone"),
-                None,
-            ),
+            warp_case("uniform_cone", warp::UniformCone::new(0.5).expect("cone")),
+            warp_case("uniform_cone", warp::UniformCone::new(0.95).expect("cone")),
+            warp_case("uniform_cone", warp::UniformCone::new(-0.3).expect("cone")),
         ]
     }),
     ("von_mises_fisher", || {
@@ -88,37 +71,30 @@ pub(super) const GROUPS: &[Group] = &[
             warp_case(
                 "von_mises_fisher",
                 warp::VonMisesFisher::new(1.0).expect("k"),
-                LOBE,
             ),
             warp_case(
                 "von_mises_fisher",
                 warp::VonMisesFisher::new(10.0).expect("k"),
-                LOBE,
             ),
             warp_case(
                 "von_mises_fisher",
                 warp::VonMisesFisher::new(100.0).expect("k"),
-                NARROW_LOBE,
             ),
         ]
     }),
     ("beckmann", || {
         vec![
-            warp_case(
-                "beckmann",
-                warp::Beckmann::new(0.1, 0.1).expect("a"),
-                NARROW_LOBE,
-            ),
-            warp_case("beckmann", warp::Beckmann::new(0.5, 0.5).expect("a"), LOBE),
-            warp_case("beckmann", warp::Beckmann::new(0.2, 0.6).expect("a"), None),
+            warp_case("beckmann", warp::Beckmann::new(0.1, 0.1).expect("a")),
+            warp_case("beckmann", warp::Beckmann::new(0.5, 0.5).expect("a")),
+            warp_case("beckmann", warp::Beckmann::new(0.2, 0.6).expect("a")),
         ]
     }),
     ("ggx", || {
         vec![
-            warp_case("ggx", warp::Ggx::new(0.1, 0.1).expect("a"), NARROW_LOBE),
-            warp_case("ggx", warp::Ggx::new(0.3, 0.3).expect("a"), LOBE),
-            warp_case("ggx", warp::Ggx::new(0.5, 0.5).expect("a"), LOBE),
-            warp_case("ggx", warp::Ggx::new(0.2, 0.6).expect("a"), None),
+            warp_case("ggx", warp::Ggx::new(0.1, 0.1).expect("a")),
+            warp_case("ggx", warp::Ggx::new(0.3, 0.3).expect("a")),
+            warp_case("ggx", warp::Ggx::new(0.5, 0.5).expect("a")),
+            warp_case("ggx", warp::Ggx::new(0.2, 0.6).expect("a")),
         ]
     }),
     ("ggx_visible", || {
@@ -126,30 +102,27 @@ pub(super) const GROUPS: &[Group] = &[
             warp_case(
                 "ggx_visible",
                 warp::GgxVisible::new(DVec3::new(0.3, 0.2, s(0.36)), 0.5, 0.5).expect("v"),
-                None,
             ),
             warp_case(
                 "ggx_visible",
                 warp::GgxVisible::new(DVec3::new(0.9, 0.0, s(0.9)), 0.2, 0.6).expect("v"),
-                None,
             ),
             warp_case(
                 "ggx_visible",
                 warp::GgxVisible::new(DVec3::Z, 0.3, 0.3).expect("v"),
-                None,
             ),
         ]
     }),
     ("light_triangle_area", || {
         vec![
-            warp_case("light_triangle_area", warp::example_triangle_light(), None),
-            warp_case("light_triangle_area", near_light(), None),
+            warp_case("light_triangle_area", warp::example_triangle_light()),
+            warp_case("light_triangle_area", near_light()),
         ]
     }),
     ("light_parallelogram_area", || {
         vec![
-            warp_case("light_parallelogram_area", quad(), None),
-            warp_case("light_parallelogram_area", grazing_quad(), None),
+            warp_case("light_parallelogram_area", quad()),
+            warp_case("light_parallelogram_area", grazing_quad()),
         ]
     }),
     ("spherical_triangle", || {
@@ -157,16 +130,14 @@ pub(super) const GROUPS: &[Group] = &[
             warp_case(
                 "spherical_triangle",
                 warp::SphericalTriangle::from_light(&warp::example_triangle_light()).expect("st"),
-                None,
             ),
             warp_case(
                 "spherical_triangle",
                 warp::SphericalTriangle::from_light(&near_light()).expect("st"),
-                None,
             ),
         ]
     }),
     ("envmap", || {
-        vec![warp_case("envmap", warp::EnvMap::procedural(), None)]
+        vec![warp_case("envmap", warp::EnvMap::procedural())]
     }),
 ];
