@@ -49,12 +49,18 @@ pub fn write_false_alarm(
             "KS distance of all coarse p-values from uniform: {ks:.4} (the same critical value).\n"
         ));
     }
-    let checks = if r.one_sided {
-        "the Anderson-Darling statistics of its fine and of its coarse p-values, each at level {:.2e} (1 % family-wise: Sidak over the warps, Bonferroni over the three checks)"
+    let (statistics, count) = if r.one_sided {
+        (
+            "the Anderson-Darling statistics of its fine and of its coarse p-values",
+            "three",
+        )
     } else {
-        "the Anderson-Darling statistic of its p-values, each at level {:.2e} (1 % family-wise: Sidak over the warps, Bonferroni over the two checks)"
-    }
-    .replace("{:.2e}", &format!("{:.2e}", r.per_warp_level));
+        ("the Anderson-Darling statistic of its p-values", "two")
+    };
+    let checks = format!(
+        "{statistics}, each at level {:.2e} (1 % family-wise: Sidak over the warps, Bonferroni over the {count} checks)",
+        r.per_warp_level
+    );
     md.push_str(&format!(
         "\nPer warp (so one warp with an inflated rate cannot hide in the pool): its rejection count against Binomial({}, {}) (flagged from {} rejections) and {checks}. With {} seeds a warp whose false-alarm rate is {} is flagged with probability 0.9. {}\n\n",
         spec.seeds,
