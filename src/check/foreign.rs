@@ -8,7 +8,8 @@
 //!   gives those samples, so a port of a Rust warp bins into the same counts;
 //! - `pdf` once for the first samples' checks and once per *refinement level* of the cell
 //!   integrals: the adaptive cubature is run over every cell against a memo of known values; the
-//!   points it misses are evaluated in one batch, and it runs again until nothing is missing.
+//!   points it misses are evaluated in one batch, and it runs again over the cells that missed
+//!   some, until none does.
 //!   Missing values read as 0 meanwhile, which makes a rule's two estimates agree, so a miss
 //!   never triggers a refinement: each round adds exactly the next level of the true refinement
 //!   tree, and the last round, which misses nothing, computes what direct evaluation computes;
@@ -23,13 +24,14 @@ use crate::stats::chi2::{
     case_key, guarded, run_cached, test_grid, uniform_grid,
 };
 use crate::stats::domain::{
-    CellIntegrals, DensityFault, Domain, DomainError, Grid, SLOW, cell_integrals,
+    CellIntegrals, CellValue, DensityFault, Domain, DomainError, Grid, SLOW, cell_integral,
+    check_support,
 };
 use crate::support::{PointKind, Support};
 use glam::{DVec2, DVec3};
+use rayon::prelude::*;
 use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hash, Hasher};
-use std::sync::{Mutex, PoisonError};
 
 /// A batch callback over rows: reads `input` (whole rows), fills all of `output`.
 pub type RowFn<'a> = dyn Fn(&[f64], &mut [f64]) -> BatchResult + Sync + 'a;
@@ -176,9 +178,7 @@ fn typed<P: Row>(
     guarded(&w.name, &fallback, cfg, || {
         let local = IntegralCache::default();
         let cache = cache.unwrap_or(&local);
-        let mut memo = Memo::<f64>::new();
-        let mut integrate =
-            |g: &Grid| integrals_by_level::<P>(g, &w.support, w.pdf, batch, &mut memo);
+        let mut integrate = |g: &Grid| integrals_by_level::<P>(g, &w.support, w.pdf, batch);
         let grid = test_grid(
             &w.name,
             domain,
@@ -221,7 +221,7 @@ fn with_source<P: Row, S: Source<P>>(
         prefetch_first(w, grid, src, cfg, &mut pdf_memo, &mut inv_memo);
         // The cell integrals go into the cache, where the test below finds them.
         cache.get_or_compute(&w.name, grid, || {
-            integrals_by_level::<P>(grid, &w.support, w.pdf, batch, &mut pdf_memo)
+            integrals_by_level::<P>(grid, &w.support, w.pdf, batch)
         })?;
         let (pdf_memo, inv_memo) = (&pdf_memo, &inv_memo);
         let pdf = |p: P| {
@@ -288,45 +288,68 @@ fn prefetch_first<P: Row, S: Source<P>>(
     }
 }
 
-/// Rounds of the cubature over every cell; see the module docs. At most `MAX_ROUNDS` rounds (the
-/// cubature refines at most 10 levels per piece; a cell's pieces are integrated one after the
-/// other, each adding its own levels).
+/// Rounds of the cubature (see the module docs), each over the cells the last round left
+/// incomplete: a cell whose round missed no value is final, so the deep refinements of a few
+/// cells do not make every other cell's cubature run again. Each cell keeps its own memo, freed
+/// when the cell is final. At most `MAX_ROUNDS` rounds (the cubature refines at most 10 levels
+/// per piece; a cell's pieces are integrated one after the other, each adding its own levels).
 fn integrals_by_level<P: Row>(
     grid: &Grid,
     support: &Support,
     pdf: &RowFn,
     batch: usize,
-    memo: &mut Memo<f64>,
 ) -> Result<Result<CellIntegrals, DensityFault>, DomainError> {
     const MAX_ROUNDS: usize = 256;
+    check_support(grid, support)?;
+    let cells = grid.cells();
+    let mut memos: Vec<Memo<f64>> = (0..cells).map(|_| Memo::new()).collect();
+    let mut done: Vec<Option<CellValue>> = vec![None; cells];
+    let mut pending: Vec<u32> = (0..cells as u32).collect();
     for _ in 0..MAX_ROUNDS {
-        // One list of misses per worker thread (and one for any other thread), so that threads
-        // missing at once do not queue on one lock.
-        let lists = rayon::current_num_threads() + 1;
-        let missing: Vec<Mutex<Vec<P>>> = (0..lists).map(|_| Mutex::new(Vec::new())).collect();
-        let memo_now = &*memo;
-        // The grid carries the precision's cubature tolerance (see `test_grid`).
-        let result = cell_integrals(grid, support, |c| {
-            let p = P::from_param(c);
-            memo_now.get(p).unwrap_or_else(|| {
-                let slot = rayon::current_thread_index().map_or(0, |i| i + 1) % lists;
-                missing[slot]
-                    .lock()
-                    .unwrap_or_else(PoisonError::into_inner)
-                    .push(p);
-                0.0
+        let memos_now = &memos;
+        let round: Vec<(CellValue, Vec<P>)> = pending
+            .par_iter()
+            .with_max_len(1)
+            .map(|&i| {
+                let memo = &memos_now[i as usize];
+                let mut missing = Vec::new();
+                let v = cell_integral(grid, support, i, &mut |c| {
+                    let p = P::from_param(c);
+                    memo.get(p).unwrap_or_else(|| {
+                        missing.push(p);
+                        0.0
+                    })
+                });
+                (v, missing)
             })
-        })?;
-        let mut missing: Vec<P> = missing
-            .into_iter()
-            .flat_map(|m| m.into_inner().unwrap_or_else(PoisonError::into_inner))
             .collect();
-        if missing.is_empty() {
-            return Ok(result);
+        // The misses of every incomplete cell, each cell's without repeats, in one batch.
+        let mut still = Vec::new();
+        let mut points: Vec<P> = Vec::new();
+        let mut owners: Vec<(u32, usize)> = Vec::new();
+        for (&i, (v, mut missing)) in pending.iter().zip(round) {
+            if missing.is_empty() {
+                done[i as usize] = Some(v);
+                memos[i as usize] = Memo::new();
+                continue;
+            }
+            missing.sort_unstable_by_key(|p| p.key());
+            missing.dedup_by_key(|p| p.key());
+            owners.push((i, missing.len()));
+            points.extend(missing);
+            still.push(i);
         }
-        missing.sort_unstable_by_key(|p| p.key());
-        missing.dedup_by_key(|p| p.key());
-        memo.insert_all(&missing, eval_rows(pdf, &missing, batch, 1));
+        if still.is_empty() {
+            return Ok(CellIntegrals::from_cells(done.into_iter().flatten()));
+        }
+        let values = eval_rows(pdf, &points, batch, 1);
+        let mut at = 0;
+        for (i, len) in owners {
+            let range = at..at + len;
+            memos[i as usize].insert_all(&points[range.clone()], values[range].iter().copied());
+            at += len;
+        }
+        pending = still;
     }
     abort(format!(
         "the cell integrals needed more than {MAX_ROUNDS} rounds of density evaluations"
@@ -392,6 +415,51 @@ mod tests {
             assert_eq!(out.histogram, direct.histogram);
             assert_eq!(out.max_inverse_error, direct.max_inverse_error);
         }
+    }
+
+    /// On the disk the cells refine unevenly (the naive polar map's density 1 / (2 pi r) is
+    /// singular at the centre, and thin strips near it refine to the depth limit): the cells
+    /// computed again only while they miss values still give the Rust test's outcome, to the bit.
+    #[test]
+    fn cells_that_refine_alone_still_reproduce_the_rust_test() {
+        use crate::warp::NaiveDiskPolar;
+        let rows = |u: &[f64], out: &mut [f64]| -> BatchResult {
+            for (u, o) in u.chunks(2).zip(out.chunks_mut(2)) {
+                let p = NaiveDiskPolar.sample(DVec2::new(u[0], u[1]));
+                o.copy_from_slice(&[p.x, p.y]);
+            }
+            Ok(())
+        };
+        let pdf = |p: &[f64], out: &mut [f64]| -> BatchResult {
+            for (p, o) in p.chunks(2).zip(out.iter_mut()) {
+                *o = NaiveDiskPolar.pdf(DVec2::new(p[0], p[1]));
+            }
+            Ok(())
+        };
+        let w = ForeignWarp {
+            name: NaiveDiskPolar.name(),
+            kind: PointKind::Plane,
+            bounds: (DVec2::splat(-1.0), DVec2::ONE),
+            support: NaiveDiskPolar.support(),
+            batch: 1 << 16,
+            sample: ForeignSampler::Map(&rows),
+            pdf: &pdf,
+            inverse: None,
+        };
+        let cfg = Config {
+            samples: 100_000,
+            seed: 3,
+            inverse_checks: 0,
+            ..Config::default()
+        };
+        let direct = crate::check::test_warp(&NaiveDiskPolar, &cfg).unwrap();
+        let out = test_foreign(&w, &cfg, None).unwrap();
+        assert!(out.accepted, "{}", out.reason);
+        assert_eq!(out.histogram, direct.histogram);
+        assert_eq!(out.statistic, direct.statistic);
+        assert_eq!(out.p_value, direct.p_value);
+        assert_eq!(out.pdf_integral, direct.pdf_integral);
+        assert_eq!(out.unconverged_cells, direct.unconverged_cells);
     }
 
     /// A failing callback rejects the test with its own words, whichever callback it is.

@@ -90,6 +90,27 @@ pub fn cell_integrals<F>(
 where
     F: Fn(DVec2) -> f64 + Sync,
 {
+    check_support(grid, support)?;
+    // One row per work item: rows differ widely in cost (those outside the support are free). A
+    // grid of one row (the resolution rule's strips along x) is split into its cells instead.
+    let per_item = if grid.ny == 1 { 1 } else { grid.nx };
+    let items = grid.cells() as u32 / per_item;
+    let rows: Vec<Vec<CellValue>> = (0..items)
+        .into_par_iter()
+        .with_max_len(1)
+        .map(|item| {
+            (item * per_item..(item + 1) * per_item)
+                .map(|i| cell_integral(grid, support, i, &mut |c| density(c)))
+                .collect()
+        })
+        .collect();
+    Ok(CellIntegrals::from_cells(rows.into_iter().flatten()))
+}
+
+/// Errors of [`cell_integrals`] that concern the support alone: of the wrong kind for the
+/// grid's domain, or a piece's fields out of range ([`Support::validate`]). [`cell_integral`]
+/// expects a support this accepted.
+pub fn check_support(grid: &Grid, support: &Support) -> Result<(), DomainError> {
     // `Whole` fits every domain; otherwise the support's kind must be the domain's.
     let domain = grid.domain.kind();
     if let Some(kind) = support.kind()
@@ -100,79 +121,91 @@ where
             domain: domain.name(),
         });
     }
-    support.validate()?;
+    Ok(support.validate()?)
+}
+
+/// One cell's integral (see [`cell_integral`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CellValue {
+    /// The density's integral over the cell, restricted to the support.
+    pub value: f64,
+    /// Its error bound (see [`CellIntegrals::errors`]).
+    pub error: f64,
+    /// Whether it may be less accurate than required (see [`CellIntegrals::unconverged`]).
+    pub missed: bool,
+    /// The density's first fault in the cell, in evaluation order.
+    pub fault: Option<DensityFault>,
+}
+
+impl CellIntegrals {
+    /// The cells' values in cell-index order, or the first faulty cell's fault.
+    pub fn from_cells(cells: impl IntoIterator<Item = CellValue>) -> Result<Self, DensityFault> {
+        let (mut values, mut errors, mut unconverged) = (Vec::new(), Vec::new(), 0);
+        for c in cells {
+            if let Some(f) = c.fault {
+                return Err(f);
+            }
+            values.push(c.value);
+            errors.push(c.error);
+            unconverged += u32::from(c.missed);
+        }
+        Ok(CellIntegrals {
+            values,
+            errors,
+            unconverged,
+        })
+    }
+}
+
+/// The integral of `density` over cell `i` of `grid` (index `ix + nx iy`), restricted to
+/// `support` (which [`check_support`] accepted), as [`cell_integrals`] computes each cell: it
+/// depends on nothing but the cell and the density's values, so callers may compute any subset
+/// of cells, in any order, on any thread. `density` is called in a fixed order, a function of
+/// the values it returned before.
+pub fn cell_integral(
+    grid: &Grid,
+    support: &Support,
+    i: u32,
+    density: &mut impl FnMut(DVec2) -> f64,
+) -> CellValue {
     let tol = Tolerance {
         rel: grid.cubature_tolerance(),
         abs: grid.cubature_abs(),
         ..Tolerance::default()
     };
     let n = grid.samples();
-    // One row per work item: rows differ widely in cost (those outside the support are free). A
-    // grid of one row (the resolution rule's strips along x) is split into its cells instead.
-    let per_item = if grid.ny == 1 { 1 } else { grid.nx };
-    let items = grid.cells() as u32 / per_item;
-    let rows: Vec<Row> = (0..items)
-        .into_par_iter()
-        .with_max_len(1)
-        .map(|item| {
-            let mut fault: Option<DensityFault> = None;
-            let mut out = Vec::with_capacity(per_item as usize);
-            let mut unconverged = 0;
-            for i in item * per_item..(item + 1) * per_item {
-                let (ix, iy) = (i % grid.nx, i / grid.nx);
-                let (a, b) = grid.cell_rect(ix, iy);
-                let mut f = |c: DVec2| {
-                    let v = density(c);
-                    if v.is_finite() && v >= 0.0 {
-                        v
-                    } else {
-                        if fault.is_none() {
-                            fault = Some(DensityFault { at: c, value: v });
-                        }
-                        0.0
-                    }
-                };
-                let (mut v, mut err, mut hit_depth) = measured(&mut f, grid, support, a, b, tol);
-                let need = count_tolerance(v, n);
-                if err > need && !hit_depth {
-                    let rel = (0.5 * need / v).max(REFINE_FLOOR * tol.rel);
-                    let finer = Tolerance {
-                        rel: rel.min(tol.rel),
-                        abs: tol.abs.min(0.5 * need),
-                        ..tol
-                    };
-                    (v, err, hit_depth) = measured(&mut f, grid, support, a, b, finer);
-                }
-                let missed = if n == 0 { hit_depth } else { err > need };
-                unconverged += u32::from(missed);
-                out.push((v, err));
+    let mut fault: Option<DensityFault> = None;
+    let (ix, iy) = (i % grid.nx, i / grid.nx);
+    let (a, b) = grid.cell_rect(ix, iy);
+    let mut f = |c: DVec2| {
+        let v = density(c);
+        if v.is_finite() && v >= 0.0 {
+            v
+        } else {
+            if fault.is_none() {
+                fault = Some(DensityFault { at: c, value: v });
             }
-            (out, fault, unconverged)
-        })
-        .collect();
-    let mut values = Vec::with_capacity(grid.cells());
-    let mut errors = Vec::with_capacity(grid.cells());
-    let mut unconverged = 0;
-    for (row, fault, u) in rows {
-        if let Some(f) = fault {
-            return Ok(Err(f));
+            0.0
         }
-        for (v, e) in row {
-            values.push(v);
-            errors.push(e);
-        }
-        unconverged += u;
+    };
+    let (mut v, mut err, mut hit_depth) = measured(&mut f, grid, support, a, b, tol);
+    let need = count_tolerance(v, n);
+    if err > need && !hit_depth {
+        let rel = (0.5 * need / v).max(REFINE_FLOOR * tol.rel);
+        let finer = Tolerance {
+            rel: rel.min(tol.rel),
+            abs: tol.abs.min(0.5 * need),
+            ..tol
+        };
+        (v, err, hit_depth) = measured(&mut f, grid, support, a, b, finer);
     }
-    Ok(Ok(CellIntegrals {
-        values,
-        errors,
-        unconverged,
-    }))
+    CellValue {
+        value: v,
+        error: err,
+        missed: if n == 0 { hit_depth } else { err > need },
+        fault,
+    }
 }
-
-/// One row of cells: (value, error bound) per cell, the density's first fault, and how many
-/// cells missed their tolerance.
-type Row = (Vec<(f64, f64)>, Option<DensityFault>, u32);
 
 /// One cell's integral at `tol`, its error bound, and whether the cubature hit its depth limit
 /// (read from the quadrature's per-thread tallies, which this resets first).

@@ -24,7 +24,10 @@ mod plane;
 mod rule;
 mod sphere;
 
-pub use integrals::{CellIntegrals, DensityFault, cell_integrals, count_tolerance};
+pub use integrals::{
+    CellIntegrals, CellValue, DensityFault, cell_integral, cell_integrals, check_support,
+    count_tolerance,
+};
 pub(crate) use rule::nearest_quantile_boundaries;
 pub use rule::{Integrate, MAX_LATTICE, STEPS_PER_CELL};
 
