@@ -2,8 +2,16 @@
 //!
 //! On each rectangle the 4 x 4 and 8 x 8 Gauss-Legendre rules are compared; if they agree to the
 //! tolerance the 8 x 8 value (exact for polynomials of degree 15 in each variable) is kept, else the
-//! rectangle is split in four. For the smooth integrands `stats::domain` produces (it cuts cells at
-//! every support boundary and kink first) one level almost always suffices.
+//! rectangle is split: in two across the axis along which the integrand varies, when it varies
+//! along one only, else in four. For the smooth integrands `stats::domain` produces (it cuts cells
+//! at every support boundary and kink first) one level almost always suffices.
+//!
+//! Which axis: the 8 x 8 values give, along each row and each column, the integrand's Legendre
+//! coefficients of degrees 6 and 7 (exact by the 8-point rule up to the integrand's own degree
+//! 8); their weighted sizes measure how far each axis is from being resolved (Berntsen, Espelid
+//! and Genz 1991 choose the split axis from such per-axis differences). A lobe in (phi, z) whose
+//! density depends on z alone has zero coefficients along phi, so its cells are halved in z only,
+//! not quartered: at ten levels, 2^10 rectangles instead of 4^10.
 
 use glam::DVec2;
 
@@ -54,6 +62,69 @@ fn tensor(f: &mut impl FnMut(DVec2) -> f64, a: DVec2, b: DVec2, eight: bool) -> 
         sum += w[j] * row;
     }
     sum * d.x * d.y
+}
+
+/// `P6` and `P7` (Legendre polynomials on [-1, 1]) at `s`, by Bonnet's recurrence
+/// `(n + 1) P_{n+1} = (2n + 1) s P_n - n P_{n-1}`.
+const fn legendre_6_7(s: f64) -> (f64, f64) {
+    let (mut p0, mut p1) = (1.0, s);
+    let mut n = 1;
+    while n < 7 {
+        let k = n as f64;
+        let p2 = ((2.0 * k + 1.0) * s * p1 - k * p0) / (k + 1.0);
+        p0 = p1;
+        p1 = p2;
+        n += 1;
+    }
+    (p0, p1)
+}
+
+/// The 8-point nodes on [0, 1] in order, with `w_i (13 |P6| , 15 |P7|)` there: weights of the
+/// degree-6 and -7 Legendre coefficients `c_k = (2k + 1) int_0^1 f(t) P_k(2t - 1) dt`.
+const GL8_LEGENDRE: [(f64, f64, f64); 8] = {
+    let mut out = [(0.0, 0.0, 0.0); 8];
+    let mut i = 0;
+    while i < 4 {
+        let (p6, p7) = legendre_6_7(2.0 * GL8_X[i] - 1.0);
+        let w = GL8_W[i];
+        out[i] = (GL8_X[i], 13.0 * w * p6, 15.0 * w * p7);
+        // P6 is even and P7 odd about t = 1/2.
+        out[7 - i] = (1.0 - GL8_X[i], 13.0 * w * p6, -15.0 * w * p7);
+        i += 1;
+    }
+    out
+};
+
+/// The 8 x 8 rule's value on [a.x, b.x] x [a.y, b.y] (the bits [`tensor`] gives), and how much
+/// the integrand varies along x and along y beyond what 8 points resolve: the weighted mean over
+/// rows (columns) of `|c_6| + |c_7|` along x (y); only their ratio is read.
+fn tensor8_with_variation(f: &mut impl FnMut(DVec2) -> f64, a: DVec2, b: DVec2) -> (f64, f64, f64) {
+    let (x, w, _) = nodes(&GL8_X, &GL8_W);
+    let d = b - a;
+    let mut v = [[0.0; 8]; 8];
+    let mut sum = 0.0;
+    for j in 0..8 {
+        let y = a.y + d.y * x[j];
+        let mut row = 0.0;
+        for i in 0..8 {
+            v[j][i] = f(DVec2::new(a.x + d.x * x[i], y));
+            row += w[i] * v[j][i];
+        }
+        sum += w[j] * row;
+    }
+    let (mut vx, mut vy) = (0.0, 0.0);
+    for k in 0..8 {
+        let (mut c6x, mut c7x, mut c6y, mut c7y) = (0.0, 0.0, 0.0, 0.0);
+        for (i, &(_, l6, l7)) in GL8_LEGENDRE.iter().enumerate() {
+            c6x += l6 * v[k][i];
+            c7x += l7 * v[k][i];
+            c6y += l6 * v[i][k];
+            c7y += l7 * v[i][k];
+        }
+        vx += w[k] * (c6x.abs() + c7x.abs());
+        vy += w[k] * (c6y.abs() + c7y.abs());
+    }
+    (sum * d.x * d.y, vx, vy)
 }
 
 /// Gauss-Legendre rule with `n` = 4 or 8 points on [a, b].
@@ -141,7 +212,7 @@ fn rect_rec(
     depth: u32,
 ) -> f64 {
     let coarse = tensor(f, a, b, false);
-    let fine = tensor(f, a, b, true);
+    let (fine, vx, vy) = tensor8_with_variation(f, a, b);
     let err = (fine - coarse).abs();
     if err <= abs.max(tol.rel * fine.abs()) || !err.is_finite() {
         note_error(err);
@@ -153,6 +224,16 @@ fn rect_rec(
         return fine;
     }
     let m = 0.5 * (a + b);
+    // Halve across one axis when the other is resolved by a wide margin.
+    if vy <= SPLIT_ONE_AXIS * vx || vx <= SPLIT_ONE_AXIS * vy {
+        let (lo_hi, hi_lo) = if vy <= SPLIT_ONE_AXIS * vx {
+            (DVec2::new(m.x, b.y), DVec2::new(m.x, a.y))
+        } else {
+            (DVec2::new(b.x, m.y), DVec2::new(a.x, m.y))
+        };
+        let h = abs * 0.5;
+        return rect_rec(f, a, lo_hi, h, tol, depth + 1) + rect_rec(f, hi_lo, b, h, tol, depth + 1);
+    }
     let q = abs * 0.25;
     rect_rec(f, a, m, q, tol, depth + 1)
         + rect_rec(
@@ -173,6 +254,11 @@ fn rect_rec(
         )
         + rect_rec(f, m, b, q, tol, depth + 1)
 }
+
+/// A rectangle is halved across one axis only when the other axis's variation is at most this
+/// share of it (else quartered): a margin wide enough that an axis the integrand barely varies
+/// along is not left unresolved by a split that never comes.
+const SPLIT_ONE_AXIS: f64 = 1.0 / 16.0;
 
 /// Adaptive integral of `f` over [a, b].
 pub fn integrate_line(f: &mut impl FnMut(f64) -> f64, a: f64, b: f64, tol: Tolerance) -> f64 {
@@ -218,6 +304,31 @@ mod tests {
         assert!((v - (1.0 / 32.0 + 1.0)).abs() < 1e-15, "{v}");
         let mut g = |x: f64| x.powi(15);
         assert!((integrate_line(&mut g, 0.0, 2.0, tol) - 65536.0 / 16.0).abs() < 1e-11);
+    }
+
+    /// An integrand varying along y alone (a lobe in (phi, z) whose density depends on z only)
+    /// has no degree-6/7 coefficients along x, so its rectangles are halved across y, not
+    /// quartered: the same accuracy from far fewer evaluations. A bump varying along both axes
+    /// is still quartered and still accurate.
+    #[test]
+    fn a_lobe_along_one_axis_is_halved_not_quartered() {
+        let tol = Tolerance::default();
+        let k = 400.0;
+        let mut calls = 0u64;
+        let mut f = |p: DVec2| {
+            calls += 1;
+            (-k * p.y).exp()
+        };
+        let v = integrate_rect(&mut f, DVec2::ZERO, DVec2::ONE, tol);
+        let exact = (1.0 - (-k).exp()) / k;
+        assert!(((v - exact) / exact).abs() < 1e-12, "{v} vs {exact}");
+        // Halving takes 5,200 evaluations (65 rectangles); quartering every split took
+        // 1,336,080 (measured with the one-axis split turned off).
+        assert!(calls <= 10_000, "{calls} evaluations");
+        let bump = |p: DVec2| (-((p - DVec2::new(0.3, 0.6)).length_squared()) / 2e-3).exp();
+        let v = integrate_rect(&mut |p| bump(p), DVec2::ZERO, DVec2::ONE, tol);
+        let exact = std::f64::consts::PI * 2e-3;
+        assert!(((v - exact) / exact).abs() < 1e-9, "{v} vs {exact}");
     }
 
     #[test]
