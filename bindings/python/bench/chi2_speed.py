@@ -19,6 +19,13 @@ samples, each harness used the way its users use it:
   variant (run in a scratch directory: it writes chi2_data.py when a test fails), its pdf
   clamped to 0 below the horizon (see ``mitsuba_setup``).
 
+- the float32 port (``cosine_hemisphere_f32``, its pdf and inverse in float32, as Mitsuba's llvm
+  variants compute) at ``precision="f32"``: first run, and cached at 2^16 rows per call.
+
+drjit's LLVM backend needs a libLLVM it can compile with: Debian 12's default libLLVM 15 aborts
+the process ("LLVM ERROR: Cannot select ... fmaximum") in this test's kernels, so install
+``libllvm19`` and set ``DRJIT_LIBLLVM_PATH=/usr/lib/x86_64-linux-gnu/libLLVM.so.19.1``.
+
 Prints the median wall time of ``--runs`` runs of each. Usage, from the repository root after
 ``cargo build --release`` and ``pip install ./bindings/python``:
 
@@ -42,10 +49,13 @@ import mcverify
 HERE = pathlib.Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent / "examples"))
 from numpy_warps import (  # noqa: E402
+    cosine_hemisphere_f32,
     cosine_hemisphere_inplace,
     cosine_hemisphere_inverse,
+    cosine_hemisphere_inverse_f32,
     cosine_hemisphere_libm,
     cosine_hemisphere_pdf,
+    cosine_hemisphere_pdf_f32,
 )
 
 ROOT = HERE.parents[2]
@@ -56,6 +66,8 @@ PLAIN = "chi2_test, plain numpy warp, first run"
 FIRST = "chi2_test, in-place numpy warp, first run"
 CACHED = "chi2_test, in-place numpy warp, cached run"
 SMALL = "chi2_test, in-place warp, cached, batch=2^16"
+F32_FIRST = "chi2_test, float32 numpy warp, precision=f32, first run"
+F32_SMALL = "chi2_test, float32 warp, f32, cached, batch=2^16"
 RUST = "Rust test in-process (_rust_warp_test)"
 MITSUBA = "Mitsuba 3 ChiSquareTest (llvm_ad_rgb)"
 
@@ -75,6 +87,17 @@ def python_numpy(n, warp, first_run=True, batch=2**20):
     r = mcverify.chi2_test(warp, cosine_hemisphere_pdf, domain="sphere",
                            support=mcverify.Support.hemisphere(), inverse=cosine_hemisphere_inverse,
                            samples=n, seed=0, name="cosine_hemisphere", batch=batch)
+    return f"accepted={r.accepted} p={r.p_value:.3f} chi2={r.statistic:.3f}"
+
+
+def python_f32(n, first_run=True, batch=2**20):
+    """The float32 port (what Mitsuba's llvm variants and pbrt-v4 compute) at precision="f32"."""
+    if first_run:
+        mcverify.clear_cache()
+    r = mcverify.chi2_test(cosine_hemisphere_f32, cosine_hemisphere_pdf_f32, domain="sphere",
+                           support=mcverify.Support.hemisphere(),
+                           inverse=cosine_hemisphere_inverse_f32, samples=n, seed=0,
+                           name="cosine_hemisphere", batch=batch, precision="f32")
     return f"accepted={r.accepted} p={r.p_value:.3f} chi2={r.statistic:.3f}"
 
 
@@ -114,7 +137,7 @@ def mitsuba_setup():
     try:
         mi.set_variant("llvm_ad_rgb")
         np.asarray(mi.warp.square_to_cosine_hemisphere(mi.Point2f([0.1], [0.2])))
-    except Exception as e:  # no LLVM >= 15 here
+    except Exception as e:  # no usable libLLVM (see the module docs)
         print(f"mitsuba llvm_ad_rgb unavailable ({e}); skipping Mitsuba")
         return None
     import drjit as dr
@@ -155,12 +178,16 @@ def main():
                     (FIRST, lambda: python_numpy(n, cosine_hemisphere_inplace)),
                     (CACHED, lambda: python_numpy(n, cosine_hemisphere_inplace, False)),
                     (SMALL, lambda: python_numpy(n, cosine_hemisphere_inplace, False, 2**16)),
+                    (F32_FIRST, lambda: python_f32(n)),
+                    (F32_SMALL, lambda: python_f32(n, False, 2**16)),
                     ("  in-place warp alone, 2^20 rows/call, 1 thread",
                      lambda: warp_alone(n, cosine_hemisphere_inplace, 2**20, 1)),
                     ("  in-place warp alone, 2^20 rows/call, 2 threads",
                      lambda: warp_alone(n, cosine_hemisphere_inplace, 2**20, 2)),
                     ("  in-place warp alone, 2^16 rows/call, 2 threads",
                      lambda: warp_alone(n, cosine_hemisphere_inplace, 2**16, 2)),
+                    ("  float32 warp alone, 2^16 rows/call, 2 threads",
+                     lambda: warp_alone(n, cosine_hemisphere_f32, 2**16, 2)),
                     (RUST, lambda: rust_in_process(n)),
                 ]
                 if CLI.exists():
@@ -181,7 +208,7 @@ def main():
         base = {label: t for m, label, t, _ in rows if m == n}
         rust = base[RUST]
         mit = base.get(MITSUBA)
-        for label in (PLAIN, FIRST, CACHED, SMALL):
+        for label in (PLAIN, FIRST, CACHED, SMALL, F32_FIRST, F32_SMALL):
             py = base[label]
             line = f"N = {n}: {label.strip()}: python/rust = {py / rust:.2f}x"
             if mit:
