@@ -79,17 +79,18 @@ const fn legendre_6_7(s: f64) -> (f64, f64) {
     (p0, p1)
 }
 
-/// The 8-point nodes on [0, 1] in order, with `w_i (13 |P6| , 15 |P7|)` there: weights of the
-/// degree-6 and -7 Legendre coefficients `c_k = (2k + 1) int_0^1 f(t) P_k(2t - 1) dt`.
-const GL8_LEGENDRE: [(f64, f64, f64); 8] = {
-    let mut out = [(0.0, 0.0, 0.0); 8];
+/// `(13 w_i P6(t_i), 15 w_i P7(t_i))` at the 8-point nodes `t_i` on [0, 1] (in the order
+/// [`nodes`] gives them, with `s = 2t - 1`): the weights of the Legendre coefficients
+/// `c_k = (2k + 1) int_0^1 f(t) P_k(2t - 1) dt` of degrees 6 and 7.
+const GL8_LEGENDRE: [(f64, f64); 8] = {
+    let mut out = [(0.0, 0.0); 8];
     let mut i = 0;
     while i < 4 {
         let (p6, p7) = legendre_6_7(2.0 * GL8_X[i] - 1.0);
         let w = GL8_W[i];
-        out[i] = (GL8_X[i], 13.0 * w * p6, 15.0 * w * p7);
+        out[i] = (13.0 * w * p6, 15.0 * w * p7);
         // P6 is even and P7 odd about t = 1/2.
-        out[7 - i] = (1.0 - GL8_X[i], 13.0 * w * p6, -15.0 * w * p7);
+        out[7 - i] = (13.0 * w * p6, -15.0 * w * p7);
         i += 1;
     }
     out
@@ -115,7 +116,7 @@ fn tensor8_with_variation(f: &mut impl FnMut(DVec2) -> f64, a: DVec2, b: DVec2) 
     let (mut vx, mut vy) = (0.0, 0.0);
     for k in 0..8 {
         let (mut c6x, mut c7x, mut c6y, mut c7y) = (0.0, 0.0, 0.0, 0.0);
-        for (i, &(_, l6, l7)) in GL8_LEGENDRE.iter().enumerate() {
+        for (i, &(l6, l7)) in GL8_LEGENDRE.iter().enumerate() {
             c6x += l6 * v[k][i];
             c7x += l7 * v[k][i];
             c6y += l6 * v[i][k];
@@ -304,6 +305,24 @@ mod tests {
         assert!((v - (1.0 / 32.0 + 1.0)).abs() < 1e-15, "{v}");
         let mut g = |x: f64| x.powi(15);
         assert!((integrate_line(&mut g, 0.0, 2.0, tol) - 65536.0 / 16.0).abs() < 1e-11);
+    }
+
+    /// The weights give `c_6 = 1, c_7 = 0` for `P6` and the reverse for `P7` (the 8-point rule
+    /// integrates their products, of degree at most 14, exactly).
+    #[test]
+    fn the_legendre_weights_recover_p6_and_p7() {
+        let (x, _, _) = nodes(&GL8_X, &GL8_W);
+        for (k, want) in [(6, (1.0, 0.0)), (7, (0.0, 1.0))] {
+            let (mut c6, mut c7) = (0.0, 0.0);
+            for (&t, (l6, l7)) in x.iter().zip(GL8_LEGENDRE) {
+                let (p6, p7) = legendre_6_7(2.0 * t - 1.0);
+                let v = if k == 6 { p6 } else { p7 };
+                c6 += l6 * v;
+                c7 += l7 * v;
+            }
+            assert!((c6 - want.0).abs() < 1e-12, "P{k}: c6 = {c6}");
+            assert!((c7 - want.1).abs() < 1e-12, "P{k}: c7 = {c7}");
+        }
     }
 
     /// An integrand varying along y alone (a lobe in (phi, z) whose density depends on z only)
