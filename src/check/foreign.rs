@@ -397,6 +397,17 @@ mod tests {
         }
     }
 
+    /// An accepted outcome equal to the Rust test's in every number it reports.
+    fn assert_same_outcome(out: &Outcome, direct: &Outcome) {
+        assert!(out.accepted, "{}", out.reason);
+        assert_eq!(out.histogram, direct.histogram);
+        assert_eq!(out.statistic, direct.statistic);
+        assert_eq!(out.p_value, direct.p_value);
+        assert_eq!(out.pdf_integral, direct.pdf_integral);
+        assert_eq!(out.unconverged_cells, direct.unconverged_cells);
+        assert_eq!(out.max_inverse_error, direct.max_inverse_error);
+    }
+
     /// The batched path gives the outcome the Rust adapter gives, to the bit, for any batch size.
     #[test]
     fn batches_reproduce_the_rust_test() {
@@ -407,13 +418,7 @@ mod tests {
         };
         let direct = crate::check::test_warp(&CosineHemisphere, &cfg).unwrap();
         for batch in [1000, 1 << 20] {
-            let out = test_foreign(&cosine(batch), &cfg, None).unwrap();
-            assert!(out.accepted, "{}", out.reason);
-            assert_eq!(out.statistic, direct.statistic);
-            assert_eq!(out.p_value, direct.p_value);
-            assert_eq!(out.pdf_integral, direct.pdf_integral);
-            assert_eq!(out.histogram, direct.histogram);
-            assert_eq!(out.max_inverse_error, direct.max_inverse_error);
+            assert_same_outcome(&test_foreign(&cosine(batch), &cfg, None).unwrap(), &direct);
         }
     }
 
@@ -453,13 +458,7 @@ mod tests {
             ..Config::default()
         };
         let direct = crate::check::test_warp(&NaiveDiskPolar, &cfg).unwrap();
-        let out = test_foreign(&w, &cfg, None).unwrap();
-        assert!(out.accepted, "{}", out.reason);
-        assert_eq!(out.histogram, direct.histogram);
-        assert_eq!(out.statistic, direct.statistic);
-        assert_eq!(out.p_value, direct.p_value);
-        assert_eq!(out.pdf_integral, direct.pdf_integral);
-        assert_eq!(out.unconverged_cells, direct.unconverged_cells);
+        assert_same_outcome(&test_foreign(&w, &cfg, None).unwrap(), &direct);
     }
 
     /// A failing callback rejects the test with its own words, whichever callback it is.

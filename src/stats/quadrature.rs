@@ -44,13 +44,10 @@ fn nodes<const H: usize>(x: &[f64; H], w: &[f64; H]) -> ([f64; 8], [f64; 8], usi
     (nx, nw, 2 * H)
 }
 
-/// Tensor Gauss-Legendre rule with `n` = 4 or 8 points per axis on [a.x, b.x] x [a.y, b.y].
-fn tensor(f: &mut impl FnMut(DVec2) -> f64, a: DVec2, b: DVec2, eight: bool) -> f64 {
-    let (x, w, n) = if eight {
-        nodes(&GL8_X, &GL8_W)
-    } else {
-        nodes(&GL4_X, &GL4_W)
-    };
+/// The 4 x 4 tensor Gauss-Legendre rule on [a.x, b.x] x [a.y, b.y] (the 8 x 8 one, which also
+/// measures the variation, is [`tensor8_with_variation`]).
+fn tensor4(f: &mut impl FnMut(DVec2) -> f64, a: DVec2, b: DVec2) -> f64 {
+    let (x, w, n) = nodes(&GL4_X, &GL4_W);
     let d = b - a;
     let mut sum = 0.0;
     for j in 0..n {
@@ -96,7 +93,7 @@ const GL8_LEGENDRE: [(f64, f64); 8] = {
     out
 };
 
-/// The 8 x 8 rule's value on [a.x, b.x] x [a.y, b.y] (the bits [`tensor`] gives), and how much
+/// The 8 x 8 tensor rule's value on [a.x, b.x] x [a.y, b.y] (rows summed first), and how much
 /// the integrand varies along x and along y beyond what 8 points resolve: the weighted mean over
 /// rows (columns) of `|c_6| + |c_7|` along x (y); only their ratio is read.
 fn tensor8_with_variation(f: &mut impl FnMut(DVec2) -> f64, a: DVec2, b: DVec2) -> (f64, f64, f64) {
@@ -212,7 +209,7 @@ fn rect_rec(
     tol: Tolerance,
     depth: u32,
 ) -> f64 {
-    let coarse = tensor(f, a, b, false);
+    let coarse = tensor4(f, a, b);
     let (fine, vx, vy) = tensor8_with_variation(f, a, b);
     let err = (fine - coarse).abs();
     if err <= abs.max(tol.rel * fine.abs()) || !err.is_finite() {
