@@ -9,6 +9,9 @@ samples, each harness used the way its users use it:
   writes; the same bits), each as a first run (the expected-count cache cleared before every run,
   so each run integrates) and as a cached run (the same pdf object again: no cubature), at the
   default batch (2^20 rows per call) and at 2^16 rows per call;
+- the harness alone: a cached test at 2^16 rows per call whose callback returns precomputed rows
+  (nothing computed per call; the test rejects, only its time is read), the floor under any
+  callback;
 - the numpy warp alone over the same N uniforms, in the same batches, on one thread and on two
   Python threads (numpy releases the GIL inside its loops): the floor under the Python test;
 - the Rust test of the registered Rust warp, two ways: the CLI as a whole process
@@ -68,6 +71,7 @@ CACHED = "chi2_test, in-place numpy warp, cached run"
 SMALL = "chi2_test, in-place warp, cached, batch=2^16"
 F32_FIRST = "chi2_test, float32 numpy warp, precision=f32, first run"
 F32_SMALL = "chi2_test, float32 warp, f32, cached, batch=2^16"
+HARNESS = "  harness alone, callback returns precomputed rows, 2^16"
 RUST = "Rust test in-process (_rust_warp_test)"
 MITSUBA = "Mitsuba 3 ChiSquareTest (llvm_ad_rgb)"
 
@@ -99,6 +103,17 @@ def python_f32(n, first_run=True, batch=2**20):
                            inverse=cosine_hemisphere_inverse_f32, samples=n, seed=0,
                            name="cosine_hemisphere", batch=batch, precision="f32")
     return f"accepted={r.accepted} p={r.p_value:.3f} chi2={r.statistic:.3f}"
+
+
+def harness_alone(n, batch=2**16):
+    """The harness's own floor: a callback that returns precomputed rows (a slice of one batch of
+    the in-place warp's output, so nothing is computed per call) through the same cached test.
+    The test rejects (every batch repeats the same points); only its time is read."""
+    rows = cosine_hemisphere_inplace(np.random.default_rng(1).random((batch, 2)))
+    r = mcverify.chi2_test(lambda u: rows[:len(u)], cosine_hemisphere_pdf, domain="sphere",
+                           support=mcverify.Support.hemisphere(), samples=n, seed=0,
+                           name="harness", batch=batch)
+    return f"accepted={r.accepted} (expected: repeated rows)"
 
 
 def warp_alone(n, warp, batch, threads):
@@ -180,6 +195,7 @@ def main():
                     (SMALL, lambda: python_numpy(n, cosine_hemisphere_inplace, False, 2**16)),
                     (F32_FIRST, lambda: python_f32(n)),
                     (F32_SMALL, lambda: python_f32(n, False, 2**16)),
+                    (HARNESS, lambda: harness_alone(n)),
                     ("  in-place warp alone, 2^20 rows/call, 1 thread",
                      lambda: warp_alone(n, cosine_hemisphere_inplace, 2**20, 1)),
                     ("  in-place warp alone, 2^20 rows/call, 2 threads",

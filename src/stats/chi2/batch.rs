@@ -9,7 +9,7 @@
 
 #[cfg(doc)]
 use super::source::StreamSource;
-use super::source::{Bad, CHUNK, MapSource, Source, count, first_by_units};
+use super::source::{BATCH, Bad, CHUNK, Codes, MapSource, Source, count, first_by_units};
 use crate::rng;
 use crate::stats::domain::{DomainPoint, Grid};
 use glam::{DVec2, DVec3};
@@ -86,10 +86,6 @@ impl Row for DVec3 {
     }
 }
 
-/// Samples binned per step of the two-phase loop (cells first, then counts), as
-/// [`MapSource`]'s fill does.
-const BATCH: usize = 256;
-
 /// The row buffers of one call of a batched map: its input (rows of 2 uniforms) and output
 /// (rows of `dim` coordinates).
 #[derive(Default)]
@@ -146,13 +142,18 @@ impl<F: Fn(&[f64], &mut [f64]) -> BatchResult> BatchMapSource<F> {
         }
     }
 
-    /// The inputs of samples `first .. first + n`, as rows, into `b.input`.
+    /// The inputs of samples `first .. first + n`, as rows, into `b.input`. Written row by row
+    /// into a buffer of the final length (a loop that vectorises; extending from a flattened
+    /// iterator did not, and took ~5 ns per sample); a reused buffer keeps its length, so
+    /// nothing is zeroed first.
+    #[inline(always)]
     fn inputs_of(&self, b: &mut Buffers, first: u64, n: usize) {
-        b.input.clear();
-        b.input.extend((first..first + n as u64).flat_map(|i| {
-            let u = self.inputs.input(i);
-            [u.x, u.y]
-        }));
+        b.input.resize(2 * n, 0.0);
+        for (i, row) in b.input.chunks_exact_mut(2).enumerate() {
+            let u = self.inputs.input(first + i as u64);
+            row[0] = u.x;
+            row[1] = u.y;
+        }
     }
 
     /// Samples `first .. first + n` (`n` at most `batch`) as points.
@@ -265,9 +266,10 @@ impl<P: DomainPoint, F: Fn(u128, usize, &mut Vec<P>) -> BatchResult + Sync> Sour
 }
 
 /// Bin the `n` points `point(0 .. n)`, samples `base ..`, into `hist`; the first invalid one.
-/// Two phases per step of [`BATCH`] points, as in [`MapSource`]'s fill: the fast cells in a
-/// branch-free loop (which vectorises), then the counts, the rare points the fast path cannot
-/// place read again and placed exactly. The counts are those of a point-by-point loop.
+/// Two phases per step of [`BATCH`] points, as in [`MapSource`]'s fill: the axes' codes of the
+/// fast parameter coordinates in a loop free of branches and lookups (which vectorises), then
+/// the cells and counts, the rare points the fast path cannot place read again and placed exactly. The counts
+/// are those of a point-by-point loop.
 #[inline(always)]
 fn count_all<P: DomainPoint>(
     n: usize,
@@ -277,15 +279,16 @@ fn count_all<P: DomainPoint>(
     hist: &mut [u32],
 ) -> Bad<P> {
     let mut bad = None;
-    let mut bins = [0u32; BATCH];
+    let mut codes = Codes::new();
     let mut done = 0;
     while done < n {
         let m = BATCH.min(n - done);
-        for (i, b) in bins[..m].iter_mut().enumerate() {
-            *b = point(done + i).bin_fast(grid);
+        for i in 0..m {
+            codes.set(i, grid.fast_codes(point(done + i).fast_param(grid)));
         }
-        for (i, &b) in bins[..m].iter().enumerate() {
+        for i in 0..m {
             let k = done + i;
+            let b = grid.cell_of_codes::<P>(codes.get(i));
             count(b, base + k as u64, || point(k), grid, hist, &mut bad);
         }
         done += m;

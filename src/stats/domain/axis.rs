@@ -18,8 +18,12 @@ pub(super) struct Axis {
     inv: f64,
     /// Lattice steps minus 1, as a float (for clamping before the cast).
     last_step: f64,
-    /// Cell of each lattice step.
-    map: Vec<u32>,
+    /// Lattice steps.
+    fine: u32,
+    /// Cell of each code ([`Axis::code`]): of each lattice step, then of the codes `fine` (below
+    /// the box: the first cell), `fine + 1` (above it: the last) and `fine + 2` (invalid: one past
+    /// the last).
+    cell_of: Vec<u32>,
     /// Edges of the cells in coordinates, `cells + 1` of them, from `lo` to `hi`.
     edges: Vec<f64>,
 }
@@ -35,9 +39,9 @@ impl Axis {
     /// box is added when `box_lo > lo` (`box_hi < hi`).
     pub fn on_lattice(lo: f64, hi: f64, box_lo: f64, box_hi: f64, fine: u32, cuts: &[u32]) -> Axis {
         let below = u32::from(box_lo > lo);
-        let mut map = Vec::with_capacity(fine as usize);
+        let mut cell_of = Vec::with_capacity(fine as usize + 3);
         for (k, w) in cuts.windows(2).enumerate() {
-            map.extend(std::iter::repeat_n(
+            cell_of.extend(std::iter::repeat_n(
                 below + k as u32,
                 (w[1] - w[0]) as usize,
             ));
@@ -59,6 +63,8 @@ impl Axis {
         if box_hi < hi {
             edges.push(hi);
         }
+        let cells = (edges.len() - 1) as u32;
+        cell_of.extend([0, cells - 1, cells]);
         Axis {
             lo,
             hi,
@@ -66,7 +72,8 @@ impl Axis {
             box_hi,
             inv: fine as f64 / (box_hi - box_lo),
             last_step: (fine - 1) as f64,
-            map,
+            fine,
+            cell_of,
             edges,
         }
     }
@@ -87,20 +94,40 @@ impl Axis {
     }
 
     /// Cell of coordinate `c` (NaN excluded), clamped to the axis: points below `lo` land in the
-    /// first cell, above `hi` in the last (the caller tells inside from outside). Branch-free.
+    /// first cell, above `hi` in the last (the caller tells inside from outside).
     #[inline(always)]
     pub fn index(&self, c: f64) -> u32 {
+        self.cell_of_code(self.code(c))
+    }
+
+    /// The code of coordinate `c`, the first half of [`Axis::index`]: its lattice step in the
+    /// box, else `fine` below the box and `fine + 1` above it (NaN gives step 0: the caller marks
+    /// such points invalid). Arithmetic and selects only, so that a batch of codes vectorises;
+    /// [`Axis::cell_of_code`] looks up the cell.
+    #[inline(always)]
+    pub fn code(&self, c: f64) -> u32 {
         let (_, step) =
             super::floor_u32(((c - self.box_lo) * self.inv).max(0.0).min(self.last_step));
-        let k = self.map[step as usize];
-        let last = self.cells() - 1;
         if c < self.box_lo {
-            0
+            self.fine
         } else if c > self.box_hi {
-            last
+            self.fine + 1
         } else {
-            k
+            step
         }
+    }
+
+    /// The code of no coordinate, for a point the fast path must not place: its cell is one past
+    /// the last.
+    #[inline(always)]
+    pub fn invalid_code(&self) -> u32 {
+        self.fine + 2
+    }
+
+    /// The cell of a code from [`Axis::code`] or [`Axis::invalid_code`].
+    #[inline(always)]
+    pub fn cell_of_code(&self, code: u32) -> u32 {
+        self.cell_of[code as usize]
     }
 }
 

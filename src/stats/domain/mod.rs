@@ -15,12 +15,14 @@
 //! accuracy is known, and a grid that serves `N` samples refines each cell until its expected
 //! count errs by at most a tenth of its Poisson noise ([`count_tolerance`]).
 //!
-//! This file holds the domain, the grid and binning; [`integrals`] the cell probabilities, with
-//! the exact cuts of planar pieces in `plane` and of spherical pieces in `sphere`.
+//! This file holds the domain and the grid; `point` the point types and their binning,
+//! [`integrals`] the cell probabilities, with the exact cuts of planar pieces in `plane` and of
+//! spherical pieces in `sphere`.
 
 mod axis;
 mod integrals;
 mod plane;
+mod point;
 mod rule;
 mod sphere;
 
@@ -28,15 +30,16 @@ pub use integrals::{
     CellIntegrals, CellValue, DensityFault, cell_integral, cell_integrals, check_support,
     count_tolerance,
 };
+pub use point::{DomainPoint, FastCodes};
 pub(crate) use rule::nearest_quantile_boundaries;
 pub use rule::{Integrate, MAX_LATTICE, STEPS_PER_CELL};
 
 use axis::Axis;
 
-use crate::math::{TAU, atan2_approx_f32, sin_cos};
+use crate::math::TAU;
 use crate::stats::quadrature::Tolerance;
 use crate::support::PointKind;
-use glam::{DVec2, DVec3};
+use glam::DVec2;
 
 /// The region a histogram covers.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -297,6 +300,49 @@ impl Grid {
             c.x >= self.ax.lo && c.x <= self.ax.hi && c.y >= self.ay.lo && c.y <= self.ay.hi;
         (ix, iy, inside)
     }
+
+    /// The cell of parameter coordinates `c` from [`DomainPoint::fast_param`], or [`SLOW`]: when
+    /// `c` is NaN or outside the domain, or when `P`'s first coordinate is approximate and lies
+    /// within the margin of its cell's edges.
+    #[inline(always)]
+    pub fn bin_param<P: DomainPoint>(&self, c: DVec2) -> u32 {
+        let b = self.cell_of_codes::<P>(self.fast_codes(c));
+        if (b as usize) < self.cells() { b } else { SLOW }
+    }
+
+    /// The first half of [`Grid::bin_param`]: the axes' codes of `c` (the second coordinate's
+    /// invalid when `c` is NaN or outside the domain), arithmetic and selects only, so that a
+    /// batch of them vectorises.
+    #[inline(always)]
+    pub fn fast_codes(&self, c: DVec2) -> FastCodes {
+        let inside =
+            c.x >= self.ax.lo && c.x <= self.ax.hi && c.y >= self.ay.lo && c.y <= self.ay.hi;
+        FastCodes {
+            x: c.x,
+            sx: self.ax.code(c.x),
+            sy: if inside {
+                self.ay.code(c.y)
+            } else {
+                self.ay.invalid_code()
+            },
+        }
+    }
+
+    /// The second half of [`Grid::bin_param`], the lookups: the cell of `k`, or an index of no
+    /// cell (at least [`Grid::cells`]) when the exact path must decide.
+    #[inline(always)]
+    pub fn cell_of_codes<P: DomainPoint>(&self, k: FastCodes) -> u32 {
+        let ix = self.ax.cell_of_code(k.sx);
+        // An invalid second code gives the row one past the last, so the index is past the end.
+        let b = self.ay.cell_of_code(k.sy) * self.nx + ix;
+        if P::APPROX_FIRST {
+            let (e0, e1) = self.ax.cell(ix);
+            let trusted = k.x - e0 >= self.phi_tol && e1 - k.x >= self.phi_tol;
+            if trusted { b } else { SLOW }
+        } else {
+            b
+        }
+    }
 }
 
 /// `(floor(x), floor(x) as u32)` for `x` in [0, 2^31], NaN excluded: `floor`, then the integer
@@ -308,205 +354,6 @@ fn floor_u32(x: f64) -> (f64, u32) {
     (f, (f + 4_503_599_627_370_496.0).to_bits() as u32)
 }
 
-/// A point type the histogram can bin: f64 (line), DVec2 (plane), DVec3 (sphere).
-pub trait DomainPoint: Copy + Default + Send + Sync + std::fmt::Debug + 'static {
-    /// The kind of domain this point type lives in.
-    const KIND: PointKind;
-    /// Cell index, or [`SLOW`] when the exact path must decide (invalid points, or points too close
-    /// to a cell edge for the fast arithmetic). Branch-free so that batches vectorise.
-    fn bin_fast(self, grid: &Grid) -> u32;
-    /// Exact cell index, or why there is none.
-    fn bin_exact(self, grid: &Grid) -> Result<u32, Invalid>;
-    /// Parameter coordinates of the point (see the module docs).
-    fn to_param(self) -> DVec2;
-    /// The point at parameter coordinates `c`.
-    fn from_param(c: DVec2) -> Self;
-    /// The point in 3D space (the line's `x` and the plane's `(x, y)` padded with zeros), where
-    /// the output measure's area element of a map is `|dT/du1 x dT/du2|` (line: `|dT/du1|`).
-    fn embed(self) -> DVec3;
-}
-
-impl DomainPoint for f64 {
-    const KIND: PointKind = PointKind::Line;
-    #[inline(always)]
-    fn bin_fast(self, grid: &Grid) -> u32 {
-        let (ix, _, inside) = grid.index_fast(DVec2::new(self, 0.5));
-        if inside { ix } else { SLOW }
-    }
-    fn bin_exact(self, grid: &Grid) -> Result<u32, Invalid> {
-        if !self.is_finite() {
-            return Err(Invalid::NonFinite);
-        }
-        let (ix, _, inside) = grid.index_fast(DVec2::new(self, 0.5));
-        if inside {
-            Ok(ix)
-        } else {
-            Err(Invalid::Outside)
-        }
-    }
-    fn to_param(self) -> DVec2 {
-        DVec2::new(self, 0.5)
-    }
-    fn from_param(c: DVec2) -> f64 {
-        c.x
-    }
-    fn embed(self) -> DVec3 {
-        DVec3::new(self, 0.0, 0.0)
-    }
-}
-
-impl DomainPoint for DVec2 {
-    const KIND: PointKind = PointKind::Plane;
-    #[inline(always)]
-    fn bin_fast(self, grid: &Grid) -> u32 {
-        let (ix, iy, inside) = grid.index_fast(self);
-        if inside { iy * grid.nx + ix } else { SLOW }
-    }
-    fn bin_exact(self, grid: &Grid) -> Result<u32, Invalid> {
-        if !self.is_finite() {
-            return Err(Invalid::NonFinite);
-        }
-        let (ix, iy, inside) = grid.index_fast(self);
-        if !inside {
-            return Err(Invalid::Outside);
-        }
-        Ok(iy * grid.nx + ix)
-    }
-    fn to_param(self) -> DVec2 {
-        self
-    }
-    fn from_param(c: DVec2) -> DVec2 {
-        c
-    }
-    fn embed(self) -> DVec3 {
-        self.extend(0.0)
-    }
-}
-
 /// Directions farther than this from unit length (`|len^2 - 1|`) are rejected as outside the sphere,
 /// unless the grid was given another tolerance ([`Grid::with_unit_tolerance`]).
 pub const UNIT_TOLERANCE: f64 = 1e-6;
-
-impl DomainPoint for DVec3 {
-    const KIND: PointKind = PointKind::Sphere;
-    #[inline(always)]
-    fn bin_fast(self, grid: &Grid) -> u32 {
-        let len2 = self.length_squared();
-        let unit = (len2 - 1.0).abs() <= grid.unit_tol;
-        // The azimuth in single precision (see `Grid::from_axes` for the error budget), trusted
-        // to pick its cell only away from the cell's edges.
-        let phi = atan2_approx_f32(self.y as f32, self.x as f32);
-        let phi = if phi < 0.0 {
-            phi + std::f32::consts::TAU
-        } else {
-            phi
-        } as f64;
-        let ix = grid.ax.index(phi);
-        let (e0, e1) = grid.ax.cell(ix);
-        let near_edge = phi - e0 < grid.phi_tol || e1 - phi < grid.phi_tol;
-        let iz = grid.ay.index(self.z);
-        // Near a pole x and y may be too small for f32 to keep their ratio (subnormal or zero):
-        // such points take the exact path.
-        let tiny = self.x.abs().max(self.y.abs()) < 1e-30;
-        // A unit vector's z is within [-1, 1] up to the unit tolerance, and iz is clamped.
-        let ok = unit && !near_edge && !tiny;
-        if ok { iz * grid.nx + ix } else { SLOW }
-    }
-    fn bin_exact(self, grid: &Grid) -> Result<u32, Invalid> {
-        if !self.is_finite() {
-            return Err(Invalid::NonFinite);
-        }
-        if (self.length_squared() - 1.0).abs() > grid.unit_tol {
-            return Err(Invalid::NotUnit(self.length()));
-        }
-        let c = self.to_param();
-        let (ix, iy, _) = grid.index_fast(DVec2::new(c.x, c.y.clamp(-1.0, 1.0)));
-        Ok(iy * grid.nx + ix)
-    }
-    fn to_param(self) -> DVec2 {
-        let phi = self.y.atan2(self.x);
-        DVec2::new(if phi < 0.0 { phi + TAU } else { phi }, self.z)
-    }
-    #[inline(always)]
-    fn from_param(c: DVec2) -> DVec3 {
-        let r = (1.0 - c.y * c.y).max(0.0).sqrt();
-        let (s, co) = sin_cos(c.x);
-        DVec3::new(r * co, r * s, c.y)
-    }
-    fn embed(self) -> DVec3 {
-        self
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn binning_agrees_with_the_exact_path() {
-        let rng = crate::rng::Counter::new(1, "bin", 0);
-        for res in [[101, 50], [7, 3], [1, 1], [4096, 4096], [4095, 17]] {
-            let g = Grid::new(Domain::Sphere, res).unwrap();
-            let dphi = TAU / res[0] as f64;
-            let mut slow = 0;
-            let n = 200_000u64;
-            for i in 0..n {
-                let u = DVec2::new(rng.f64_at(2 * i), rng.f64_at(2 * i + 1));
-                let w = if i % 2 == 0 {
-                    // A uniform direction (Archimedes' map, written out: no warps in stats).
-                    DVec3::from_param(DVec2::new(TAU * u.x, 1.0 - 2.0 * u.y))
-                } else {
-                    // Right at a cell edge in phi, give or take a few ulps to 1e-5 cells.
-                    let k = (u.x * res[0] as f64).floor();
-                    let off = [0.0, 1e-15, -1e-15, 1e-9, -1e-9, 1e-5, -1e-5][i as usize / 2 % 7];
-                    DVec3::from_param(DVec2::new((k + off) * dphi, 2.0 * u.y - 1.0))
-                };
-                let fast = w.bin_fast(&g);
-                let exact = w.bin_exact(&g).unwrap();
-                assert!(
-                    fast == SLOW || fast == exact,
-                    "{res:?} {w:?}: {fast} vs {exact}"
-                );
-                slow += u64::from(fast == SLOW && i % 2 == 0);
-            }
-            // Random directions need the exact path about as often as they fall within the
-            // margin of an edge (2 phi_tol of each cell's width): 0.08% at 101 cells, 4% at 4096.
-            let expect = (n / 2) as f64 * g.phi_margin(0);
-            assert!(
-                (slow as f64) < 1.3 * expect + 50.0,
-                "{res:?}: {slow} of {} slow, expected about {expect:.0}",
-                n / 2
-            );
-        }
-        let g = Grid::new(Domain::Sphere, [101, 50]).unwrap();
-        // At a pole, azimuths of directions whose x and y underflow f32 are still placed exactly.
-        for (x, y) in [
-            (1.0e-45, 1.9e-45),
-            (1e-44, 2e-44),
-            (-3e-40, 1e-40),
-            (1e-200, -1e-200),
-        ] {
-            let w = DVec3::new(x, y, 1.0);
-            let exact = w.bin_exact(&g).unwrap();
-            assert!(w.bin_fast(&g) == SLOW || w.bin_fast(&g) == exact, "{w:?}");
-        }
-        assert_eq!(DVec3::new(f64::NAN, 0.0, 1.0).bin_fast(&g), SLOW);
-        assert_eq!(
-            DVec3::new(0.0, 0.0, 1.1).bin_exact(&g),
-            Err(Invalid::NotUnit(1.1))
-        );
-        let p = Grid::new(
-            Domain::Plane {
-                min: DVec2::ZERO,
-                max: DVec2::ONE,
-            },
-            [4, 4],
-        )
-        .unwrap();
-        assert_eq!(DVec2::new(1.0, 1.0).bin_exact(&p), Ok(15));
-        assert_eq!(
-            DVec2::new(1.0 + 1e-12, 0.5).bin_exact(&p),
-            Err(Invalid::Outside)
-        );
-    }
-}
