@@ -30,8 +30,8 @@ pub trait DomainPoint: Copy + Default + Send + Sync + std::fmt::Debug + 'static 
     /// points, or points the fast arithmetic cannot place). Branch-free and free of table lookups,
     /// so that a batch of points vectorises; [`Grid::bin_param`] then looks up the cell.
     fn fast_param(self, grid: &Grid) -> DVec2;
-    /// Cell index, or [`SLOW`] when the exact path must decide (invalid points, or points too close
-    /// to a cell edge for the fast arithmetic).
+    /// Cell index, or [`SLOW`](super::SLOW) when the exact path must decide (invalid points, or
+    /// points too close to a cell edge for the fast arithmetic).
     #[inline(always)]
     fn bin_fast(self, grid: &Grid) -> u32 {
         grid.bin_param::<Self>(self.fast_param(grid))
