@@ -105,11 +105,16 @@ def python_f32(n, first_run=True, batch=2**20):
     return f"accepted={r.accepted} p={r.p_value:.3f} chi2={r.statistic:.3f}"
 
 
-def harness_alone(n, batch=2**16):
-    """The harness's own floor: a callback that returns precomputed rows (a slice of one batch of
-    the in-place warp's output, so nothing is computed per call) through the same cached test.
+def precomputed_rows(batch=2**16):
+    """One batch of the in-place warp's output, for ``harness_alone`` (computed before timing)."""
+    return cosine_hemisphere_inplace(np.random.default_rng(1).random((batch, 2)))
+
+
+def harness_alone(n, rows):
+    """The harness's own floor: a callback that returns precomputed rows (slices of ``rows``, so
+    nothing is computed per call) through the same cached test, ``len(rows)`` rows per call.
     The test rejects (every batch repeats the same points); only its time is read."""
-    rows = cosine_hemisphere_inplace(np.random.default_rng(1).random((batch, 2)))
+    batch = len(rows)
     r = mcverify.chi2_test(lambda u: rows[:len(u)], cosine_hemisphere_pdf, domain="sphere",
                            support=mcverify.Support.hemisphere(), samples=n, seed=0,
                            name="harness", batch=batch)
@@ -188,6 +193,7 @@ def main():
             for n in args.sizes:
                 # Warm the cache for the cached runs (same pdf object, support and grid).
                 python_numpy(n, cosine_hemisphere_inplace)
+                harness_rows = precomputed_rows()
                 entries = [
                     (PLAIN, lambda: python_numpy(n, cosine_hemisphere_libm)),
                     (FIRST, lambda: python_numpy(n, cosine_hemisphere_inplace)),
@@ -195,7 +201,7 @@ def main():
                     (SMALL, lambda: python_numpy(n, cosine_hemisphere_inplace, False, 2**16)),
                     (F32_FIRST, lambda: python_f32(n)),
                     (F32_SMALL, lambda: python_f32(n, False, 2**16)),
-                    (HARNESS, lambda: harness_alone(n)),
+                    (HARNESS, lambda: harness_alone(n, harness_rows)),
                     ("  in-place warp alone, 2^20 rows/call, 1 thread",
                      lambda: warp_alone(n, cosine_hemisphere_inplace, 2**20, 1)),
                     ("  in-place warp alone, 2^20 rows/call, 2 threads",

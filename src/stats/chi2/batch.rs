@@ -268,8 +268,8 @@ impl<P: DomainPoint, F: Fn(u128, usize, &mut Vec<P>) -> BatchResult + Sync> Sour
 /// Bin the `n` points `point(0 .. n)`, samples `base ..`, into `hist`; the first invalid one.
 /// Two phases per step of [`BATCH`] points, as in [`MapSource`]'s fill: the axes' codes of the
 /// fast parameter coordinates in a loop free of branches and lookups (which vectorises), then
-/// the cells and counts, the rare points the fast path cannot place read again and placed exactly. The counts
-/// are those of a point-by-point loop.
+/// the cells and counts, the rare points the fast path cannot place read again and placed
+/// exactly. The counts are those of a point-by-point loop.
 #[inline(always)]
 fn count_all<P: DomainPoint>(
     n: usize,
