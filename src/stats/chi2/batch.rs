@@ -9,7 +9,7 @@
 
 #[cfg(doc)]
 use super::source::StreamSource;
-use super::source::{BATCH, Bad, CHUNK, Codes, MapSource, Source, count, first_by_units};
+use super::source::{Bad, CHUNK, MapSource, Source, count_all, first_by_units};
 use crate::rng;
 use crate::stats::domain::{DomainPoint, Grid};
 use glam::{DVec2, DVec3};
@@ -263,37 +263,6 @@ impl<P: DomainPoint, F: Fn(u128, usize, &mut Vec<P>) -> BatchResult + Sync> Sour
     fn input_of(&self, _: u64) -> Option<DVec2> {
         None
     }
-}
-
-/// Bin the `n` points `point(0 .. n)`, samples `base ..`, into `hist`; the first invalid one.
-/// Two phases per step of [`BATCH`] points, as in [`MapSource`]'s fill: the axes' codes of the
-/// fast parameter coordinates in a loop free of branches and lookups (which vectorises), then
-/// the cells and counts, the rare points the fast path cannot place read again and placed
-/// exactly. The counts are those of a point-by-point loop.
-#[inline(always)]
-fn count_all<P: DomainPoint>(
-    n: usize,
-    point: impl Fn(usize) -> P,
-    base: u64,
-    grid: &Grid,
-    hist: &mut [u32],
-) -> Bad<P> {
-    let mut bad = None;
-    let mut codes = Codes::new();
-    let mut done = 0;
-    while done < n {
-        let m = BATCH.min(n - done);
-        for i in 0..m {
-            codes.set(i, grid.fast_codes(point(done + i).fast_param(grid)));
-        }
-        for i in 0..m {
-            let k = done + i;
-            let b = grid.cell_of_codes::<P>(codes.get(i));
-            count(b, base + k as u64, || point(k), grid, hist, &mut bad);
-        }
-        done += m;
-    }
-    bad
 }
 
 #[cfg(test)]

@@ -14,7 +14,7 @@ pub const CHUNK: u64 = 1 << 16;
 /// enough to balance the threads: at 5 ns per sample a unit is about 0.1 ms).
 pub const MAP_UNIT: u64 = 1 << 14;
 /// Points per step of the two-phase binning loops.
-pub(super) const BATCH: usize = 256;
+const BATCH: usize = 256;
 
 /// Where samples come from: either a deterministic map of uniform points, or a sampler that
 /// consumes a stream (rejection sampling).
@@ -38,14 +38,14 @@ pub trait Source<P: DomainPoint>: Sync {
 
 /// A batch of [`BATCH`] points' fast-path codes, field by field: separate arrays take the
 /// vector registers' lanes as they are (an array of the structs kept the loop scalar).
-pub(super) struct Codes {
+struct Codes {
     x: [f64; BATCH],
     sx: [u32; BATCH],
     sy: [u32; BATCH],
 }
 
 impl Codes {
-    pub(super) fn new() -> Codes {
+    fn new() -> Codes {
         Codes {
             x: [0.0; BATCH],
             sx: [0; BATCH],
@@ -54,14 +54,14 @@ impl Codes {
     }
 
     #[inline(always)]
-    pub(super) fn set(&mut self, i: usize, c: FastCodes) {
+    fn set(&mut self, i: usize, c: FastCodes) {
         self.x[i] = c.x;
         self.sx[i] = c.sx;
         self.sy[i] = c.sy;
     }
 
     #[inline(always)]
-    pub(super) fn get(&self, i: usize) -> FastCodes {
+    fn get(&self, i: usize) -> FastCodes {
         FastCodes {
             x: self.x[i],
             sx: self.sx[i],
@@ -72,7 +72,7 @@ impl Codes {
 
 /// Count one sample whose fast bin is `b` (exact path when `b` is [`SLOW`]).
 #[inline(always)]
-pub(super) fn count<P: DomainPoint>(
+fn count<P: DomainPoint>(
     b: u32,
     index: u64,
     p: impl FnOnce() -> P,
@@ -96,6 +96,39 @@ pub(super) fn count<P: DomainPoint>(
             }
         }
     }
+}
+
+/// Bin the `n` points `point(0 .. n)`, samples `base ..`, into `hist`; the first invalid one.
+/// Two phases per step of [`BATCH`] points: the axes' codes of the fast parameter coordinates
+/// in a loop free of branches and table lookups (it vectorises: bounds-checked lookups inside
+/// it had kept the cosine-hemisphere test scalar, at 61 instead of 21 ns per sample per thread
+/// on this repository's AVX2 host, `mcverify bench chi2`), then the codes' cells and the
+/// counts; a point the fast path cannot place is computed again (`point(k)`) and placed
+/// exactly. The counts are those of a point-by-point loop.
+#[inline(always)]
+pub(super) fn count_all<P: DomainPoint>(
+    n: usize,
+    point: impl Fn(usize) -> P,
+    base: u64,
+    grid: &Grid,
+    hist: &mut [u32],
+) -> Bad<P> {
+    let mut bad = None;
+    let mut codes = Codes::new();
+    let mut done = 0;
+    while done < n {
+        let m = BATCH.min(n - done);
+        for i in 0..m {
+            codes.set(i, grid.fast_codes(point(done + i).fast_param(grid)));
+        }
+        for i in 0..m {
+            let k = done + i;
+            let b = grid.cell_of_codes::<P>(codes.get(i));
+            count(b, base + k as u64, || point(k), grid, hist, &mut bad);
+        }
+        done += m;
+    }
+    bad
 }
 
 /// A map `u -> P` of uniform points; sample `i` uses `u_i = (U(2i), U(2i+1))` of a counter-based
@@ -129,35 +162,19 @@ impl<P: DomainPoint, F: Fn(DVec2) -> P + Sync> Source<P> for MapSource<F> {
         MAP_UNIT
     }
 
-    /// A batch is drawn in one loop free of branches and table lookups (uniforms, map, and the
-    /// axes' codes of the fast parameter coordinates: it vectorises), then binned in a second
-    /// (the codes' cells, looked up, and the counts); the rare samples the fast path cannot
-    /// place are redrawn from their index and placed exactly. On this repository's AVX2 host
-    /// this took the cosine-hemisphere test from 61 to 21 ns per sample per thread (`mcverify
-    /// bench chi2`): bounds-checked lookups inside the first loop had kept it scalar.
+    /// Binned by `count_all`, whose first loop (uniforms, map, the axes' codes) vectorises
+    /// with the map inlined into it; the rare samples the fast path cannot place are mapped
+    /// again from their index and placed exactly.
     #[inline(always)]
     fn fill(&self, unit: u64, n: usize, grid: &Grid, hist: &mut [u32]) -> Bad<P> {
-        let mut bad = None;
-        let mut codes = Codes::new();
         let base = unit * MAP_UNIT;
-        let mut done = 0usize;
-        while done < n {
-            let m = BATCH.min(n - done);
-            let first = base + done as u64;
-            for i in 0..m {
-                codes.set(
-                    i,
-                    grid.fast_codes((self.map)(self.input(first + i as u64)).fast_param(grid)),
-                );
-            }
-            for i in 0..m {
-                let k = first + i as u64;
-                let b = grid.cell_of_codes::<P>(codes.get(i));
-                count(b, k, || (self.map)(self.input(k)), grid, hist, &mut bad);
-            }
-            done += m;
-        }
-        bad
+        count_all(
+            n,
+            |i| (self.map)(self.input(base + i as u64)),
+            base,
+            grid,
+            hist,
+        )
     }
 
     fn first(&self, n: u64) -> Vec<P> {

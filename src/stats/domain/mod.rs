@@ -30,7 +30,8 @@ pub use integrals::{
     CellIntegrals, CellValue, DensityFault, cell_integral, cell_integrals, check_support,
     count_tolerance,
 };
-pub use point::{DomainPoint, FastCodes};
+pub use point::DomainPoint;
+pub(crate) use point::FastCodes;
 pub(crate) use rule::nearest_quantile_boundaries;
 pub use rule::{Integrate, MAX_LATTICE, STEPS_PER_CELL};
 
@@ -314,7 +315,7 @@ impl Grid {
     /// invalid when `c` is NaN or outside the domain), arithmetic and selects only, so that a
     /// batch of them vectorises.
     #[inline(always)]
-    pub fn fast_codes(&self, c: DVec2) -> FastCodes {
+    pub(crate) fn fast_codes(&self, c: DVec2) -> FastCodes {
         let inside =
             c.x >= self.ax.lo && c.x <= self.ax.hi && c.y >= self.ay.lo && c.y <= self.ay.hi;
         FastCodes {
@@ -331,7 +332,7 @@ impl Grid {
     /// The second half of [`Grid::bin_param`], the lookups: the cell of `k`, or an index of no
     /// cell (at least [`Grid::cells`]) when the exact path must decide.
     #[inline(always)]
-    pub fn cell_of_codes<P: DomainPoint>(&self, k: FastCodes) -> u32 {
+    pub(crate) fn cell_of_codes<P: DomainPoint>(&self, k: FastCodes) -> u32 {
         let ix = self.ax.cell_of_code(k.sx);
         // An invalid second code gives the row one past the last, so the index is past the end.
         let b = self.ay.cell_of_code(k.sy) * self.nx + ix;

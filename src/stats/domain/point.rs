@@ -9,7 +9,7 @@ use glam::{DVec2, DVec3};
 
 /// One point's codes for the fast binning path (see [`Grid::fast_codes`]).
 #[derive(Debug, Clone, Copy, Default)]
-pub struct FastCodes {
+pub(crate) struct FastCodes {
     /// The first parameter coordinate (the sphere's approximate azimuth is checked against its
     /// cell's edges).
     pub(crate) x: f64,
