@@ -23,7 +23,10 @@ samples, each harness used the way its users use it:
   clamped to 0 below the horizon (see ``mitsuba_setup``).
 
 - the float32 port (``cosine_hemisphere_f32``, its pdf and inverse in float32, as Mitsuba's llvm
-  variants compute) at ``precision="f32"``: first run, and cached at 2^16 rows per call.
+  variants compute) at ``precision="f32"``: first run, and cached at 2^16 rows per call;
+- the float32 polar map (``cosine_hemisphere_polar_f32``: ``z = sqrt(1 - u1)``, ``phi = 2 pi u2``,
+  no ``np.where``), the fastest numpy cosine-weighted warp, cached at 2^16 rows per call, and the
+  harness alone on float32 rows (what that warp returns).
 
 drjit's LLVM backend needs a libLLVM it can compile with: Debian 12's default libLLVM 15 aborts
 the process ("LLVM ERROR: Cannot select ... fmaximum") in this test's kernels, so install
@@ -59,6 +62,8 @@ from numpy_warps import (  # noqa: E402
     cosine_hemisphere_libm,
     cosine_hemisphere_pdf,
     cosine_hemisphere_pdf_f32,
+    cosine_hemisphere_polar_f32,
+    cosine_hemisphere_polar_inverse_f32,
 )
 
 ROOT = HERE.parents[2]
@@ -71,7 +76,9 @@ CACHED = "chi2_test, in-place numpy warp, cached run"
 SMALL = "chi2_test, in-place warp, cached, batch=2^16"
 F32_FIRST = "chi2_test, float32 numpy warp, precision=f32, first run"
 F32_SMALL = "chi2_test, float32 warp, f32, cached, batch=2^16"
+POLAR = "chi2_test, float32 polar warp, f32, cached, 2^16"
 HARNESS = "  harness alone, callback returns precomputed rows, 2^16"
+HARNESS32 = "  harness alone, precomputed float32 rows, 2^16"
 RUST = "Rust test in-process (_rust_warp_test)"
 MITSUBA = "Mitsuba 3 ChiSquareTest (llvm_ad_rgb)"
 
@@ -105,19 +112,28 @@ def python_f32(n, first_run=True, batch=2**20):
     return f"accepted={r.accepted} p={r.p_value:.3f} chi2={r.statistic:.3f}"
 
 
+def python_polar_f32(n, batch=2**16):
+    """The float32 polar map, cached (run once before timing to fill the cache)."""
+    r = mcverify.chi2_test(cosine_hemisphere_polar_f32, cosine_hemisphere_pdf_f32, domain="sphere",
+                           support=mcverify.Support.hemisphere(),
+                           inverse=cosine_hemisphere_polar_inverse_f32, samples=n, seed=0,
+                           name="cosine_hemisphere_polar", batch=batch, precision="f32")
+    return f"accepted={r.accepted} p={r.p_value:.3f} chi2={r.statistic:.3f}"
+
+
 def precomputed_rows(batch=2**16):
     """One batch of the in-place warp's output, for ``harness_alone`` (computed before timing)."""
     return cosine_hemisphere_inplace(np.random.default_rng(1).random((batch, 2)))
 
 
-def harness_alone(n, rows):
+def harness_alone(n, rows, precision="f64"):
     """The harness's own floor: a callback that returns precomputed rows (slices of ``rows``, so
     nothing is computed per call) through the same cached test, ``len(rows)`` rows per call.
     The test rejects (every batch repeats the same points); only its time is read."""
     batch = len(rows)
     r = mcverify.chi2_test(lambda u: rows[:len(u)], cosine_hemisphere_pdf, domain="sphere",
                            support=mcverify.Support.hemisphere(), samples=n, seed=0,
-                           name="harness", batch=batch)
+                           name="harness", batch=batch, precision=precision)
     return f"accepted={r.accepted} (expected: repeated rows)"
 
 
@@ -193,7 +209,10 @@ def main():
             for n in args.sizes:
                 # Warm the cache for the cached runs (same pdf object, support and grid).
                 python_numpy(n, cosine_hemisphere_inplace)
+                python_polar_f32(n)
                 harness_rows = precomputed_rows()
+                rows32 = harness_rows.astype(np.float32)
+                harness_alone(n, rows32, "f32")
                 entries = [
                     (PLAIN, lambda: python_numpy(n, cosine_hemisphere_libm)),
                     (FIRST, lambda: python_numpy(n, cosine_hemisphere_inplace)),
@@ -201,7 +220,9 @@ def main():
                     (SMALL, lambda: python_numpy(n, cosine_hemisphere_inplace, False, 2**16)),
                     (F32_FIRST, lambda: python_f32(n)),
                     (F32_SMALL, lambda: python_f32(n, False, 2**16)),
+                    (POLAR, lambda: python_polar_f32(n)),
                     (HARNESS, lambda: harness_alone(n, harness_rows)),
+                    (HARNESS32, lambda: harness_alone(n, rows32, "f32")),
                     ("  in-place warp alone, 2^20 rows/call, 1 thread",
                      lambda: warp_alone(n, cosine_hemisphere_inplace, 2**20, 1)),
                     ("  in-place warp alone, 2^20 rows/call, 2 threads",
@@ -210,6 +231,8 @@ def main():
                      lambda: warp_alone(n, cosine_hemisphere_inplace, 2**16, 2)),
                     ("  float32 warp alone, 2^16 rows/call, 2 threads",
                      lambda: warp_alone(n, cosine_hemisphere_f32, 2**16, 2)),
+                    ("  float32 polar warp alone, 2^16 rows/call, 2 threads",
+                     lambda: warp_alone(n, cosine_hemisphere_polar_f32, 2**16, 2)),
                     (RUST, lambda: rust_in_process(n)),
                 ]
                 if CLI.exists():
@@ -230,7 +253,7 @@ def main():
         base = {label: t for m, label, t, _ in rows if m == n}
         rust = base[RUST]
         mit = base.get(MITSUBA)
-        for label in (PLAIN, FIRST, CACHED, SMALL, F32_FIRST, F32_SMALL):
+        for label in (PLAIN, FIRST, CACHED, SMALL, F32_FIRST, F32_SMALL, POLAR):
             py = base[label]
             line = f"N = {n}: {label.strip()}: python/rust = {py / rust:.2f}x"
             if mit:

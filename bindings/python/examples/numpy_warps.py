@@ -9,6 +9,12 @@ Rust warp by an ulp. ``cosine_hemisphere_inplace`` is that map as a numpy user w
 speed writes it (in-place operators and ``out=``, a handful of buffers instead of a temporary per
 operation); it returns the bits ``cosine_hemisphere_libm`` returns. ``cosine_hemisphere_f32``
 computes everything in float32, as Mitsuba's vectorised variants and pbrt-v4 do.
+
+``cosine_hemisphere_polar`` ports the crate's other cosine-weighted warp,
+``cosine_hemisphere_inversion`` (src/warp/sphere.rs: ``z = sqrt(1 - u1)``, ``phi = 2 pi u2``), with
+numpy's sin and cos; ``cosine_hemisphere_polar_f32`` is that map in float32 with ``out=``. It has
+no ``np.where``: numpy's select is its costliest operation here (``perf record`` of the benchmark
+shows it first in the concentric ports), which makes this the fastest numpy cosine-weighted warp.
 """
 
 import numpy as np
@@ -16,6 +22,7 @@ import numpy as np
 FRAC_PI_4 = np.pi / 4
 FRAC_PI_2 = np.pi / 2
 FRAC_1_PI = 1 / np.pi
+TAU = 2 * np.pi
 
 # fdlibm __kernel_sin / __kernel_cos minimax coefficients on [-pi/4, pi/4].
 _S = (-0.16666666666666632, 0.00833333333332249, -0.0001984126982985795,
@@ -157,3 +164,43 @@ def cosine_hemisphere_inverse_f32(w):
     b = np.where(r == 0, zero, np.where(xdom, b1, b2))
     h = np.float32(0.5)
     return np.stack([h * (a + 1), h * (b + 1)], axis=1)
+
+
+def cosine_hemisphere_polar(u):
+    """(n, 2) uniforms -> (n, 3) directions: z = sqrt(1 - u1), phi = 2 pi u2, in the Rust warp's
+    order of operations (r from z, as ``from_z_phi`` computes it)."""
+    z = np.sqrt(np.maximum(1.0 - u[:, 0], 0.0))
+    r = np.sqrt(np.maximum(1.0 - z * z, 0.0))
+    phi = TAU * u[:, 1]
+    return np.stack([r * np.cos(phi), r * np.sin(phi), z], axis=1)
+
+
+def cosine_hemisphere_polar_inverse(w):
+    """(x^2 + y^2, phi / 2 pi), phi in [0, 2 pi)."""
+    x, y = w[:, 0], w[:, 1]
+    phi = np.arctan2(y, x)
+    phi[phi < 0.0] += TAU
+    return np.stack([x * x + y * y, phi / TAU], axis=1)
+
+
+def cosine_hemisphere_polar_f32(u):
+    """The polar map in float32 with few temporaries (returns float32): r = sqrt(u1) (which
+    equals sqrt(1 - z^2)), z = sqrt(1 - u1), phi = 2 pi u2."""
+    u = np.asarray(u, dtype=np.float32)
+    out = np.empty((len(u), 3), dtype=np.float32)
+    r = np.sqrt(u[:, 0])
+    phi = np.multiply(u[:, 1], np.float32(TAU))
+    np.multiply(r, np.cos(phi), out=out[:, 0])
+    np.multiply(r, np.sin(phi, out=phi), out=out[:, 1])
+    np.subtract(np.float32(1), u[:, 0], out=r)
+    np.sqrt(r, out=out[:, 2])
+    return out
+
+
+def cosine_hemisphere_polar_inverse_f32(w):
+    """The inverse in float32."""
+    w = np.asarray(w, dtype=np.float32)
+    x, y = w[:, 0], w[:, 1]
+    phi = np.arctan2(y, x)
+    phi[phi < 0] += np.float32(TAU)
+    return np.stack([x * x + y * y, phi / np.float32(TAU)], axis=1)

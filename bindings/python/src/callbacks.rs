@@ -176,21 +176,37 @@ impl Callback<'_> {
                 got("shape")?
             ));
         }
+        let itemsize: usize = arr
+            .getattr("dtype")
+            .and_then(|d| d.getattr("itemsize"))
+            .and_then(|k| k.extract())
+            .map_err(|e| format!("the {name} callback's result has no dtype: {e}"))?;
+        // float32 (what single-precision code returns) is widened while it is copied in: one
+        // pass over the values, no float64 array made first (which took a pass and fresh pages).
+        let single = kind == "f" && itemsize == 4;
         let kwargs = PyDict::new(py);
+        let dtype = if single { "float32" } else { "float64" };
         kwargs
-            .set_item("dtype", np.getattr("float64").map_err(|e| e.to_string())?)
+            .set_item("dtype", np.getattr(dtype).map_err(|e| e.to_string())?)
             .map_err(|e| e.to_string())?;
         let flat = np
             .call_method("ascontiguousarray", (arr,), Some(&kwargs))
             .and_then(|a| a.call_method1("reshape", (-1,)))
-            .map_err(|e| format!("the {name} callback's result cannot be read as float64: {e}"))?;
-        let ro: numpy::PyReadonlyArray1<'_, f64> = flat
-            .extract()
-            .map_err(|e| format!("the {name} callback's result cannot be read: {e}"))?;
-        let values = ro
-            .as_slice()
-            .map_err(|e| format!("the {name} callback's result cannot be read: {e}"))?;
-        out.copy_from_slice(values);
+            .map_err(|e| format!("the {name} callback's result cannot be read as {dtype}: {e}"))?;
+        let unreadable =
+            |e: &dyn std::fmt::Display| format!("the {name} callback's result cannot be read: {e}");
+        if single {
+            let ro: numpy::PyReadonlyArray1<'_, f32> =
+                flat.extract().map_err(|e| unreadable(&e))?;
+            let values = ro.as_slice().map_err(|e| unreadable(&e))?;
+            for (o, &v) in out.iter_mut().zip(values) {
+                *o = f64::from(v);
+            }
+        } else {
+            let ro: numpy::PyReadonlyArray1<'_, f64> =
+                flat.extract().map_err(|e| unreadable(&e))?;
+            out.copy_from_slice(ro.as_slice().map_err(|e| unreadable(&e))?);
+        }
         Ok(())
     }
 

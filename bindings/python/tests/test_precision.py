@@ -9,6 +9,8 @@ from numpy_warps import (
     cosine_hemisphere_f32,
     cosine_hemisphere_inverse_f32,
     cosine_hemisphere_pdf_f32,
+    cosine_hemisphere_polar_f32,
+    cosine_hemisphere_polar_inverse_f32,
 )
 
 KW = dict(domain="sphere", support=mcverify.Support.hemisphere(), samples=10**6, seed=0, cache=False)
@@ -37,3 +39,15 @@ def test_f64_precision_rejects_correct_f32_code():
                            inverse=cosine_hemisphere_inverse_f32, precision="f64", **KW)
     assert not r.accepted
     assert "cell integrals would need more than" in r.reason and 'precision="f32"' in r.reason, r.reason
+
+
+def test_polar_f32_code_is_accepted_and_a_uniform_pdf_claim_rejected():
+    # The benchmark's fastest numpy warp: accepted at precision="f32". Claimed with the uniform
+    # hemisphere's density 1 / (2 pi), whose integral is right too, only the histogram can tell.
+    r = mcverify.chi2_test(cosine_hemisphere_polar_f32, cosine_hemisphere_pdf_f32,
+                           inverse=cosine_hemisphere_polar_inverse_f32, precision="f32", **KW)
+    assert r.accepted, r.reason
+    uniform = lambda w: np.full(len(w), 1 / (2 * np.pi), dtype=np.float32)  # noqa: E731
+    r = mcverify.chi2_test(cosine_hemisphere_polar_f32, uniform, precision="f32", **KW)
+    assert not r.accepted
+    assert r.p_value < 1e-12 and abs(r.pdf_integral - 1) < 1e-5, (r.reason, r.p_value)

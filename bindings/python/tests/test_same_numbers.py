@@ -11,22 +11,24 @@ from numpy_warps import (
     cosine_hemisphere_inverse,
     cosine_hemisphere_libm,
     cosine_hemisphere_pdf,
+    cosine_hemisphere_polar,
+    cosine_hemisphere_polar_inverse,
 )
 
 N = 10**6
 
 
-def python_test(sample):
+def python_test(sample, inverse=cosine_hemisphere_inverse, name="cosine_hemisphere"):
     # The Rust case's name keys the stream: the same name and seed give the same uniforms.
     return mcverify.chi2_test(
         sample,
         cosine_hemisphere_pdf,
         domain="sphere",
         support=mcverify.Support.hemisphere(),
-        inverse=cosine_hemisphere_inverse,
+        inverse=inverse,
         samples=N,
         seed=0,
-        name="cosine_hemisphere",
+        name=name,
     )
 
 
@@ -59,3 +61,16 @@ def test_inplace_port_is_the_libm_port():
     u = np.random.default_rng(5).random((100_000, 2))
     u[:4] = [[0.5, 0.5], [0.0, 0.0], [0.5, 0.25], [0.75, 0.5]]  # centre, corner, both axes
     assert np.array_equal(cosine_hemisphere_inplace(u), cosine_hemisphere_libm(u))
+
+
+def test_polar_port_gives_the_rust_inversion_counts():
+    # The crate's other cosine-weighted warp (z = sqrt(1 - u1), phi = 2 pi u2), ported with
+    # numpy's sin and cos: again only samples within an ulp of a cell edge may move.
+    name = "cosine_hemisphere_inversion"
+    rust = mcverify.Chi2Result(mcverify._mcverify.rust_warp_test(name, N, 0))
+    py = python_test(cosine_hemisphere_polar, cosine_hemisphere_polar_inverse, name)
+    assert py.accepted and rust.accepted, (py.reason, rust.reason)
+    diff = np.abs(py.observed.astype(np.int64) - rust.observed.astype(np.int64))
+    print(f"cells whose count differs: {int((diff > 0).sum())}, samples moved: {int(diff.sum()) // 2}")
+    assert diff.sum() <= 10
+    assert abs(py.statistic - rust.statistic) < 1e-3 * rust.statistic + 1
