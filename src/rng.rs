@@ -55,7 +55,7 @@ pub fn stream(seed: u64, experiment: &str, index: u64) -> Pcg64Mcg {
     stream_from_key(key(seed, experiment, index))
 }
 
-/// A sequential PCG stream from a key made by [`key`] / [`derive`].
+/// A sequential PCG stream from a key made by [`key`] / [`derive()`].
 pub fn stream_from_key(k: u64) -> Pcg64Mcg {
     // Pcg64Mcg needs a 128-bit state; spread the key over both halves (the MCG forces it odd).
     let state = ((mix64(k) as u128) << 64) | (mix64(k ^ 0x5851_F42D_4C95_7F2D) as u128);

@@ -376,7 +376,7 @@ fn beckmann_visible_slope(u: f64, cot: f64) -> f64 {
 /// factor into `max(0, wi' . (sigma, 1))` with `wi' = (ax wi_x, ay wi_y, wi_z)`; rotated so that
 /// `wi'` lies at azimuth 0 and polar angle theta, the slope across it is an independent N(0, 1/2)
 /// deviate and the slope along it has density `(cot theta + x) exp(-x^2)` on `x > -cot theta`
-/// ([`beckmann_visible_slope`]). Domain: `h . z > 0` and `h . wi > 0`; measure solid angle;
+/// (`beckmann_visible_slope`). Domain: `h . z > 0` and `h . wi > 0`; measure solid angle;
 /// density [`square_to_beckmann_visible_pdf`].
 pub fn square_to_beckmann_visible(u: DVec2, wi: DVec3, alpha_x: f64, alpha_y: f64) -> DVec3 {
     let ws = DVec3::new(alpha_x * wi.x, alpha_y * wi.y, wi.z).normalize();

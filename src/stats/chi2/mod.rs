@@ -24,6 +24,8 @@
 //! (cell integrals shared across seeds), `pearson` (pooling, statistic, tail probabilities),
 //! `run` (the test's steps in order) and `reasons` (the outcome's words). The statistics take
 //! closures only; testing a warp is the job of the adapter `warp::check`.
+//!
+//! [`Grid`]: crate::stats::domain::Grid
 
 pub mod batch;
 mod binning;

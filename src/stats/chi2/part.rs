@@ -103,7 +103,7 @@ pub enum Done {
     Counts(Counts),
 }
 
-/// [`run_cached`](super::run_cached) in parts (see [`Part`]): `Given` with the sum of the counts
+/// [`run_cached`] in parts (see [`Part`]): `Given` with the sum of the counts
 /// of ranges covering every sample gives the outcome `Whole` gives, bit for bit.
 #[allow(clippy::too_many_arguments)]
 pub fn run_part<P, S, D, I>(

@@ -212,6 +212,8 @@ fn with_test_tolerances(grid: Grid, cfg: &Config) -> Grid {
 /// Run `body` (a test on `grid`) so that a panic of the code under test, or an [`Abort`], on any
 /// thread, becomes a rejected outcome: rayon re-raises a worker's panic on this thread once its
 /// parallel pass has finished.
+///
+/// [`Abort`]: super::Abort
 pub fn guarded(
     name: &str,
     grid: &Grid,

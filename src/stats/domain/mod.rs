@@ -16,8 +16,10 @@
 //! count errs by at most a tenth of its Poisson noise ([`count_tolerance`]).
 //!
 //! This file holds the domain and the grid; `point` the point types and their binning,
-//! [`integrals`] the cell probabilities, with the exact cuts of planar pieces in `plane` and of
+//! `integrals` the cell probabilities, with the exact cuts of planar pieces in `plane` and of
 //! spherical pieces in `sphere`.
+//!
+//! [`Support`]: crate::support::Support
 
 mod axis;
 mod integrals;

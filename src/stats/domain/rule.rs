@@ -54,7 +54,7 @@ pub const RULE_ABS: f64 = 1e-7;
 impl Grid {
     /// The grid of the resolution rule (see the module docs): about `res = [nx, ny]` cells of
     /// equal probability along each axis under the density `integrate` integrates over
-    /// `support`, at relative cubature tolerance `rel` or [`RULE_TOLERANCE`], whichever is
+    /// `support`, at relative cubature tolerance `rel` or `RULE_TOLERANCE` (1e-3), whichever is
     /// looser. Falls back to [`Grid::new`]'s equal cells when the support or the density has no
     /// mass or the density faults (NaN, negative, infinite), so that the test's own cell
     /// integrals report that.

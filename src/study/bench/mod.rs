@@ -27,11 +27,13 @@
 //! warps = ["cosine_*"]
 //! ```
 //!
-//! Files, one job each: [`spec`] (the spec and its validation), [`harness`] (timing),
-//! [`machine`] (`/proc` probes), [`result`] (what is measured), [`scene`] (the procedural height
-//! field), the parts ([`chi2`], [`samplers`], [`convergence`], [`render`], run in order by
-//! [`run`]), [`cosine`] (`mcverify bench chi2`) and [`report`] (`bench.json`, plots, summary).
-//! The `impl Kind` is here.
+//! Files, one job each: [`spec`] (the spec and its validation), [`harness`] (timing), [`machine`]
+//! (`/proc` probes), [`result`] (what is measured), [`scene`] (the procedural height field), the
+//! parts ([`chi2`], [`samplers`], [`convergence`], [`render`], run in order by [`run`][run-mod]),
+//! [`cosine`] (`mcverify bench chi2`) and [`report`] (`bench.json`, plots, summary). The
+//! `impl Kind` is here.
+//!
+//! [run-mod]: mod@run
 
 pub mod chi2;
 pub mod convergence;

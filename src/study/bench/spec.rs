@@ -117,6 +117,8 @@ impl Default for Chi2ScalingSpec {
 
 /// `[samplers]`: values generated per second by every sampler of [`SamplerKind::catalog`]
 /// (except `grid`, which is `stratified` without jitter).
+///
+/// [`SamplerKind::catalog`]: crate::sampler::SamplerKind::catalog
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SamplersSpec {

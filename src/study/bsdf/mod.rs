@@ -4,9 +4,11 @@
 //! rejected *for its expected check*. Optionally, the detection study: each planted bug's
 //! smallest sample count (of a ladder) at which every seed rejects it for its expected check.
 //!
-//! Layout: [`spec`] (the spec and its checks), [`run`] (models, units, records), [`report`]
-//! (`result.json`, `summary.md`, heat maps, furnace plots). This file holds the result, its
-//! assembly from the unit records, and the [`Kind`] and [`Sharded`] impls.
+//! Layout: [`spec`] (the spec and its checks), [`run`][run-mod] (models, units, records),
+//! [`report`] (`result.json`, `summary.md`, heat maps, furnace plots). This file holds the result,
+//! its assembly from the unit records, and the [`Kind`] and [`Sharded`] impls.
+//!
+//! [run-mod]: mod@run
 
 pub mod report;
 pub mod run;

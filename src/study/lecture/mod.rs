@@ -19,8 +19,10 @@
 //! one stream: the result does not depend on the thread count.
 //!
 //! Layout: [`spec`], the result structs ([`result`]), one file per figure (`disk`, [`polar`],
-//! `hemisphere`), the run that composes them ([`run`]) and the writer ([`report`]). This file
-//! holds the [`Kind`].
+//! `hemisphere`), the run that composes them ([`run`][run-mod]) and the writer ([`report`]). This
+//! file holds the [`Kind`].
+//!
+//! [run-mod]: mod@run
 
 mod disk;
 mod hemisphere;

@@ -3,7 +3,7 @@
 //! closure that runs the generic test, so the hot loop stays monomorphised per warp.
 //!
 //! This file holds the case type, the planted bugs and the selection (ids, globs); the correct
-//! warps' parameter settings are tables by domain in [`planar`], [`spherical`] and [`line`].
+//! warps' parameter settings are tables by domain in `planar`, `spherical` and `line`.
 
 mod line;
 mod planar;
@@ -175,7 +175,7 @@ pub fn suite_where(wanted: impl Fn(&str) -> bool) -> Vec<Case> {
     v
 }
 
-/// Whether `pattern` may match some case of id `id` (see [`matches`]): case names are the id or
+/// Whether `pattern` may match some case of id `id` (see [`matches()`]): case names are the id or
 /// the id followed by its parameters in parentheses, so a pattern without wildcards can only match
 /// such a name if it starts with the id and a parenthesis.
 pub fn may_match(pattern: &str, id: &str) -> bool {
