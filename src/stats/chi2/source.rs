@@ -1,5 +1,6 @@
 //! Where samples come from: a map of uniform points ([`MapSource`]) or a sampler consuming a stream
-//! ([`StreamSource`]), each filling a histogram one work unit at a time.
+//! ([`StreamSource`]), each filling a histogram one work unit at a time; and the two-phase loop
+//! the map and the batch sources bin through (`count_all`; a stream sampler bins as it draws).
 
 use crate::rng::{self, Counter};
 use crate::stats::domain::{DomainPoint, FastCodes, Grid, Invalid};
@@ -295,21 +296,23 @@ impl<P: DomainPoint, F: Fn(&mut StreamRng) -> P + Sync> Source<P> for StreamSour
         CHUNK
     }
 
+    /// The draws are sequential, so each step's points are kept ([`BATCH`] of them) and binned
+    /// by `count_all`.
+    #[inline(always)]
     fn fill(&self, chunk: u64, n: usize, grid: &Grid, hist: &mut [u32]) -> Bad<P> {
         let mut rng = self.stream(chunk);
         let mut bad = None;
-        let base = chunk * CHUNK;
-        for i in 0..n {
-            rng.next_sample();
-            let p = (self.sample)(&mut rng);
-            count(
-                p.bin_fast(grid),
-                base + i as u64,
-                || p,
-                grid,
-                hist,
-                &mut bad,
-            );
+        let mut points = [P::default(); BATCH];
+        let mut done = 0;
+        while done < n {
+            let m = BATCH.min(n - done);
+            for p in &mut points[..m] {
+                rng.next_sample();
+                *p = (self.sample)(&mut rng);
+            }
+            let base = chunk * CHUNK + done as u64;
+            bad = earliest(bad, count_all(m, |i| points[i], base, grid, hist));
+            done += m;
         }
         bad
     }
