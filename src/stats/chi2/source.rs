@@ -1,6 +1,6 @@
 //! Where samples come from: a map of uniform points ([`MapSource`]) or a sampler consuming a stream
 //! ([`StreamSource`]), each filling a histogram one work unit at a time; and the two-phase loop
-//! the map and the batch sources bin through (`count_all`; a stream sampler bins as it draws).
+//! that every source, batched ones included, bins through (`count_all`).
 
 use crate::rng::{self, Counter};
 use crate::stats::domain::{DomainPoint, FastCodes, Grid, Invalid};
